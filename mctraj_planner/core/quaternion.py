@@ -1,0 +1,189 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""Scalar-first Hamilton quaternion algebra, batched over leading axes.
+
+The only copy of the rotation algebra in the project. Notation follows
+Jackson, "Trajectory Optimization in Maximal Coordinates", eqs. (1)-(16):
+``q = [s; v]``, ``L(q) p = R(p) q = q (x) p``, ``H = [0; I3]``,
+``T = diag(1, -1, -1, -1)`` (so ``q* = T q``) and ``A(q) = H^T L(q) R(q)^T H``
+(eq. 5 with REFERENCE.md note 1: R carries the minus sign on the skew part).
+Every function accepts arrays shaped ``(..., 4)`` (quaternions) or
+``(..., 3)`` (vectors) and broadcasts over the leading axes.
+
+Derivatives with respect to a quaternion treat it as a free 4-vector
+(note 4); right-multiplying by :func:`attitude_jacobian` turns them into
+derivatives along ``q (x) cayley(phi)``.
+"""
+
+import numpy as np
+
+H = np.vstack([np.zeros((1, 3)), np.eye(3)])
+H.setflags(write=False)
+T = np.diag([1.0, -1.0, -1.0, -1.0])
+T.setflags(write=False)
+IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+IDENTITY.setflags(write=False)
+
+
+def skew(v):
+    """Return ``[v]x`` with ``[v]x w = v x w``; shape (..., 3, 3)."""
+    v = np.asarray(v, dtype=float)
+    out = np.zeros(v.shape + (3,))
+    out[..., 0, 1] = -v[..., 2]
+    out[..., 0, 2] = v[..., 1]
+    out[..., 1, 0] = v[..., 2]
+    out[..., 1, 2] = -v[..., 0]
+    out[..., 2, 0] = -v[..., 1]
+    out[..., 2, 1] = v[..., 0]
+    return out
+
+
+def _lr(q, sign):
+    q = np.asarray(q, dtype=float)
+    out = np.empty(q.shape[:-1] + (4, 4))
+    s = q[..., 0]
+    v = q[..., 1:]
+    out[..., 0, 0] = s
+    out[..., 0, 1:] = -v
+    out[..., 1:, 0] = v
+    out[..., 1:, 1:] = s[..., None, None] * np.eye(3) + sign * skew(v)
+    return out
+
+
+def lmat(q):
+    """Left-multiplication matrix L(q), eq. (4): ``L(q) p = q (x) p``; (..., 4, 4)."""
+    return _lr(q, 1.0)
+
+
+def rmat(q):
+    """Right-multiplication matrix R(q), eq. (5) (note 1): ``R(q) p = p (x) q``."""
+    return _lr(q, -1.0)
+
+
+def mul(p, q):
+    """Hamilton product ``p (x) q``, eq. (3); shape (..., 4)."""
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    ps, pv = p[..., :1], p[..., 1:]
+    qs, qv = q[..., :1], q[..., 1:]
+    s = ps * qs - np.sum(pv * qv, axis=-1, keepdims=True)
+    v = ps * qv + qs * pv + np.cross(pv, qv)
+    return np.concatenate([s, v], axis=-1)
+
+
+def conj(q):
+    """Conjugate ``q* = T q``; shape (..., 4)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
+
+
+def pure(v):
+    """Embed a 3-vector as the pure quaternion ``H v = [0; v]``; (..., 4)."""
+    v = np.asarray(v, dtype=float)
+    return np.concatenate([np.zeros(v.shape[:-1] + (1,)), v], axis=-1)
+
+
+def rotmat(q):
+    """Rotation matrix ``A(q) = H^T L(q) R(q)^T H``, eq. (5); (..., 3, 3).
+
+    Quadratic in q; equals the usual rotation matrix for unit q.
+    """
+    q = np.asarray(q, dtype=float)
+    s = q[..., 0]
+    v = q[..., 1:]
+    vv = np.einsum('...i,...j->...ij', v, v)
+    sv = skew(v)
+    ss = (s * s - np.sum(v * v, axis=-1))[..., None, None]
+    return ss * np.eye(3) + 2.0 * vv + 2.0 * s[..., None, None] * sv
+
+
+def rotate(q, p):
+    """``A(q) p`` (the vector part of ``q (x) [0; p] (x) q*``); (..., 3)."""
+    return np.einsum('...ij,...j->...i', rotmat(q), p)
+
+
+def drotate_dq(q, p):
+    """Jacobian of ``A(q) p`` with respect to the 4-vector q; (..., 3, 4).
+
+    ``d(q (x) p^ (x) q*) = R(p^ (x) q*) dq + L(q (x) p^) T dq``.
+    """
+    ph = pure(p)
+    m = rmat(mul(ph, conj(q))) + lmat(mul(q, ph)) @ T
+    return m[..., 1:, :]
+
+
+def rotate_hess(p, w):
+    """Hessian in q of ``w^T A(q) p``; (..., 4, 4), constant in q.
+
+    ``w^T A(q) p = q^T S q`` with ``S = L([0; w]) T L([0; p]) T``, so the
+    Hessian is ``S + S^T``.
+    """
+    s = lmat(pure(w)) @ T @ lmat(pure(p)) @ T
+    return s + np.swapaxes(s, -1, -2)
+
+
+def product_cross_hess(w):
+    """Mixed Hessian of ``w^T (a (x) b)``: ``d2/da db^T = L(w) T``; (..., 4, 4).
+
+    Follows from ``w^T (a (x) b) = a^T L(w) T b``.
+    """
+    return lmat(w) @ T
+
+
+def cayley(phi):
+    """Scaled Cayley map ``[1; phi/2] / sqrt(1 + |phi|^2/4)``; (..., 4).
+
+    Scaled so that the derivative of ``q (x) cayley(phi)`` at 0 is
+    ``1/2 L(q) H`` (note 3), i.e. phi is a rotation vector to first order.
+    """
+    phi = np.asarray(phi, dtype=float)
+    q = np.concatenate([np.ones(phi.shape[:-1] + (1,)), 0.5 * phi], axis=-1)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def cayley_inv(q):
+    """Inverse scaled Cayley map ``phi = 2 v / s``; (..., 3)."""
+    q = np.asarray(q, dtype=float)
+    return 2.0 * q[..., 1:] / q[..., :1]
+
+
+def attitude_jacobian(q):
+    """``G(q) = 1/2 L(q) H``, the attitude part of G(x) (note 3); (..., 4, 3)."""
+    return 0.5 * lmat(q)[..., :, 1:]
+
+
+def attitude_jacobian_t_grad(b):
+    """``d(G(q)^T b)/dq = 1/2 H^T R(b) T``, the attitude part of grad G; (..., 3, 4).
+
+    Uses ``L(q)^T b = q* (x) b = R(b) T q``.
+    """
+    return 0.5 * (rmat(b) @ T)[..., 1:, :]
+
+
+def axis_angle(axis, angle):
+    """Unit quaternion of a rotation by ``angle`` about unit ``axis``; (..., 4)."""
+    axis = np.asarray(axis, dtype=float)
+    half = 0.5 * np.asarray(angle, dtype=float)[..., None]
+    return np.concatenate([np.cos(half), np.sin(half) * axis], axis=-1)
+
+
+def from_rotmat(m):
+    """Unit quaternion (scalar first, s >= 0) of rotation matrices; (..., 4)."""
+    m = np.asarray(m, dtype=float)
+    tr = np.trace(m, axis1=-2, axis2=-1)
+    cands = np.stack([
+        np.stack([1 + tr, m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0],
+                  m[..., 1, 0] - m[..., 0, 1]], -1),
+        np.stack([m[..., 2, 1] - m[..., 1, 2], 1 + 2 * m[..., 0, 0] - tr,
+                  m[..., 0, 1] + m[..., 1, 0], m[..., 0, 2] + m[..., 2, 0]], -1),
+        np.stack([m[..., 0, 2] - m[..., 2, 0], m[..., 0, 1] + m[..., 1, 0],
+                  1 + 2 * m[..., 1, 1] - tr, m[..., 1, 2] + m[..., 2, 1]], -1),
+        np.stack([m[..., 1, 0] - m[..., 0, 1], m[..., 0, 2] + m[..., 2, 0],
+                  m[..., 1, 2] + m[..., 2, 1], 1 + 2 * m[..., 2, 2] - tr], -1),
+    ], -2)
+    # Pick the best-conditioned of the four standard formulas per matrix.
+    diag = np.stack([tr, m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], -1)
+    best = np.argmax(diag, axis=-1)
+    q = np.take_along_axis(cands, best[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return q * np.where(q[..., :1] < 0, -1.0, 1.0)

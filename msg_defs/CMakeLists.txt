@@ -15,6 +15,7 @@ find_package(trajectory_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LinkTrajectory.msg"
+  "msg/PlanRequest.msg"
   "msg/PlannerStatus.msg"
   "msg/SolveSummary.msg"
   "msg/SolverIteration.msg"

@@ -1,0 +1,38 @@
+# One planning request as the planner received it (logged per solve, and
+# replayable with `mctraj replay --resolve`). Mirrors the PlanTrajectory
+# request plus the options a topic goal or the CLI may set.
+
+# stamp: when the request was received; frame_id unused.
+std_msgs/Header header
+
+# Identifier of the solve this request started.
+string solve_id
+
+# Where it came from: "topic", "service" or "cli".
+string source
+
+# Robot name, goal (frame_id = planning frame or empty; orientation x,y,z,w,
+# used only if constrain_orientation), start state (empty = configured start),
+# duration (s, 0 = default), knots (0 = default), timeout (s, 0 = default):
+# as in PlanTrajectory.srv.
+string robot
+geometry_msgs/PoseStamped goal
+bool constrain_orientation
+sensor_msgs/JointState start
+float64 duration
+uint32 knots
+float64 timeout
+
+# "exact" or "lbfgs".
+string hessian
+
+# Initial guess method ("auto", "paper", "gravity_compensation", "interpolation").
+string initial_guess
+
+# Gravity magnitude override along -z in m/s^2; used only if override_gravity.
+bool override_gravity
+float64 gravity
+
+# Ipopt option overrides, as parallel name/value lists (values as text).
+string[] option_names
+string[] option_values

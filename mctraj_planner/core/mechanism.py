@@ -240,8 +240,8 @@ def _lock_joints(pin_model, locked):
         if values.size == 1 and joint.nq == 2 and _joint_kind(pin_model, jid) == 'continuous':
             values = np.array([math.cos(values[0]), math.sin(values[0])])
         if values.size != joint.nq or not np.all(np.isfinite(values)):
-            raise _invalid(f'locked joint {name!r} needs {joint.nq} finite value(s), got {value!r}',
-                           joint=name, value=value)
+            raise _invalid(f'locked joint {name!r} needs {joint.nq} finite value(s), '
+                           f'got {value!r}', joint=name, value=value)
         q_ref[joint.idx_q:joint.idx_q + joint.nq] = values
         ids.append(jid)
     return pinocchio.buildReducedModel(pin_model, ids, q_ref)

@@ -1,0 +1,70 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+Shared pytest fixtures and the test environment of mctraj_planner.
+
+Tests that create ROS 2 nodes must keep DDS discovery on this machine and on
+the project's test domain, whichever way pytest is started (``make test`` sets
+the same values). They are set here, at import, before any test can call
+``rclpy.init``. rclpy itself is imported lazily, inside the fixtures, so that
+collecting the core tests never loads it.
+"""
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ.setdefault('ROS_DOMAIN_ID', '73')
+
+RNG_SEED = 12345
+
+
+@pytest.fixture
+def rng():
+    """Return a seeded random generator, so that every run draws the same numbers."""
+    return np.random.default_rng(RNG_SEED)
+
+
+@pytest.fixture
+def ros_context():
+    """
+    Yield a fresh, initialised rclpy Context and shut it down afterwards.
+
+    Use it for every node a test creates (``rclpy.create_node(..., context=ctx)``,
+    ``SingleThreadedExecutor(context=ctx)``), so tests never share the global
+    context.
+    """
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def spin_until():
+    """
+    Return a function that spins an executor until a condition holds.
+
+    ``spin_until(executor, predicate, timeout=10.0) -> bool`` spins
+    ``executor`` in short slices until ``predicate()`` is true or ``timeout``
+    seconds of wall time have passed, and returns the last value of the
+    predicate. Use it instead of fixed sleeps.
+    """
+    def spin(executor, predicate, timeout=10.0):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                return bool(predicate())
+            executor.spin_once(timeout_sec=min(0.05, remaining))
+        return True
+
+    return spin

@@ -1,0 +1,104 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""Packaging: manifests, console scripts, and what an install puts in share/."""
+
+from importlib import metadata
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+from catkin_pkg.package import parse_package
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = 'mctraj_planner'
+
+# What setup.py needs to build the package, copied to a scratch tree so that
+# the install test leaves no build/ or egg-info behind in the checkout.
+SOURCE_ITEMS = ('setup.py', 'setup.cfg', 'package.xml', 'resource', 'config', PACKAGE)
+
+
+def config_files(config_dir):
+    """Return the files under ``config_dir`` as sorted POSIX paths relative to it."""
+    return sorted(
+        path.relative_to(config_dir).as_posix()
+        for path in config_dir.rglob('*')
+        if path.is_file() and not path.name.startswith('.'))
+
+
+def test_planner_manifest():
+    package = parse_package(str(ROOT))
+    assert package.name == PACKAGE
+    assert package.package_format == 3
+    assert package.get_build_type() == 'ament_python'
+    exec_depends = {dep.name for dep in package.exec_depends}
+    required = {'rclpy', 'std_msgs', 'geometry_msgs', 'sensor_msgs', 'trajectory_msgs',
+                'visualization_msgs', 'mctraj_msgs', 'python3-numpy', 'python3-scipy'}
+    assert required <= exec_depends, f'missing exec_depend: {sorted(required - exec_depends)}'
+    import mctraj_planner
+    assert mctraj_planner.__version__ == package.version, \
+        'package.xml and mctraj_planner.__version__ disagree'
+
+
+def test_msgs_manifest():
+    package = parse_package(str(ROOT / 'msg_defs'))
+    assert package.name == 'mctraj_msgs'
+    assert package.package_format == 3
+    assert package.get_build_type() == 'ament_cmake'
+    assert 'rosidl_interface_packages' in {group.name for group in package.member_of_groups}
+    assert 'rosidl_default_generators' in {dep.name for dep in package.buildtool_depends}
+    assert 'rosidl_default_runtime' in {dep.name for dep in package.exec_depends}
+    depends = {dep.name for dep in package.build_depends}
+    assert {'builtin_interfaces', 'geometry_msgs', 'sensor_msgs', 'std_msgs',
+            'trajectory_msgs'} <= depends
+
+
+def test_console_scripts_declared():
+    distribution = metadata.distribution(PACKAGE)
+    scripts = {entry.name: entry.value for entry in distribution.entry_points
+               if entry.group == 'console_scripts'}
+    assert scripts == {
+        'planner_node': 'mctraj_planner.ros.node:main',
+        'mctraj': 'mctraj_planner.cli:main',
+    }
+
+
+def test_ament_index_finds_both_packages():
+    from ament_index_python.packages import get_package_share_directory
+
+    planner_share = Path(get_package_share_directory(PACKAGE))
+    assert (planner_share / 'package.xml').is_file()
+    assert (Path(get_package_share_directory('mctraj_msgs')) / 'package.xml').is_file()
+
+
+def test_install_puts_manifest_and_config_in_share(tmp_path):
+    """A real (non-editable) install, as colcon runs it, exercises data_files."""
+    source = tmp_path / 'src'
+    source.mkdir()
+    for item in SOURCE_ITEMS:
+        origin = ROOT / item
+        if origin.is_dir():
+            shutil.copytree(origin, source / item,
+                            ignore=shutil.ignore_patterns('__pycache__', '*.egg-info'))
+        elif origin.exists():
+            shutil.copy2(origin, source / item)
+    prefix = tmp_path / 'install'
+    result = subprocess.run(
+        [sys.executable, 'setup.py', '--quiet', 'install', f'--prefix={prefix}',
+         '--single-version-externally-managed', f'--record={tmp_path / "record.txt"}'],
+        cwd=source, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, f'setup.py install failed:\n{result.stderr}'
+
+    share = prefix / 'share' / PACKAGE
+    assert (share / 'package.xml').read_bytes() == (ROOT / 'package.xml').read_bytes()
+    marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / PACKAGE
+    assert marker.is_file()
+    expected = config_files(ROOT / 'config')
+    if not expected:
+        pytest.fail('config/ holds no files, so there is nothing to install')
+    assert (share / 'config').is_dir()
+    assert config_files(share / 'config') == expected
+    for script in ('planner_node', 'mctraj'):
+        assert (prefix / 'lib' / PACKAGE / script).is_file(), \
+            f'{script} is not in lib/{PACKAGE}, where ros2 run looks'

@@ -8,8 +8,13 @@ this file does not load rclpy into a session that also runs core tests.
 """
 
 import os
+from pathlib import Path
+import re
 
 import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
 
 ERROR_CONSTANTS = {
     'ERROR_OK': 0,
@@ -183,3 +188,33 @@ def test_link_trajectory_pub_sub(ros_context, spin_until):
     finally:
         executor.shutdown()
         node.destroy_node()
+
+
+def fill_fields(msg, values):
+    """Set ``values`` (nested dicts, as ros2 topic pub takes them) on ``msg``."""
+    for name, value in values.items():
+        assert name in msg.get_fields_and_field_types(), \
+            f'{type(msg).__name__} has no field {name!r}'
+        if isinstance(value, dict):
+            fill_fields(getattr(msg, name), value)
+        else:
+            setattr(msg, name, value)
+    return msg
+
+
+def test_readme_goal_commands_fit_the_types():
+    """The README's ros2 topic pub / service call lines name real fields."""
+    from geometry_msgs.msg import PoseStamped
+    from mctraj_msgs.srv import PlanTrajectory
+
+    readme = (ROOT / 'README.md').read_text(encoding='utf-8')
+    types = {'geometry_msgs/msg/PoseStamped': PoseStamped,
+             'mctraj_msgs/srv/PlanTrajectory': PlanTrajectory.Request}
+    commands = re.findall(
+        r'^ros2 (?:topic pub --once|service call) \S+ (\S+) "(.*)"$', readme, re.MULTILINE)
+    assert sorted(name for name, _ in commands) == sorted(types)
+    for name, text in commands:
+        msg = fill_fields(types[name](), yaml.safe_load(text))
+        goal = msg if isinstance(msg, PoseStamped) else msg.goal
+        assert goal.header.frame_id == 'world'
+        assert goal.pose.orientation.w == 1.0

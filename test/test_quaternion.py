@@ -33,7 +33,8 @@ def test_left_right_matrices_agree_with_product(rng):
     right = np.einsum('nij,nj->ni', quat.rmat(q2), q1)
     prod = quat.mul(q1, q2)
     assert np.allclose(left, prod, atol=TIGHT), f'L(q1) q2 != q1 (x) q2: {abs(left - prod).max()}'
-    assert np.allclose(right, prod, atol=TIGHT), f'R(q2) q1 != q1 (x) q2: {abs(right - prod).max()}'
+    err = abs(right - prod).max()
+    assert err < TIGHT, f'R(q2) q1 != q1 (x) q2: {err}'
 
 
 def test_product_is_associative_and_conjugate_inverts(rng):

@@ -138,7 +138,7 @@ def dlt_jacobians(model, x1, x2, h):
     return tuple(blocks)
 
 
-def _psi_chain_hessian(q1, q2, grad_psi, hess_psi):
+def psi_chain_hessian(q1, q2, grad_psi, hess_psi):
     """Hessian in (q1, q2) of ``g(psi(q1, q2))`` from g's psi-derivatives.
 
     ``psi = q1* (x) q2`` is bilinear, so besides the Gauss-Newton terms the
@@ -187,7 +187,7 @@ def dlt_hessian(model, x1, x2, h, mu1, mu2):
         hess[..., 1:, 1:] -= msym
     grad *= 2.0 / h
     hess *= 2.0 / h
-    return _psi_chain_hessian(x1[..., 3:], x2[..., 3:], grad, hess)
+    return psi_chain_hessian(x1[..., 3:], x2[..., 3:], grad, hess)
 
 
 # --------------------------------------------------------------------------

@@ -1,0 +1,144 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""Forward simulation by the variational integrator, and multiplier guesses.
+
+Given ``x_{k-1}``, ``x_k`` and the torques, each step solves the DEL residual
+(eq. 25/41, notes 12-13) together with the joint constraints at ``x_{k+1}``
+for ``x_{k+1}`` and ``lambda_k`` by Newton's method on the error state: the
+attitude update is ``q (x) cayley(dphi)``, so quaternions stay unit without
+projection.
+"""
+
+import numpy as np
+
+from mctraj_planner.core import dynamics
+from mctraj_planner.core import pose
+from mctraj_planner.errors import ErrorCode, MctrajError
+
+NEWTON_TOL = 1e-12
+NEWTON_MAX_ITER = 25
+
+
+def _scatter_rows(model, blocks_p, blocks_c):
+    """Stack per-joint parent/child row blocks (nj, 6, k) into (6 nb, nj k)."""
+    nb, nj = model.nb, model.nj
+    k = blocks_p.shape[-1]
+    out = np.zeros((nb, 6, nj, k))
+    for j in range(nj):
+        if model.joint_parent[j] >= 0:
+            out[model.joint_parent[j], :, j] += blocks_p[j]
+        out[model.joint_child[j], :, j] += blocks_c[j]
+    return out.reshape(6 * nb, nj * k)
+
+
+def step(model, x0, x1, u0, u1, h, lam_guess=None, x2_guess=None):
+    """One variational-integrator step.
+
+    Parameters
+    ----------
+    x0, x1 : ndarray, shape (nb, 7)
+        Poses at knots k-1 and k.
+    u0, u1 : ndarray, shape (nu,)
+        Torques held on [t_{k-1}, t_k] and [t_k, t_{k+1}].
+    h : float
+
+    Returns
+    -------
+    x2 : ndarray, shape (nb, 7)
+        Poses at knot k+1.
+    lam : ndarray, shape (nj, 5)
+        Joint forces at knot k.
+    """
+    nb, nj = model.nb, model.nj
+    x2 = pose.integrate(x1, pose.difference(x0, x1)) if x2_guess is None else x2_guess.copy()
+    lam = np.zeros((nj, 5)) if lam_guess is None else lam_guess.copy()
+    fixed = dynamics.dlt2(model, x0, x1, h) + 0.5 * h * (dynamics.actuation_matrix(model)
+                                                          @ (u0 + u1))
+    xp1, xc1 = dynamics.parent_child_poses(model, x1)
+    jac_w = dynamics.joint_wrench_jacobians(model, xp1, xc1, lam)
+    d_dlam = h * _scatter_rows(model, jac_w[4], jac_w[5])
+    for _ in range(NEWTON_MAX_ITER):
+        wp, wc = dynamics.joint_wrench(model, xp1, xc1, lam)
+        r_del = fixed + dynamics.dlt1(model, x1, x2, h) + h * dynamics.body_wrench(model, wp, wc)
+        xp2, xc2 = dynamics.parent_child_poses(model, x2)
+        r_joint = dynamics.joint_constraint(model, xp2, xc2)
+        res = np.concatenate([r_del.ravel(), r_joint.ravel()])
+        if np.max(np.abs(res)) < NEWTON_TOL:
+            return x2, lam
+        g2 = pose.error_jacobian(x2)
+        d1 = dynamics.dlt_jacobians(model, x1, x2, h)[1] @ g2
+        jac = np.zeros((6 * nb + 5 * nj, 6 * nb + 5 * nj))
+        for b in range(nb):
+            jac[6 * b:6 * b + 6, 6 * b:6 * b + 6] = d1[b]
+        jac[:6 * nb, 6 * nb:] = d_dlam
+        dp, dc = dynamics.joint_constraint_jacobians(model, xp2, xc2)
+        for j in range(nj):
+            rows = slice(6 * nb + 5 * j, 6 * nb + 5 * j + 5)
+            c = model.joint_child[j]
+            jac[rows, 6 * c:6 * c + 6] += dc[j] @ g2[c]
+            p = model.joint_parent[j]
+            if p >= 0:
+                jac[rows, 6 * p:6 * p + 6] += dp[j] @ g2[p]
+        delta = np.linalg.solve(jac, -res)
+        x2 = pose.integrate(x2, delta[:6 * nb].reshape(nb, 6))
+        lam = lam + delta[6 * nb:].reshape(nj, 5)
+    raise MctrajError(ErrorCode.SOLVER_FAILED,
+                      f'variational integrator step did not converge in {NEWTON_MAX_ITER} '
+                      f'Newton iterations (residual {np.max(np.abs(res)):.2e})')
+
+
+def simulate(model, x0, x1, u, h):
+    """Roll the variational integrator forward.
+
+    Parameters
+    ----------
+    x0, x1 : ndarray, shape (nb, 7)
+        The first two knots (equal poses: at rest at t = h/2).
+    u : ndarray, shape (N-1, nu)
+        Torques; u[k] is held on [t_k, t_{k+1}].
+    h : float
+
+    Returns
+    -------
+    x : ndarray, shape (N, nb, 7)
+    lam : ndarray, shape (N-2, nj, 5)
+        Joint forces at the interior knots.
+    """
+    u = np.asarray(u, dtype=float)
+    n = u.shape[0] + 1
+    x = np.empty((n, model.nb, 7))
+    lam = np.empty((n - 2, model.nj, 5))
+    x[0] = x0
+    x[1] = x1
+    guess = None
+    for k in range(1, n - 1):
+        x[k + 1], lam[k - 1] = step(model, x[k - 1], x[k], u[k - 1], u[k], h, guess)
+        guess = lam[k - 1]
+    return x, lam
+
+
+def gravity_compensation(model, x):
+    """Torques and joint forces that hold the poses x at rest; least squares.
+
+    At rest the DEL residual reduces to ``h m g + h B u + h W(x, lambda)``
+    (the midpoint terms of DLT1 and DLT2 add up to ``h m g``), which is
+    linear in (u, lambda). For an under-actuated robot away from an
+    equilibrium no exact solution exists; the least-squares one is returned.
+
+    Parameters
+    ----------
+    x : ndarray, shape (nb, 7)
+
+    Returns
+    -------
+    u : ndarray, shape (nu,)
+    lam : ndarray, shape (nj, 5)
+    """
+    xp, xc = dynamics.parent_child_poses(model, x)
+    jac_w = dynamics.joint_wrench_jacobians(model, xp, xc, np.zeros((model.nj, 5)))
+    a = np.hstack([dynamics.actuation_matrix(model).reshape(6 * model.nb, model.nu),
+                   _scatter_rows(model, jac_w[4], jac_w[5])])
+    b = np.zeros((model.nb, 6))
+    b[:, :3] = -model.mass[:, None] * model.gravity
+    sol = np.linalg.lstsq(a, b.ravel(), rcond=None)[0]
+    return sol[:model.nu], sol[model.nu:].reshape(model.nj, 5)

@@ -11,7 +11,7 @@
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
-.DEFAULT_GOAL := test
+.DEFAULT_GOAL := setup
 
 # The interpreter the venv is made from: CPython 3.11 (the ROS 2 wheels are cp311).
 PYTHON ?= python3

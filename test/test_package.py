@@ -3,6 +3,7 @@
 """Packaging: manifests, console scripts, and what an install puts in share/."""
 
 from importlib import metadata
+import os
 from pathlib import Path
 import shutil
 import subprocess
@@ -102,3 +103,32 @@ def test_install_puts_manifest_and_config_in_share(tmp_path):
     for script in ('planner_node', 'mctraj'):
         assert (prefix / 'lib' / PACKAGE / script).is_file(), \
             f'{script} is not in lib/{PACKAGE}, where ros2 run looks'
+
+
+@pytest.mark.ros
+def test_venv_needs_nothing_sourced(tmp_path):
+    """In the project venv, rclpy and mctraj_msgs work from an empty environment."""
+    if not (Path(sys.prefix) / 'lib' / 'python3.11' / 'site-packages' / 'mctraj_env.pth').exists():
+        pytest.skip('not the venv made by `make setup` (e.g. a colcon workspace)')
+    code = '\n'.join([
+        'from ament_index_python.packages import get_package_share_directory',
+        'from mctraj_msgs.msg import LinkTrajectory',
+        'import rclpy',
+        'from rclpy.context import Context',
+        'context = Context()',
+        'rclpy.init(context=context)',
+        "node = rclpy.create_node('mctraj_env_probe', context=context)",
+        "node.create_publisher(LinkTrajectory, 'probe', 1)",
+        'node.destroy_node()',
+        'rclpy.try_shutdown(context=context)',
+        "print(get_package_share_directory('mctraj_planner'))",
+    ])
+    clean_env = {'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path),
+                 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+                 'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', '73')}
+    result = subprocess.run([sys.executable, '-c', code], cwd=tmp_path, env=clean_env,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, f'failed with nothing sourced:\n{result.stderr}'
+    assert result.stdout.strip() == str(Path(sys.prefix) / 'share' / PACKAGE)
+    for script in ('mctraj', 'planner_node'):
+        assert os.access(Path(sys.prefix) / 'bin' / script, os.X_OK), f'no .venv/bin/{script}'

@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""Minimal-coordinate reference with pinocchio: ODE simulation, energy, IK.
+"""
+Minimal-coordinate reference with pinocchio: ODE simulation, energy, IK.
 
 The maximal-coordinate code is checked against these (issue 3 item 5) and the
 solver uses :func:`inverse_kinematics` for its initial guess and reach check.
@@ -46,11 +47,13 @@ def _torque_function(model, torques):
 
 
 def simulate_minimal(model, theta0, dtheta0, torques, duration, h):
-    """Integrate the joint-space dynamics (pinocchio ABA) with classic RK4.
+    """
+    Integrate the joint-space dynamics (pinocchio ABA) with classic RK4.
 
     Parameters
     ----------
     model : MechanismModel
+        The robot.
         Its ``gravity`` is used (set on ``model.pin_model``).
     theta0, dtheta0 : array_like, shape (nj,)
         Initial joint angles and rates.
@@ -67,6 +70,7 @@ def simulate_minimal(model, theta0, dtheta0, torques, duration, h):
     times : ndarray, shape (M,)
         ``k h`` for k = 0..M-1, ``M = duration / h + 1``.
     theta, dtheta : ndarray, shape (M, nj)
+
     """
     steps = int(round(duration / h))
     if steps < 1 or abs(steps * h - duration) > STEP_COUNT_TOLERANCE * max(1.0, duration):
@@ -98,7 +102,8 @@ def simulate_minimal(model, theta0, dtheta0, torques, duration, h):
 
 
 def energy_minimal(model, theta, dtheta):
-    """Total mechanical energy (kinetic + potential) from pinocchio.
+    """
+    Total mechanical energy (kinetic + potential) from pinocchio.
 
     The potential is ``-sum_b m_b g . c_b`` with the model's gravity vector
     (``sum m g z`` for gravity along -z, eq. 31 with note 7).
@@ -106,11 +111,14 @@ def energy_minimal(model, theta, dtheta):
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     theta, dtheta : array_like, shape (..., nj)
+        Joint angles and rates.
 
     Returns
     -------
     ndarray, shape (...)
+
     """
     _set_gravity(model)
     pin_model = model.pin_model
@@ -126,17 +134,21 @@ def energy_minimal(model, theta, dtheta):
 
 
 def static_torques(model, theta):
-    """Joint torques holding the robot at rest against gravity (RNEA, v = a = 0).
+    """
+    Joint torques holding the robot at rest against gravity (RNEA, v = a = 0).
 
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     theta : array_like, shape (nj,)
+        Joint angles.
 
     Returns
     -------
     ndarray, shape (nj,)
         For every joint, actuated or not.
+
     """
     _set_gravity(model)
     data = model.pin_model.createData()
@@ -165,7 +177,8 @@ def _ee_error_and_jacobian(model, data, theta, target, target_rotation):
 
 def inverse_kinematics(model, target, q_init, orientation=None, tol=IK_TOLERANCE,
                        max_iter=IK_MAX_ITERATIONS, damping=IK_DAMPING, max_step=IK_MAX_STEP):
-    """End-effector inverse kinematics by damped least squares.
+    """
+    End-effector inverse kinematics by damped least squares.
 
     Iterates ``dtheta = -J^T (J J^T + damping I)^-1 e`` on pinocchio's joint
     Jacobian, with the step norm capped at ``max_step`` and the angles clipped
@@ -174,6 +187,7 @@ def inverse_kinematics(model, target, q_init, orientation=None, tol=IK_TOLERANCE
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     target : array_like, shape (3,)
         End-effector position in the planning frame.
     q_init : array_like, shape (nj,)
@@ -185,6 +199,7 @@ def inverse_kinematics(model, target, q_init, orientation=None, tol=IK_TOLERANCE
         Stop when the error norm (metres, plus radians with an orientation) is
         below it.
     max_iter : int
+        Iteration limit.
     damping : float
         Levenberg-Marquardt damping added to ``J J^T``.
     max_step : float
@@ -197,6 +212,7 @@ def inverse_kinematics(model, target, q_init, orientation=None, tol=IK_TOLERANCE
         the closest point found).
     residual : float
         Norm of the final error.
+
     """
     target = np.asarray(target, dtype=float)
     target_rotation = None if orientation is None else quaternion.rotmat(

@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""The maximal-coordinate mechanism model, built from a URDF through pinocchio.
+"""
+The maximal-coordinate mechanism model, built from a URDF through pinocchio.
 
 A robot is a URDF plus planning settings. :meth:`MechanismModel.from_urdf`
 parses the URDF with pinocchio: one body per moving (revolute or continuous)
@@ -133,7 +134,8 @@ def _freeze(value):
 
 
 def thaw(value):
-    """Plain, mutable copy (dicts and lists) of frozen settings.
+    """
+    Plain, mutable copy (dicts and lists) of frozen settings.
 
     Parameters
     ----------
@@ -143,6 +145,7 @@ def thaw(value):
     Returns
     -------
     dict, list or scalar
+
     """
     if isinstance(value, (dict, types.MappingProxyType)):
         return {k: thaw(v) for k, v in value.items()}
@@ -163,7 +166,7 @@ def _hashable(value):
 
 
 def _urdf_text(urdf):
-    """The XML text of ``urdf`` (a path or the XML itself)."""
+    """Return the XML text of ``urdf`` (a path or the XML itself)."""
     if isinstance(urdf, pathlib.Path) or not str(urdf).lstrip().startswith('<'):
         path = pathlib.Path(urdf)
         try:
@@ -248,17 +251,20 @@ def _lock_joints(pin_model, locked):
 
 
 def to_pinocchio_q(model, theta):
-    """Joint angles to a pinocchio configuration (continuous joints as cos, sin).
+    """
+    Joint angles to a pinocchio configuration (continuous joints as cos, sin).
 
     Parameters
     ----------
     model : MechanismModel or pinocchio.Model
         A pinocchio model whose joints are all revolute or continuous.
     theta : array_like, shape (..., nj)
+        Joint angles.
 
     Returns
     -------
     ndarray, shape (..., nq)
+
     """
     pin_model = getattr(model, 'pin_model', model)
     theta = np.asarray(theta, dtype=float)
@@ -274,16 +280,20 @@ def to_pinocchio_q(model, theta):
 
 
 def from_pinocchio_q(model, q):
-    """Inverse of :func:`to_pinocchio_q`; continuous angles in (-pi, pi].
+    """
+    Inverse of :func:`to_pinocchio_q`; continuous angles in (-pi, pi].
 
     Parameters
     ----------
     model : MechanismModel or pinocchio.Model
+        The robot.
     q : array_like, shape (..., nq)
+        Pinocchio configurations.
 
     Returns
     -------
     ndarray, shape (..., nj)
+
     """
     pin_model = getattr(model, 'pin_model', model)
     q = np.asarray(q, dtype=float)
@@ -298,7 +308,8 @@ def from_pinocchio_q(model, q):
 
 
 def pinocchio_link_poses(model, theta, data=None):
-    """Body-frame poses from pinocchio's forward kinematics (the reference).
+    """
+    Body-frame poses from pinocchio's forward kinematics (the reference).
 
     The one place where pinocchio placements become ``[r; q]`` poses:
     ``r = oMi * lever`` (the centre of mass), ``q = from_rotmat(oMi.rotation)``.
@@ -306,13 +317,16 @@ def pinocchio_link_poses(model, theta, data=None):
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     theta : array_like, shape (nj,)
+        Joint angles.
     data : pinocchio.Data, optional
         Workspace; a new one if None.
 
     Returns
     -------
     ndarray, shape (nb, 7)
+
     """
     data = model.pin_model.createData() if data is None else data
     pinocchio.forwardKinematics(model.pin_model, data, to_pinocchio_q(model, theta))
@@ -368,7 +382,8 @@ def _merge(base, override):
 
 
 def default_settings(urdf_model):
-    """Planning settings for an arbitrary URDF (``mctraj plan --urdf FILE``).
+    """
+    Planning settings for an arbitrary URDF (``mctraj plan --urdf FILE``).
 
     Gravity 9.81 m/s^2 along -z; every joint actuated within its URDF effort
     limit (a joint whose limit is an explicit 0 counts as passive); start at
@@ -384,6 +399,7 @@ def default_settings(urdf_model):
     -------
     dict
         Plain, mutable settings (a complete instance of the schema).
+
     """
     pin_model = getattr(urdf_model, 'pin_model', urdf_model)
     if not isinstance(pin_model, pinocchio.Model):
@@ -395,7 +411,7 @@ def default_settings(urdf_model):
         'ee_link': _child_link(pin_model, pin_model.njoints - 1) if names else '',
         'ee_offset': [0.0, 0.0, 0.0],
         'actuated_joints': [n for n, e in zip(names, efforts) if e != 0.0],
-        'start': {n: 0.0 for n in names},
+        'start': dict.fromkeys(names, 0.0),
         'gravity': list(DEFAULT_GRAVITY),
         'duration': DEFAULT_DURATION,
         'knots': DEFAULT_KNOTS,
@@ -415,7 +431,8 @@ def default_settings(urdf_model):
 
 @dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class MechanismModel:
-    """Maximal-coordinate model of a tree of rigid bodies and revolute joints.
+    """
+    Maximal-coordinate model of a tree of rigid bodies and revolute joints.
 
     Build it with :meth:`from_urdf` or :func:`load_robot`. All arrays are
     read-only; sizes: nb bodies, nj joints (nb == nj), nu actuated joints.
@@ -461,6 +478,7 @@ class MechanismModel:
     pin_model : pinocchio.Model
         The (reduced) pinocchio model, gravity set to ``gravity``; excluded from
         equality, hash and repr. Treat as read-only.
+
     """
 
     name: str
@@ -514,7 +532,8 @@ class MechanismModel:
 
     @classmethod
     def from_urdf(cls, urdf, settings=None):
-        """Build the model from a URDF and planning settings.
+        """
+        Build the model from a URDF and planning settings.
 
         Parameters
         ----------
@@ -534,6 +553,7 @@ class MechanismModel:
             ``INVALID_REQUEST`` for an unreadable or non-tree URDF, a joint that
             is neither revolute nor continuous and not locked, a massless body,
             an unknown settings key, joint or link name, or a bad value.
+
         """
         text = _urdf_text(urdf)
         robot_name, root_frame, joint_types = _urdf_tree(text)
@@ -670,7 +690,8 @@ def _rebuild(urdf, settings):
 
 
 def _perpendiculars(axis):
-    """Two unit vectors orthonormal to each axis; (nj, 2, 3), right-handed with it.
+    """
+    Two unit vectors orthonormal to each axis; (nj, 2, 3), right-handed with it.
 
     For a coordinate axis ``e_k`` they are ``(e_{k+1}, e_{k+2})`` (cyclic).
     """
@@ -686,11 +707,13 @@ def _perpendiculars(axis):
 
 
 def config_dir():
-    """The package's ``config/`` folder: installed share first, else the source tree.
+    """
+    Find the package's ``config/`` folder: installed share first, else the source tree.
 
     Returns
     -------
     pathlib.Path
+
     """
     try:
         from ament_index_python.packages import get_package_share_directory
@@ -713,7 +736,8 @@ def available_robots():
 
 
 def load_robot(name_or_path, overrides=None):
-    """Load a robot: its YAML settings and the URDF the YAML names.
+    """
+    Load a robot: its YAML settings and the URDF the YAML names.
 
     Parameters
     ----------
@@ -732,6 +756,7 @@ def load_robot(name_or_path, overrides=None):
     ------
     MctrajError
         ``UNKNOWN_ROBOT`` if no such robot, ``INVALID_REQUEST`` for bad content.
+
     """
     text = str(name_or_path)
     if text.endswith(('.yaml', '.yml')) or '/' in text:
@@ -760,7 +785,8 @@ def load_robot(name_or_path, overrides=None):
 
 
 def forward_kinematics(model, theta):
-    """All body poses from joint angles (issue 3 item 6).
+    """
+    All body poses from joint angles (issue 3 item 6).
 
     ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)`` and
     ``r_child = r_parent + A(q_parent) p1 - A(q_child) p2``, joint by joint in
@@ -769,11 +795,14 @@ def forward_kinematics(model, theta):
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     theta : array_like, shape (..., nj)
+        Joint angles.
 
     Returns
     -------
     ndarray, shape (..., nb, 7)
+
     """
     theta = np.asarray(theta, dtype=float)
     batch = theta.shape[:-1]
@@ -796,12 +825,16 @@ def forward_kinematics(model, theta):
 
 
 def relative_quaternions(model, poses):
-    """``q_rel = q0* (x) q_parent* (x) q_child`` of every joint; (..., nj, 4).
+    """
+    Return ``q_rel = q0* (x) q_parent* (x) q_child`` of every joint; (..., nj, 4).
 
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     poses : array_like, shape (..., nb, 7)
+        Body poses.
+
     """
     poses = np.asarray(poses, dtype=float)
     q = poses[..., 3:]
@@ -814,7 +847,8 @@ def relative_quaternions(model, poses):
 
 
 def joint_angles(model, poses, reference=None):
-    """Joint angles from link poses (issue 3 item 6).
+    """
+    Joint angles from link poses (issue 3 item 6).
 
     ``theta = 2 atan2(a . vec(q_rel), s(q_rel))`` (see
     :func:`relative_quaternions`), wrapped into [-pi, pi), then unwrapped along
@@ -823,7 +857,9 @@ def joint_angles(model, poses, reference=None):
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     poses : array_like, shape (N, nb, 7) or (nb, 7)
+        Body poses along a trajectory, or at one knot.
     reference : array_like, shape (nj,), optional
         Shift each joint's first angle by a multiple of 2 pi to lie nearest to
         it (e.g. ``model.start_positions``); None keeps [-pi, pi).
@@ -831,6 +867,7 @@ def joint_angles(model, poses, reference=None):
     Returns
     -------
     ndarray, shape (N, nj) or (nj,)
+
     """
     q_rel = relative_quaternions(model, poses)
     theta = 2.0 * np.arctan2(np.sum(model.joint_axis * q_rel[..., 1:], axis=-1), q_rel[..., 0])
@@ -845,7 +882,8 @@ def joint_angles(model, poses, reference=None):
 
 
 def joint_velocities(model, angles, h):
-    """Joint rates from unwrapped joint angles at knots spaced h apart.
+    """
+    Joint rates from unwrapped joint angles at knots spaced h apart.
 
     Central differences at the interior knots, one-sided (first-order)
     differences at the first and last knot (``numpy.gradient``).
@@ -853,6 +891,7 @@ def joint_velocities(model, angles, h):
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     angles : array_like, shape (N, nj)
         From :func:`joint_angles` (unwrapped), N >= 2.
     h : float
@@ -861,6 +900,7 @@ def joint_velocities(model, angles, h):
     Returns
     -------
     ndarray, shape (N, nj)
+
     """
     angles = np.asarray(angles, dtype=float)
     if angles.ndim != 2 or angles.shape[1] != model.nj or angles.shape[0] < 2:
@@ -869,29 +909,36 @@ def joint_velocities(model, angles, h):
 
 
 def end_effector_position(model, poses):
-    """End-effector point ``r + A(q) ee_offset`` of the ee body; (..., 3).
+    """
+    Return the end-effector point ``r + A(q) ee_offset`` of the ee body; (..., 3).
 
     Parameters
     ----------
     model : MechanismModel
+        The robot.
     poses : array_like, shape (..., nb, 7)
+        Body poses.
+
     """
     poses = np.asarray(poses, dtype=float)
     return pose_ops.transform_point(poses[..., model.ee_body, :], model.ee_offset)
 
 
 def default_goal(model):
-    """The settings' default end-effector goal, or None.
+    """
+    Return the settings' default end-effector goal, or None.
 
     ``goal`` if given, else the end-effector position at ``goal_angles_deg``.
 
     Parameters
     ----------
     model : MechanismModel
+        The robot.
 
     Returns
     -------
     ndarray, shape (3,), or None
+
     """
     if model.settings.get('goal') is not None:
         return np.array(model.settings['goal'], dtype=float)

@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""Poses on R3 x S3: composition (eq. 13), error-state Jacobian G(x), retraction.
+"""
+Poses on R3 x S3: composition (eq. 13), error-state Jacobian G(x), retraction.
 
 A pose is an array shaped ``(..., 7)``: ``x = [r; q]`` with the position r
 (3, planning frame) and a unit quaternion q (4, scalar first, body to
@@ -20,16 +21,19 @@ IDENTITY.setflags(write=False)
 
 
 def compose(x1, x2):
-    """Pose composition as the paper defines it, eq. (13) (note 2).
+    """
+    Pose composition as the paper defines it, eq. (13) (note 2).
 
     Parameters
     ----------
     x1, x2 : array_like, shape (..., 7)
+        The two poses.
 
     Returns
     -------
     ndarray, shape (..., 7)
         ``[r1 + r2; q1 (x) q2]`` (positions add; this is not the SE(3) product).
+
     """
     x1 = np.asarray(x1, dtype=float)
     x2 = np.asarray(x2, dtype=float)
@@ -38,17 +42,20 @@ def compose(x1, x2):
 
 
 def error_jacobian(x):
-    """Error-state Jacobian ``G(x) = blkdiag(I3, 1/2 L(q) H)``, eq. (16) (note 3).
+    """
+    Error-state Jacobian ``G(x) = blkdiag(I3, 1/2 L(q) H)``, eq. (16) (note 3).
 
     The derivative of :func:`integrate` with respect to dx at ``dx = 0``.
 
     Parameters
     ----------
     x : array_like, shape (..., 7)
+        Poses ``[r; q]``.
 
     Returns
     -------
     ndarray, shape (..., 7, 6)
+
     """
     x = np.asarray(x, dtype=float)
     out = np.zeros(x.shape[:-1] + (7, 6))
@@ -58,17 +65,20 @@ def error_jacobian(x):
 
 
 def integrate(x, dx):
-    """Retraction ``[r + dr; q (x) cayley(dphi)]`` (the Newton/solver update).
+    """
+    Retraction ``[r + dr; q (x) cayley(dphi)]`` (the Newton/solver update).
 
     Parameters
     ----------
     x : array_like, shape (..., 7)
+        Poses ``[r; q]``.
     dx : array_like, shape (..., 6)
         ``[dr; dphi]``; dphi is a body-frame rotation vector to first order.
 
     Returns
     -------
     ndarray, shape (..., 7)
+
     """
     x = np.asarray(x, dtype=float)
     dx = np.asarray(dx, dtype=float)
@@ -77,11 +87,13 @@ def integrate(x, dx):
 
 
 def difference(x1, x2):
-    """Inverse of :func:`integrate`: dx with ``integrate(x1, dx) = x2``.
+    """
+    Inverse of :func:`integrate`: dx with ``integrate(x1, dx) = x2``.
 
     Parameters
     ----------
     x1, x2 : array_like, shape (..., 7)
+        From and to poses.
 
     Returns
     -------
@@ -89,6 +101,7 @@ def difference(x1, x2):
         ``[r2 - r1; cayley_inv(q1* (x) q2)]``. Undefined for relative
         rotations of pi (the Cayley map's singularity); ``q1* (x) q2`` and its
         negative give the same result.
+
     """
     x1 = np.asarray(x1, dtype=float)
     x2 = np.asarray(x2, dtype=float)
@@ -97,17 +110,21 @@ def difference(x1, x2):
 
 
 def transform_point(x, p):
-    """A point given in the pose's frame, expressed in the outer frame.
+    """
+    Express a point given in the pose's frame in the outer frame.
 
     Parameters
     ----------
     x : array_like, shape (..., 7)
+        Poses ``[r; q]``.
     p : array_like, shape (..., 3)
+        Points in the pose's frame.
 
     Returns
     -------
     ndarray, shape (..., 3)
         ``r + A(q) p``.
+
     """
     x = np.asarray(x, dtype=float)
     return x[..., :3] + quaternion.rotate(x[..., 3:], p)

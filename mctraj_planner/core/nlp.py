@@ -12,8 +12,14 @@ Decision variables (REFERENCE.md note 14: nothing inert is kept):
 
 Constraints, in this order: the DEL residual at k = 1..N-2 (eq. 25/41, 6 per
 body), the joint constraints at k = 2..N-1 (eq. 22, 5 per joint), unit norms
-at k = 2..N-1, and the end-effector goal at the last knot as a box (eq. 29,
-note 15), optionally with an attitude goal ``vec(q_goal* (x) q_ee)``.
+at k = 2..N-1, attitude steps ``q_k . q_{k+1} >= cos(max_step / 2)`` for the
+intervals k = 1..N-2, and the end-effector goal at the last knot as a box
+(eq. 29, note 15), optionally with an attitude goal ``vec(q_goal* (x) q_ee)``.
+
+The step rows are ours, not the paper's: the midpoint angular velocity
+``(2/h) vec(q_k* (x) q_{k+1})`` saturates for large steps, so the discrete
+dynamics admit a link "flipping" in one time step (the paper's failure); a
+bounded step rules it out, like a velocity limit.
 
 Objective (notes 16-17): ``sum_k 1/2 w_ee |r_ee,k - r_goal|^2`` over the free
 knots, ``sum 1/2 w_vl |(r_{k+1} - r_k)/h|^2 + 1/2 w_va |w_k|^2`` over every
@@ -170,6 +176,8 @@ class TrajectoryProblem:
         off += self.row_joint.size
         self.row_norm = off + np.arange((n - 2) * nb).reshape(n - 2, nb)
         off += self.row_norm.size
+        self.row_step = off + np.arange((n - 2) * nb).reshape(n - 2, nb)
+        off += self.row_step.size
         n_goal = 6 if self.orientation_goal else 3
         self.row_goal = off + np.arange(n_goal)
         self.m = off + n_goal
@@ -227,6 +235,9 @@ class TrajectoryProblem:
         a.add('jc_dxc', jrow, self.idx_x[late][:, mdl.joint_child].reshape(-1, 7),
               _JOINT_PATTERN)
         a.add('norm', self.row_norm.reshape(-1, 1), self.idx_x[late][:, :, 3:].reshape(-1, 4))
+        srow = self.row_step.reshape(-1, 1)
+        a.add('step_q0', srow, self.idx_x[1:-1, :, 3:].reshape(-1, 4))
+        a.add('step_q1', srow, self.idx_x[2:, :, 3:].reshape(-1, 4))
         ee_cols = self.idx_x[n - 1, mdl.ee_body][None]
         a.add('goal', self.row_goal[None, :3], ee_cols, _GOAL_PATTERN)
         if self.orientation_goal:
@@ -261,6 +272,7 @@ class TrajectoryProblem:
         a.add('w_hlc', lam, qc)
         qn = ix[late][:, :, 3:].reshape(-1, 4)
         a.add('norm', qn, qn, np.eye(4, dtype=bool), symmetric=True)
+        a.add('step', ix[1:-1, :, 3:].reshape(-1, 4), qn, np.eye(4, dtype=bool))
         ee = ix[late, mdl.ee_body]
         a.add('goal', ee[-1:, 3:], ee[-1:, 3:], symmetric=True)
         a.add('cost_ee', ee, ee, symmetric=True)
@@ -280,7 +292,7 @@ class TrajectoryProblem:
     # ------------------------------------------------------------------ parameters
 
     def set_parameters(self, x_start, goal_position, goal_tolerance, goal_orientation=None,
-                       q_ref=None):
+                       q_ref=None, max_step=np.pi / 2, constr_viol_tol=1e-6):
         """Set the per-solve data.
 
         Parameters
@@ -295,10 +307,16 @@ class TrajectoryProblem:
             Required iff the problem was built with ``orientation_goal``.
         q_ref : ndarray, shape (N, nb, 4), optional
             Reference attitudes of the attitude cost.
+        max_step : float
+            Largest attitude change of any body between two knots, rad.
+        constr_viol_tol : float
+            Ipopt's constraint tolerance, kept out of the goal box.
         """
         self.x_start = np.array(x_start, dtype=float)
         self.goal_position = np.array(goal_position, dtype=float)
         self.goal_tolerance = float(goal_tolerance)
+        self.max_step = float(max_step)
+        self.constr_viol_tol = float(constr_viol_tol)
         self.goal_orientation = (None if goal_orientation is None
                                  else np.array(goal_orientation, dtype=float))
         if self.orientation_goal and self.goal_orientation is None:
@@ -311,7 +329,11 @@ class TrajectoryProblem:
     def bounds(self, effort_limit):
         """Variable and constraint bounds ``(lb, ub, cl, cu)``.
 
-        Torques are bounded by the URDF effort limits; the goal rows are a box.
+        Torques are bounded by the URDF effort limits. The goal rows are a box
+        of half-width ``tol / sqrt(3) - constr_viol_tol`` per component, so
+        that the Euclidean error stays within ``tol`` even at Ipopt's allowed
+        violation. The step rows bound ``q_k . q_{k+1} = cos(angle / 2)`` from
+        below: no body turns by more than ``max_step`` between two knots.
         """
         lb = np.full(self.n, -INF)
         ub = np.full(self.n, INF)
@@ -320,9 +342,12 @@ class TrajectoryProblem:
         ub[self.idx_u] = lim
         cl = np.zeros(self.m)
         cu = np.zeros(self.m)
-        box = self.goal_tolerance / np.sqrt(3.0)
+        box = max(self.goal_tolerance / np.sqrt(3.0) - self.constr_viol_tol,
+                  0.5 * self.goal_tolerance / np.sqrt(3.0))
         cl[self.row_goal] = -box
         cu[self.row_goal] = box
+        cl[self.row_step] = np.cos(0.5 * self.max_step)
+        cu[self.row_step] = INF
         return lb, ub, cl, cu
 
     # ------------------------------------------------------------------ packing
@@ -418,6 +443,7 @@ class TrajectoryProblem:
         c[self.row_joint.ravel()] = dynamics.joint_constraint(
             mdl, st['xp'][2:], st['xc'][2:]).ravel()
         c[self.row_norm.ravel()] = dynamics.unit_norm(x[2:, :, 3:]).ravel()
+        c[self.row_step.ravel()] = np.sum(x[1:-1, :, 3:] * x[2:, :, 3:], axis=-1).ravel()
         c[self.row_goal[:3]] = dynamics.end_effector(mdl, x[-1]) - self.goal_position
         if self.orientation_goal:
             c[self.row_goal[3:]] = quat.mul(quat.conj(self.goal_orientation),
@@ -449,6 +475,8 @@ class TrajectoryProblem:
         vals['jc_dxp'] = dp.reshape(-1, 5, 7)
         vals['jc_dxc'] = dc.reshape(-1, 5, 7)
         vals['norm'] = 2.0 * x[2:, :, 3:].reshape(-1, 1, 4)
+        vals['step_q0'] = x[2:, :, 3:].reshape(-1, 1, 4)
+        vals['step_q1'] = x[1:-1, :, 3:].reshape(-1, 1, 4)
         q_ee = x[-1, mdl.ee_body, 3:]
         goal = np.zeros((1, 3, 7))
         goal[0, :, :3] = np.eye(3)
@@ -486,6 +514,7 @@ class TrajectoryProblem:
         for name, block in zip(('w_hpp', 'w_hpc', 'w_hcc', 'w_hlp', 'w_hlc'), wh):
             vals[name] = h * block.reshape((-1,) + block.shape[-2:])
         vals['norm'] = 2.0 * lagrange[self.row_norm].reshape(-1, 1, 1) * np.eye(4)
+        vals['step'] = lagrange[self.row_step].reshape(-1, 1, 1) * np.eye(4)
         vals['goal'] = quat.rotate_hess(mdl.ee_offset, lagrange[self.row_goal[:3]])[None]
         vals.update(self._cost_hessian(x, obj_factor))
         return self.hess.assemble(vals)

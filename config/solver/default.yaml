@@ -1,0 +1,14 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+#
+# Ipopt options used for every robot (config/robots/<name>.yaml names a set with `solver`;
+# that set is merged over this one, and request/CLI/node overrides over both).
+# tol and constr_viol_tol are the product's accuracy targets (issue 4 item 8): do not loosen
+# them to make a benchmark.
+tol: 1.0e-6
+constr_viol_tol: 1.0e-6
+max_iter: 1000
+mu_strategy: adaptive
+linear_solver: mumps
+print_level: 0
+sb: 'yes'

@@ -1,0 +1,607 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""The solver driver: ``Planner.plan(request) -> PlanResult`` on cyipopt.
+
+A :class:`Planner` holds robot models and the NLP structures built for them
+(cached per robot and shape, so a repeat solve builds nothing). ``plan``
+validates the request (raising :class:`MctrajError` before any solve), builds
+the initial guess, runs Ipopt with an exact Hessian (or its limited-memory
+quasi-Newton, the paper's setting), streams iterations to a callback, stops on
+cancel or timeout within one iteration, and validates the plan before calling
+it a success.
+
+Initial guesses (:data:`INITIAL_GUESSES`; ``auto`` takes the robot setting):
+
+``paper``
+    The paper's: the start pose at every knot, ``u(t) = torque_slope * t`` and
+    lambda from a forward simulation with those torques (REFERENCE.md, problem
+    A). Default for the acrobot, whose start is an equilibrium, so that the
+    static multipliers carry no information about the swing.
+``gravity_compensation``
+    The start pose at every knot with the torques and multipliers that hold it
+    at rest (note 19: from zero multipliers the arm under gravity fails).
+    Default for the arm and for any URDF.
+``interpolation``
+    Joint angles on a straight line from the start to an inverse-kinematics
+    goal configuration, with the static torques and multipliers of each knot.
+``warm``
+    The primal and dual solution of ``request.warm_start`` (same robot and
+    shape; otherwise its joint trajectory resampled to the new knots).
+"""
+
+import dataclasses
+import logging
+import threading
+import time
+
+import cyipopt
+import numpy as np
+import yaml
+
+from mctraj_planner.core import dynamics
+from mctraj_planner.core import mechanism
+from mctraj_planner.core import nlp
+from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core import simulate
+from mctraj_planner.core.baseline import inverse_kinematics
+from mctraj_planner.core.types import PlanResult, SolveStats, Validation
+from mctraj_planner.errors import ErrorCode, MctrajError
+
+LOG = logging.getLogger(__name__)
+
+INITIAL_GUESSES = ('paper', 'gravity_compensation', 'interpolation', 'warm')
+MAX_KNOTS = 2001
+MAX_DURATION = 60.0
+DEFAULT_TIMEOUT = 60.0
+MAX_VIOLATION = 1e-6
+SIM_CHECK_TOL = 1e-2
+SIM_CHECK_FRACTION = 0.25
+IK_REACH_TOL = 1e-4
+IK_RESTARTS = 8
+IK_SEED = 7
+
+IPOPT_STATUS = {
+    0: 'Solve_Succeeded', 1: 'Solved_To_Acceptable_Level', 2: 'Infeasible_Problem_Detected',
+    3: 'Search_Direction_Becomes_Too_Small', 4: 'Diverging_Iterates', 5: 'User_Requested_Stop',
+    6: 'Feasible_Point_Found', -1: 'Maximum_Iterations_Exceeded', -2: 'Restoration_Failed',
+    -3: 'Error_In_Step_Computation', -4: 'Maximum_CpuTime_Exceeded',
+    -5: 'Maximum_WallTime_Exceeded', -10: 'Not_Enough_Degrees_Of_Freedom',
+    -11: 'Invalid_Problem_Definition', -12: 'Invalid_Option', -13: 'Invalid_Number_Detected',
+    -100: 'Unrecoverable_Exception', -101: 'NonIpopt_Exception_Thrown',
+    -102: 'Insufficient_Memory', -199: 'Internal_Error'}
+
+
+def load_solver_options(name):
+    """Ipopt options of a named set: ``config/solver/default.yaml`` merged with ``<name>.yaml``."""
+    folder = mechanism.config_dir() / 'solver'
+    options = {}
+    for stem in ('default', name):
+        path = folder / f'{stem}.yaml'
+        if stem != 'default' and not path.is_file():
+            raise MctrajError(ErrorCode.INVALID_REQUEST,
+                              f'unknown solver option set {name!r} (no {path})', solver=name)
+        options.update(yaml.safe_load(path.read_text()) or {})
+    return options
+
+
+@dataclasses.dataclass
+class _Prepared:
+    """A validated request, resolved against the robot's settings."""
+
+    model: object
+    knots: int
+    h: float
+    theta0: np.ndarray
+    dtheta0: np.ndarray
+    x_start: np.ndarray
+    goal: np.ndarray
+    orientation: object
+    tolerance: float
+    timeout: float
+    options: dict
+    guess: str
+
+
+class _IpoptAdapter:
+    """cyipopt's problem object: times our callbacks, streams iterations, stops on request."""
+
+    def __init__(self, problem, on_iteration, cancel, deadline, exact_hessian):
+        self.problem = problem
+        self.on_iteration = on_iteration
+        self.cancel = cancel
+        self.deadline = deadline
+        self.time_callbacks = 0.0
+        self.iterations = 0
+        self.regularised = 0
+        self.stop_reason = None
+        self.start = time.perf_counter()
+        if not exact_hessian:
+            self.hessian = None
+            del self.hessian
+
+    def _timed(self, fun, *args):
+        t = time.perf_counter()
+        try:
+            return fun(*args)
+        finally:
+            self.time_callbacks += time.perf_counter() - t
+
+    def objective(self, z):
+        f = self._timed(self.problem.objective, z)
+        if not np.isfinite(f):
+            raise cyipopt.CyIpoptEvaluationError()
+        return f
+
+    def gradient(self, z):
+        return self._timed(self.problem.gradient, z)
+
+    def constraints(self, z):
+        c = self._timed(self.problem.constraints, z)
+        if not np.all(np.isfinite(c)):
+            raise cyipopt.CyIpoptEvaluationError()
+        return c
+
+    def jacobianstructure(self):
+        return self.problem.jacobianstructure()
+
+    def jacobian(self, z):
+        return self._timed(self.problem.jacobian, z)
+
+    def hessianstructure(self):
+        return self.problem.hessianstructure()
+
+    def hessian(self, z, lagrange, obj_factor):
+        return self._timed(self.problem.hessian, z, lagrange, obj_factor)
+
+    def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
+                     regularization_size, alpha_du, alpha_pr, ls_trials):
+        from mctraj_planner.core.types import IterationInfo
+        self.iterations = int(iter_count)
+        if regularization_size > 0:
+            self.regularised += 1
+        elapsed = time.perf_counter() - self.start
+        if self.on_iteration is not None:
+            self.on_iteration(IterationInfo(
+                iteration=int(iter_count), objective=float(obj_value), inf_pr=float(inf_pr),
+                inf_du=float(inf_du), mu=float(mu), d_norm=float(d_norm),
+                regularization_size=float(regularization_size), alpha_du=float(alpha_du),
+                alpha_pr=float(alpha_pr), ls_trials=int(ls_trials), elapsed=elapsed))
+        if self.cancel is not None and self.cancel.is_set():
+            self.stop_reason = ErrorCode.CANCELLED
+            return False
+        if time.perf_counter() > self.deadline:
+            self.stop_reason = ErrorCode.TIMEOUT
+            return False
+        return True
+
+
+class Planner:
+    """Robots, their cached NLP structures, and :meth:`plan`.
+
+    One planner serves one solve at a time (the NLP objects keep per-solve
+    state); the node runs it in a worker process.
+
+    Parameters
+    ----------
+    robots : iterable of MechanismModel, optional
+        Robots besides the shipped ones (``acrobot``, ``arm``), which load
+        lazily by name.
+    """
+
+    def __init__(self, robots=()):
+        self._robots = {}
+        self._problems = {}
+        self._lock = threading.Lock()
+        for model in robots:
+            self.add_robot(model)
+
+    def add_robot(self, model):
+        """Make ``model`` plannable under ``model.name`` (replacing any robot of that name)."""
+        self._robots[model.name] = model
+        self._problems = {k: v for k, v in self._problems.items() if k[0] != model.name}
+
+    @property
+    def robot_names(self):
+        """Names of the robots added so far (shipped ones load on first use)."""
+        return tuple(self._robots)
+
+    def robot(self, name):
+        """The model of robot ``name``; raises ``MctrajError(UNKNOWN_ROBOT)``."""
+        if name not in self._robots:
+            if not isinstance(name, str) or name not in mechanism.available_robots():
+                known = sorted(set(self._robots) | set(mechanism.available_robots()))
+                raise MctrajError(ErrorCode.UNKNOWN_ROBOT,
+                                  f'unknown robot {name!r} (known: {", ".join(known)})',
+                                  robot=name)
+            self._robots[name] = mechanism.load_robot(name)
+        return self._robots[name]
+
+    # ------------------------------------------------------------------ validation
+
+    def validate(self, request):
+        """Check a request without solving; raises :class:`MctrajError`."""
+        self._prepare(request)
+
+    def _prepare(self, request):
+        model = self.robot(request.robot)
+        if request.gravity is not None:
+            g = float(request.gravity)
+            if not np.isfinite(g):
+                raise _invalid('gravity must be finite', field='gravity', value=g)
+            model = self._with_gravity(model, g)
+        settings = model.settings
+        knots = int(request.knots) if request.knots else int(settings['knots'])
+        if not 3 <= knots <= MAX_KNOTS:
+            raise _invalid(f'knots must be in [3, {MAX_KNOTS}], got {knots}', field='knots',
+                           value=knots)
+        duration = float(request.duration) if request.duration else float(settings['duration'])
+        if not (np.isfinite(duration) and 0.0 < duration <= MAX_DURATION):
+            raise _invalid(f'duration must be in (0, {MAX_DURATION}] s, got {duration}',
+                           field='duration', value=duration)
+        timeout = float(request.timeout) if request.timeout else DEFAULT_TIMEOUT
+        if not (np.isfinite(timeout) and timeout > 0.0):
+            raise _invalid(f'timeout must be positive, got {timeout}', field='timeout',
+                           value=timeout)
+        goal = np.asarray(request.goal_position, dtype=float)
+        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+            raise _invalid(f'goal position must be 3 finite numbers, got {goal.tolist()}',
+                           field='goal.position')
+        orientation = None
+        if request.goal_orientation is not None:
+            orientation = np.asarray(request.goal_orientation, dtype=float)
+            norm = np.linalg.norm(orientation) if orientation.shape == (4,) else 0.0
+            if not (np.all(np.isfinite(orientation)) and norm > 1e-9):
+                raise _invalid('goal orientation must be a finite, non-zero quaternion',
+                               field='goal.orientation')
+            orientation = orientation / norm
+        theta0, dtheta0 = self._start(model, request.start)
+        guess = request.initial_guess
+        if guess == 'auto':
+            guess = 'warm' if request.warm_start is not None else (
+                settings['initial_guess']['method'])
+        if guess not in INITIAL_GUESSES:
+            raise _invalid(f'unknown initial guess {guess!r} (one of auto, '
+                           f'{", ".join(INITIAL_GUESSES)})', field='initial_guess')
+        if guess == 'warm' and request.warm_start is None:
+            raise _invalid('initial guess "warm" needs a previous result', field='warm_start')
+        if request.hessian not in ('exact', 'lbfgs'):
+            raise _invalid(f'hessian must be exact or lbfgs, got {request.hessian!r}',
+                           field='hessian')
+        _check_reach(model, goal, orientation, theta0)
+        h = duration / (knots - 1)
+        x_start = mechanism.forward_kinematics(model, np.stack([theta0, theta0 + h * dtheta0]))
+        options = load_solver_options(settings['solver'])
+        options.update(request.options)
+        return _Prepared(model, knots, h, theta0, dtheta0, x_start, goal, orientation,
+                         float(settings['goal_tolerance']), timeout, options, guess)
+
+    def _with_gravity(self, model, g):
+        key = (model.name, 'gravity', g)
+        if key not in self._problems:
+            settings = mechanism.thaw(model.settings)
+            settings['gravity'] = [0.0, 0.0, -g]
+            self._problems[key] = mechanism.MechanismModel.from_urdf(model.urdf, settings)
+        return self._problems[key]
+
+    @staticmethod
+    def _start(model, start):
+        theta0 = np.array(model.start_positions, dtype=float)
+        dtheta0 = np.zeros(model.nj)
+        if start is None or len(start.names) == 0:
+            return theta0, dtheta0
+        names = list(start.names)
+        positions = np.asarray(start.positions, dtype=float).ravel()
+        if positions.size != len(names):
+            raise _invalid(f'start has {len(names)} names but {positions.size} positions',
+                           field='start')
+        velocities = (None if start.velocities is None or len(start.velocities) == 0
+                      else np.asarray(start.velocities, dtype=float).ravel())
+        if velocities is not None and velocities.size != len(names):
+            raise _invalid(f'start has {len(names)} names but {velocities.size} velocities',
+                           field='start')
+        unknown = [n for n in names if n not in model.joint_names]
+        if unknown or len(set(names)) != len(names):
+            raise _invalid(f'start names unknown or repeated joints {unknown or names} '
+                           f'(joints: {", ".join(model.joint_names)})', field='start.name')
+        if not np.all(np.isfinite(positions)) or (
+                velocities is not None and not np.all(np.isfinite(velocities))):
+            raise _invalid('start state must be finite', field='start')
+        for i, name in enumerate(names):
+            j = model.joint_names.index(name)
+            theta0[j] = positions[i]
+            if velocities is not None:
+                dtheta0[j] = velocities[i]
+        return theta0, dtheta0
+
+    # ------------------------------------------------------------------ solving
+
+    def problem(self, model, knots, h, orientation_goal):
+        """The cached :class:`nlp.TrajectoryProblem` of a robot and shape."""
+        key = (model.name, tuple(model.gravity), knots, round(h, 12), orientation_goal)
+        with self._lock:
+            if key not in self._problems:
+                weights = nlp.CostWeights(**dict(model.settings['cost']))
+                self._problems[key] = nlp.TrajectoryProblem(model, knots, h, weights,
+                                                            orientation_goal)
+            return self._problems[key], key
+
+    def plan(self, request, on_iteration=None, cancel=None):
+        """Plan a trajectory.
+
+        Parameters
+        ----------
+        request : PlanRequest
+        on_iteration : callable, optional
+            Called with an :class:`IterationInfo` after every Ipopt iteration.
+        cancel : threading.Event-like, optional
+            ``cancel.is_set()`` stops the solve within one iteration.
+
+        Returns
+        -------
+        PlanResult
+            Also for failed solves (``success`` False, ``code`` says why).
+
+        Raises
+        ------
+        MctrajError
+            For bad requests, before any solve.
+        """
+        t_start = time.perf_counter()
+        prep = self._prepare(request)
+        model = prep.model
+        problem, key = self.problem(model, prep.knots, prep.h, prep.orientation is not None)
+        x0, u0, lam0, q_ref, warm = _initial_guess(prep, problem, request)
+        problem.set_parameters(prep.x_start, prep.goal, prep.tolerance, prep.orientation, q_ref,
+                               max_step=0.5 * float(model.settings['max_joint_step']),
+                               constr_viol_tol=float(prep.options['constr_viol_tol']))
+        lb, ub, cl, cu = problem.bounds(model.effort_limit)
+        z0 = problem.pack(x0, u0, lam0)
+        exact = request.hessian == 'exact'
+        options = dict(prep.options)
+        options['hessian_approximation'] = 'exact' if exact else 'limited-memory'
+        options.setdefault('max_wall_time', float(prep.timeout))
+        adapter = _IpoptAdapter(problem, on_iteration, cancel, t_start + prep.timeout, exact)
+        ipopt = cyipopt.Problem(n=problem.n, m=problem.m, problem_obj=adapter,
+                                lb=lb, ub=ub, cl=cl, cu=cu)
+        for name, value in options.items():
+            ipopt.add_option(name, value)
+        solve_kwargs = {}
+        if warm is not None:
+            ipopt.add_option('warm_start_init_point', 'yes')
+            solve_kwargs = {'lagrange': warm['mult_g'], 'zl': warm['mult_x_l'],
+                            'zu': warm['mult_x_u']}
+        t_build = time.perf_counter() - t_start
+        t_solve = time.perf_counter()
+        z, info = ipopt.solve(z0, **solve_kwargs)
+        t_solve = time.perf_counter() - t_solve
+        ipopt.close()
+        result = self._result(request, prep, problem, key, z, info, adapter, options)
+        stats = result.stats
+        stats.time_build = t_build
+        stats.time_callbacks = adapter.time_callbacks
+        stats.time_ipopt = t_solve - adapter.time_callbacks
+        stats.wall_time = time.perf_counter() - t_start
+        LOG.debug('solve %s: %s in %d iterations, %.3f s', request.solve_id, result.code.name,
+                  stats.iterations, stats.wall_time)
+        return result
+
+    def _result(self, request, prep, problem, key, z, info, adapter, options):
+        model = prep.model
+        x, u, lam = problem.unpack(z)
+        status = int(info['status'])
+        status_text = IPOPT_STATUS.get(status, str(status))
+        c = problem.constraints(z)
+        lb, ub, cl, cu = problem.bounds(model.effort_limit)
+        violation = float(max(np.max(np.maximum(cl - c, 0.0)), np.max(np.maximum(c - cu, 0.0)),
+                              np.max(np.maximum(lb - z, 0.0)), np.max(np.maximum(z - ub, 0.0))))
+        angles = mechanism.joint_angles(model, x)
+        ee = mechanism.end_effector_position(model, x)
+        validation = validate_plan(model, prep, x, u, angles, violation)
+        stats = SolveStats(
+            iterations=adapter.iterations, n_variables=problem.n, n_constraints=problem.m,
+            nnz_jac=problem.jac.nnz, nnz_hess=problem.hess.nnz if adapter_exact(adapter) else 0,
+            cost=float(info['obj_val']), max_violation=violation,
+            ee_error=validation.ee_error, solver_status=status,
+            solver_status_text=status_text, options={k: str(v) for k, v in options.items()})
+        stats.regularised_iterations = adapter.regularised
+        converged = status == 0
+        if adapter.stop_reason is not None:
+            code = adapter.stop_reason
+        elif status == -5:
+            code = ErrorCode.TIMEOUT
+        elif converged and validation.ok:
+            code = ErrorCode.OK
+        else:
+            code = ErrorCode.SOLVER_FAILED
+        if code == ErrorCode.OK:
+            message = (f'planned in {stats.iterations} iterations: cost {stats.cost:.6g}, '
+                       f'end-effector error {validation.ee_error:.2e} m')
+        elif code == ErrorCode.SOLVER_FAILED and converged:
+            message = 'plan failed validation: ' + '; '.join(validation.failures)
+        elif code == ErrorCode.TIMEOUT:
+            message = f'solve stopped at its time limit of {prep.timeout:g} s ({status_text})'
+        elif code == ErrorCode.CANCELLED:
+            message = 'solve cancelled'
+        else:
+            message = f'Ipopt ended with {status_text} after {stats.iterations} iterations'
+        return PlanResult(
+            solve_id=request.solve_id, robot=model.name, success=code == ErrorCode.OK,
+            code=code, message=message, times=np.arange(prep.knots) * prep.h,
+            link_names=model.link_names, link_poses=x, joint_names=model.joint_names,
+            joint_positions=angles,
+            joint_velocities=mechanism.joint_velocities(model, angles, prep.h),
+            actuated_joint_names=model.actuated_names, torques=u, joint_forces=lam,
+            ee_positions=ee, stats=stats, validation=validation,
+            solution={'z': z, 'mult_g': info['mult_g'], 'mult_x_l': info['mult_x_L'],
+                      'mult_x_u': info['mult_x_U'], 'shape': key})
+
+
+def adapter_exact(adapter):
+    """Whether the adapter hands Ipopt an exact Hessian."""
+    return hasattr(adapter, 'hessian')
+
+
+def _invalid(message, **fields):
+    return MctrajError(ErrorCode.INVALID_REQUEST, message, **fields)
+
+
+def _reach_bound(model):
+    """Upper bound on the distance from the first joint to the end effector along the tree."""
+    child_joint = {int(c): j for j, c in enumerate(model.joint_child)}
+    body = model.ee_body
+    point = np.asarray(model.ee_offset)
+    total = 0.0
+    while True:
+        j = child_joint[body]
+        total += float(np.linalg.norm(point - model.joint_p2[j]))
+        parent = int(model.joint_parent[j])
+        if parent < 0:
+            return total, np.asarray(model.joint_p1[j])
+        point = model.joint_p1[j]
+        body = parent
+
+
+def _check_reach(model, goal, orientation, theta0):
+    """Raise ``UNREACHABLE`` for a goal outside the workspace (bound, then IK)."""
+    bound, base = _reach_bound(model)
+    distance = float(np.linalg.norm(goal - base))
+    if distance > bound * (1.0 + 1e-9):
+        raise MctrajError(ErrorCode.UNREACHABLE,
+                          f'goal {goal.tolist()} is {distance:.4g} m from the base, beyond the '
+                          f'reach of {bound:.4g} m', goal=goal.tolist())
+    _, residual = goal_configuration(model, goal, orientation, theta0)
+    if residual > IK_REACH_TOL:
+        raise MctrajError(ErrorCode.UNREACHABLE,
+                          f'goal {goal.tolist()} is outside the workspace: the closest '
+                          f'configuration found misses it by {residual:.3g}', goal=goal.tolist())
+
+
+def goal_configuration(model, goal, orientation, theta0):
+    """Inverse kinematics from the start and a few seeded restarts; (theta, residual)."""
+    best = inverse_kinematics(model, goal, theta0, orientation)
+    rng = np.random.default_rng(IK_SEED)
+    for _ in range(IK_RESTARTS):
+        if best[1] <= IK_REACH_TOL:
+            break
+        lo = np.where(np.isfinite(model.lower), model.lower, -np.pi)
+        hi = np.where(np.isfinite(model.upper), model.upper, np.pi)
+        cand = inverse_kinematics(model, goal, rng.uniform(lo, hi), orientation)
+        if cand[1] < best[1]:
+            best = cand
+    return best
+
+
+def _static_guess(model, x):
+    """Gravity-compensating torques and multipliers for each pose; (K, nu), (K, nj, 5)."""
+    pairs = [simulate.gravity_compensation(model, xk) for xk in x]
+    return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+
+
+def _initial_guess(prep, problem, request):
+    """Poses, torques, multipliers, reference attitudes and warm-start duals."""
+    model, n, h = prep.model, prep.knots, prep.h
+    lim = np.where(np.isfinite(model.effort_limit), model.effort_limit, np.inf)
+    warm = None
+    ref_theta = None
+    if prep.guess == 'warm':
+        prev = request.warm_start
+        if prev.solution.get('shape') == problem_key(problem) and 'z' in prev.solution:
+            x, u, lam = problem.unpack(prev.solution['z'])
+            x[:2] = prep.x_start
+            warm = prev.solution
+        else:
+            t = np.arange(n) * h
+            theta = np.stack([np.interp(t * prev.times[-1] / t[-1], prev.times,
+                                        prev.joint_positions[:, j]) for j in range(model.nj)],
+                             axis=-1)
+            theta[0] = prep.theta0
+            x = mechanism.forward_kinematics(model, theta)
+            u, lam = _static_guess(model, x[1:-1])
+            u = np.concatenate([u, u[-1:]])
+        ref_theta = mechanism.joint_angles(model, x)
+    elif prep.guess == 'interpolation':
+        theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
+        x = mechanism.forward_kinematics(model, ref_theta)
+        x[:2] = prep.x_start
+        u, lam = _static_guess(model, x[1:-1])
+        u = np.concatenate([u, u[-1:]])
+    else:
+        x = np.broadcast_to(prep.x_start[0], (n, model.nb, 7)).copy()
+        x[1] = prep.x_start[1]
+        if prep.guess == 'paper':
+            slope = float(model.settings['initial_guess']['torque_slope'])
+            u = slope * np.arange(n - 1)[:, None] * h * np.ones(model.nu)
+            try:
+                _, lam = simulate.simulate(model, prep.x_start[0], prep.x_start[1], u, h)
+            except MctrajError:
+                lam = np.broadcast_to(simulate.gravity_compensation(model, x[1])[1],
+                                      (n - 2, model.nj, 5)).copy()
+        else:
+            ug, lg = simulate.gravity_compensation(model, x[1])
+            u = np.broadcast_to(ug, (n - 1, model.nu)).copy()
+            lam = np.broadcast_to(lg, (n - 2, model.nj, 5)).copy()
+    u = np.clip(u, -lim, lim)
+    q_ref = None
+    if problem.weights.attitude:
+        if ref_theta is None:
+            theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
+            s = np.linspace(0.0, 1.0, n)[:, None]
+            ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
+        q_ref = mechanism.forward_kinematics(model, ref_theta)[..., 3:]
+        q_ref *= np.where(np.sum(q_ref * x[..., 3:], axis=-1, keepdims=True) < 0, -1.0, 1.0)
+    return x, u, lam, q_ref, warm
+
+
+def problem_key(problem):
+    """The cache key of a problem (robot, gravity, knots, h, orientation goal)."""
+    return (problem.model.name, tuple(problem.model.gravity), problem.knots,
+            round(problem.h, 12), problem.orientation_goal)
+
+
+def validate_plan(model, prep, x, u, angles, violation):
+    """The checks of issue 4 item 7; returns a :class:`Validation`."""
+    failures = []
+    ee_error = float(np.linalg.norm(mechanism.end_effector_position(model, x[-1]) - prep.goal))
+    if not ee_error <= prep.tolerance:
+        failures.append(f'end-effector error {ee_error:.3e} m exceeds the goal tolerance '
+                        f'{prep.tolerance:.1e} m')
+    if prep.orientation is not None:
+        rot_err = float(np.linalg.norm(quat.mul(quat.conj(prep.orientation),
+                                                x[-1, model.ee_body, 3:])[1:]))
+        if not rot_err <= prep.tolerance:
+            failures.append(f'end-effector attitude error {rot_err:.3e} exceeds the tolerance')
+    if not violation <= MAX_VIOLATION:
+        failures.append(f'max constraint violation {violation:.3e} exceeds {MAX_VIOLATION:.0e}')
+    step = float(np.max(np.abs(np.diff(angles, axis=0)))) if len(angles) > 1 else 0.0
+    max_step = float(model.settings['max_joint_step'])
+    if not step <= max_step:
+        failures.append(f'a joint moves {step:.3f} rad between two knots (limit {max_step} rad)')
+    k = max(3, int(np.ceil(SIM_CHECK_FRACTION * (prep.knots - 1))) + 1)
+    try:
+        xs, _ = simulate.simulate(model, x[0], x[1], u[:k - 1], prep.h)
+        sim_error = float(np.max(np.abs(mechanism.joint_angles(model, xs) - angles[:k])))
+    except MctrajError as exc:
+        sim_error = float('inf')
+        failures.append(f'forward simulation of the plan failed: {exc.message}')
+    if not sim_error <= SIM_CHECK_TOL:
+        failures.append(f'forward simulation departs from the plan by {sim_error:.3e} rad '
+                        f'(limit {SIM_CHECK_TOL:.0e}) over the first quarter')
+    return Validation(ok=not failures, ee_error=ee_error, max_violation=violation,
+                      max_joint_step=step, sim_error=sim_error, failures=failures)
+
+
+_DEFAULT = None
+
+
+def plan(request, on_iteration=None, cancel=None):
+    """Plan with a process-wide default :class:`Planner` (shipped robots)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = Planner()
+    return _DEFAULT.plan(request, on_iteration=on_iteration, cancel=cancel)
+
+
+__all__ = ['INITIAL_GUESSES', 'Planner', 'load_solver_options', 'plan', 'validate_plan',
+           'goal_configuration', 'dynamics']

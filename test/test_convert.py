@@ -9,9 +9,6 @@ kinematics, so every field of a PlanResult is consistent with the robot.
 
 import math
 
-import numpy as np
-import pytest
-
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.types import IterationInfo
 from mctraj_planner.core.types import JointStart
@@ -21,6 +18,8 @@ from mctraj_planner.core.types import SolveStats
 from mctraj_planner.core.types import Validation
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+import numpy as np
+import pytest
 
 convert = pytest.importorskip('mctraj_planner.ros.convert')
 
@@ -133,7 +132,7 @@ def test_start_from_joint_state():
     (['a', 'b'], [1.0], [], False, 'names 2 joints but has 1 positions'),
     (['a'], [1.0], [1.0, 2.0], False, 'has 2 velocities'),
     (['a', 'a'], [1.0, 2.0], [], False, 'repeats'),
-    (['a', 'zz'], [1.0, 2.0], [], False, "unknown joint(s) zz"),
+    (['a', 'zz'], [1.0, 2.0], [], False, 'unknown joint(s) zz'),
     (['a'], [math.nan], [], False, "position of joint 'a' is not finite"),
     (['a'], [1.0], [math.inf], False, "velocity of joint 'a' is not finite"),
     (['a'], [1.0], [], True, 'does not name joint(s) b'),

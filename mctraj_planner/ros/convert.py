@@ -28,6 +28,11 @@ from mctraj_msgs.msg import LinkTrajectory
 from mctraj_msgs.msg import PlanRequest as PlanRequestMsg
 from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.msg import SolveSummary
+from mctraj_planner.core import pose as pose_ops
+from mctraj_planner.core.types import JointStart
+from mctraj_planner.core.types import PlanRequest
+from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import MctrajError
 import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
@@ -35,12 +40,6 @@ from trajectory_msgs.msg import JointTrajectory
 from trajectory_msgs.msg import JointTrajectoryPoint
 from visualization_msgs.msg import Marker
 from visualization_msgs.msg import MarkerArray
-
-from mctraj_planner.core import pose as pose_ops
-from mctraj_planner.core.types import JointStart
-from mctraj_planner.core.types import PlanRequest
-from mctraj_planner.errors import ErrorCode
-from mctraj_planner.errors import MctrajError
 
 # A quaternion shorter than this is no rotation (``zero quaternion``).
 MIN_QUATERNION_NORM = 1e-6

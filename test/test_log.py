@@ -1,0 +1,439 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+MCAP solve logs: format, round trips, rotation, write errors, signals, recovery.
+
+Round trips go through ``io.BytesIO`` and are checked three ways: the mcap
+reader with mcap_ros2's decoder, rclpy's ``deserialize_message`` (via
+``read_log``), and the independent decoder in ``cdr_decoder.py``.
+"""
+
+import errno
+import io
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import cdr_decoder
+import log_samples
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import mctraj_planner
+from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import MctrajError
+from mctraj_planner.log import writer as log_writer
+from mctraj_planner.log.reader import read_log
+from mctraj_planner.log.writer import KIND_TYPES
+from mctraj_planner.log.writer import message_definition
+from mctraj_planner.log.writer import SolveLog
+from mctraj_planner.log.writer import topic_name
+import pytest
+import yaml
+
+TEST_DIR = Path(__file__).resolve().parent
+KINDS = tuple(KIND_TYPES)
+
+
+class FakeClock:
+    """Log times 1000, 2000, ... ns, so every log_time can be asserted."""
+
+    def __init__(self):
+        self.now = 0
+
+    def __call__(self):
+        self.now += 1000
+        return self.now
+
+
+@pytest.fixture(scope='module')
+def model():
+    return log_samples.robot_model('arm')
+
+
+@pytest.fixture(scope='module')
+def samples(model):
+    return [log_samples.solve_records(model, seed=k) for k in range(3)]
+
+
+def expected_messages(samples):
+    """(kind, message) in the order a SolveLog writes them."""
+    out = []
+    for sample in samples:
+        out.append(('request', sample['request']))
+        out.extend(('iterations', msg) for msg in sample['iterations'])
+        out.extend((kind, sample[kind]) for kind in
+                   ('joint_trajectory', 'link_poses', 'markers', 'summary'))
+    return out
+
+
+def stamp_ns(msg):
+    header = getattr(msg, 'header', None) or msg.markers[0].header
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
+@pytest.fixture(scope='module')
+def log_bytes(model, samples):
+    """Write a closed log with three solves to memory; return its bytes."""
+    stream = io.BytesIO()
+    log = SolveLog.to_file(stream, clock=FakeClock())
+    assert log.add_robot(model.name, model.urdf, model.settings)
+    for sample in samples:
+        assert log_samples.write_solve(log, sample), log.last_error
+    assert log.close(), log.last_error
+    assert log.last_error == '' and log.error_count == 0
+    return stream.getvalue()
+
+
+# --------------------------------------------------------------------------- format
+
+
+def test_message_definitions_are_complete_and_rosbag2_shaped():
+    for type_name in KIND_TYPES.values():
+        text = message_definition(type_name)
+        package, _, name = type_name.split('/')
+        share = Path(log_writer._share_directory(package))
+        assert text.startswith((share / 'msg' / f'{name}.msg').read_text()), type_name
+        blocks = text.split('\n' + '=' * 80 + '\nMSG: ')
+        names = [block.split('\n', 1)[0] for block in blocks[1:]]
+        assert len(names) == len(set(names)), f'{type_name}: a dependency appears twice'
+        assert all(name.count('/') == 1 for name in names), names
+        # Every non-primitive field type of every block is defined in the text.
+        defined = {f'{package}/{name}', *names}
+        for dep_name, block in zip([f'{package}/{name}', *names], blocks):
+            body = block if dep_name == f'{package}/{name}' else block.split('\n', 1)[1]
+            for dep in log_writer._dependencies(body, dep_name.split('/')[0]):
+                assert dep in defined, f'{type_name}: {dep} used but not defined'
+    markers = message_definition('visualization_msgs/msg/MarkerArray')
+    for dep in ('visualization_msgs/Marker', 'std_msgs/Header', 'builtin_interfaces/Time',
+                'sensor_msgs/CompressedImage', 'visualization_msgs/UVCoordinate',
+                'visualization_msgs/MeshFile', 'geometry_msgs/Pose'):
+        assert f'\nMSG: {dep}\n' in markers, dep
+
+
+def test_file_layout_profile_schemas_channels_and_summary(log_bytes, samples):
+    reader = make_reader(io.BytesIO(log_bytes))
+    assert reader.get_header().profile == 'ros2'
+    summary = reader.get_summary()
+    assert summary is not None and summary.statistics is not None
+    schemas = {schema.name: schema for schema in summary.schemas.values()}
+    assert set(schemas) == set(KIND_TYPES.values())
+    for name, schema in schemas.items():
+        assert schema.encoding == 'ros2msg'
+        assert schema.data.decode() == message_definition(name)
+    topics = {channel.topic: channel for channel in summary.channels.values()}
+    assert set(topics) == {topic_name(kind, 'arm') for kind in KINDS}
+    assert '/mctraj_planner/arm/joint_trajectory' in topics
+    assert '/mctraj_planner/iterations' in topics
+    for kind in KINDS:
+        channel = topics[topic_name(kind, 'arm')]
+        assert channel.message_encoding == 'cdr'
+        assert summary.schemas[channel.schema_id].name == KIND_TYPES[kind]
+        qos = yaml.safe_load(channel.metadata['offered_qos_profiles'])
+        assert qos[0]['reliability'] == log_writer.TOPIC_QOS[kind]['reliability']
+        assert qos[0]['durability'] == log_writer.TOPIC_QOS[kind]['durability']
+        assert channel.metadata['topic_type_hash'].startswith('RIHS01_')
+    stats = summary.statistics
+    assert stats.message_count == len(expected_messages(samples))
+    assert stats.chunk_count >= len(samples)
+    assert all(index.compression == 'zstd' for index in summary.chunk_indexes)
+    assert all(index.message_index_offsets for index in summary.chunk_indexes)
+    metadata = {record.name: record.metadata for record in reader.iter_metadata()}
+    robot = metadata['mctraj_planner.robot.arm']
+    assert robot['version'] == mctraj_planner.__version__
+    assert robot['urdf'] == log_samples.robot_model('arm').urdf
+    assert yaml.safe_load(robot['settings'])['knots'] == 51
+    assert metadata['mctraj_planner']['version'] == mctraj_planner.__version__
+
+
+# --------------------------------------------------------------------------- round trips
+
+
+def test_roundtrip_mcap_ros2_decoder(log_bytes, samples):
+    reader = make_reader(io.BytesIO(log_bytes), decoder_factories=[DecoderFactory()])
+    got = list(reader.iter_decoded_messages(log_time_order=False))
+    want = expected_messages(samples)
+    assert len(got) == len(want)
+    for i, ((kind, msg), item) in enumerate(zip(want, got)):
+        assert item.channel.topic == topic_name(kind, 'arm'), i
+        assert item.schema.name == KIND_TYPES[kind]
+        assert item.message.log_time == 1000 * (i + 1)
+        assert item.message.publish_time == stamp_ns(msg)
+        log_samples.assert_same(log_samples.to_plain(item.decoded_message),
+                                log_samples.to_plain(msg), f'{kind}[{i}]')
+
+
+def test_roundtrip_rclpy_through_read_log(log_bytes, samples):
+    from rclpy.serialization import serialize_message
+
+    log = read_log(log_bytes)
+    assert not log.recovered and log.closed and log.problems == []
+    assert log.robots['arm'].settings_dict()['knots'] == 51
+    assert len(log.solves) == len(samples)
+    for solve, sample in zip(log.solves, samples):
+        assert solve.complete and solve.robot == 'arm'
+        assert solve.solve_id == sample['request'].solve_id
+        assert solve.request == sample['request']
+        assert solve.iterations == sample['iterations']
+        for kind in ('joint_trajectory', 'link_poses', 'markers', 'summary'):
+            log_samples.assert_same(log_samples.to_plain(getattr(solve, kind)),
+                                    log_samples.to_plain(sample[kind]), kind)
+        # The stored bytes are rclpy's own: they decode to the same messages.
+        for logged in solve.messages:
+            assert logged.data[:4] == serialize_message(sample['request'])[:4]
+        core = solve.plan_request()
+        want = sample['core_request']
+        assert core.robot == want.robot and core.knots == want.knots
+        assert core.goal_position.tolist() == pytest.approx(want.goal_position.tolist())
+        assert core.goal_orientation.tolist() == pytest.approx(want.goal_orientation.tolist())
+        assert core.options == want.options and core.gravity == want.gravity
+
+
+def test_independent_decoder_reads_every_message(log_bytes, samples):
+    reader = make_reader(io.BytesIO(log_bytes))
+    want = expected_messages(samples)
+    count = 0
+    for (kind, msg), (schema, channel, message) in zip(
+            want, reader.iter_messages(log_time_order=False)):
+        decoded, _ = cdr_decoder.decode(schema.name, schema.data.decode(), message.data)
+        log_samples.assert_same(decoded, log_samples.to_plain(msg), f'{kind}[{count}]')
+        count += 1
+    assert count == len(want)
+
+
+def test_independent_decoder_rejects_damage():
+    from rclpy.serialization import serialize_message
+    from mctraj_msgs.msg import SolveSummary
+
+    data = serialize_message(SolveSummary(solve_id='abc', option_names=['tol']))
+    text = message_definition('mctraj_msgs/msg/SolveSummary')
+    decoded, _ = cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, data)
+    assert decoded['solve_id'] == 'abc' and decoded['option_names'] == ['tol']
+    with pytest.raises(cdr_decoder.CdrError):
+        cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, data[:-9])
+    with pytest.raises(cdr_decoder.CdrError):
+        cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, b'\x01\x00' + data[2:])
+
+
+# --------------------------------------------------------------------------- files
+
+
+def test_rotation_by_count(tmp_path, model, samples):
+    with SolveLog(tmp_path / 'logs', max_solves=2, max_bytes=0) as log:
+        log.add_robot(model.name, model.urdf, model.settings)
+        for k in range(5):
+            assert log_samples.write_solve(log, samples[k % 3]), log.last_error
+    files = sorted((tmp_path / 'logs').glob('mctraj_*.mcap'))
+    assert files == log.paths, 'file names do not sort in creation order'
+    counts = []
+    for path in files:
+        result = read_log(path)
+        assert result.closed and not result.recovered, result.describe()
+        assert 'arm' in result.robots, f'{path.name}: robot metadata not re-added'
+        counts.append(result.complete_solves)
+    assert counts == [2, 2, 1]
+    name = files[0].name
+    assert name.startswith('mctraj_') and f'_{os.getpid()}_0000.mcap' in name
+
+
+def test_rotation_by_size(tmp_path, model, samples):
+    limit = 30_000
+    with SolveLog(tmp_path, max_bytes=limit, max_solves=0) as log:
+        for k in range(6):
+            assert log_samples.write_solve(log, samples[k % 3]), log.last_error
+    files = log.paths
+    assert len(files) >= 2
+    total = 0
+    for path in files[:-1]:
+        assert path.stat().st_size >= limit
+        total += read_log(path).complete_solves
+    total += read_log(files[-1]).complete_solves
+    assert total == 6
+
+
+def test_unwritable_directory_is_a_clear_startup_error(tmp_path):
+    blocker = tmp_path / 'not_a_dir'
+    blocker.write_text('x')
+    with pytest.raises(MctrajError) as info:
+        SolveLog(blocker / 'logs')
+    assert info.value.code == ErrorCode.INTERNAL
+    assert str(blocker / 'logs') in str(info.value)
+    with pytest.raises(MctrajError) as info:
+        SolveLog.to_file(blocker / 'out.mcap')
+    assert str(blocker) in str(info.value)
+
+
+def test_default_directory_under_ros_home(monkeypatch, tmp_path):
+    monkeypatch.setenv('ROS_HOME', str(tmp_path / 'rh'))
+    assert log_writer.default_directory() == tmp_path / 'rh' / 'mctraj_logs'
+    monkeypatch.delenv('ROS_HOME')
+    assert log_writer.default_directory() == Path('~/.ros/mctraj_logs').expanduser()
+
+
+class FullDisk:
+    """A file whose writes fail with ENOSPC once ``budget[0]`` bytes are used up."""
+
+    def __init__(self, path, mode, budget):
+        self._file = open(path, mode)
+        self._budget = budget
+
+    def write(self, data):
+        if len(data) > self._budget[0]:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        self._budget[0] -= len(data)
+        return self._file.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self._file, name)
+
+
+def test_disk_full_is_recorded_not_raised(tmp_path, monkeypatch, model, samples):
+    budget = [0]
+    opened = []
+
+    def open_stream(path, exclusive):
+        opened.append(path)
+        return FullDisk(path, 'xb' if exclusive else 'wb', budget)
+
+    monkeypatch.setattr(log_writer, '_open_stream', open_stream)
+    log = SolveLog(tmp_path, max_solves=0)
+    log.add_robot(model.name, model.urdf, model.settings)
+    budget[0] = 10**9
+    assert log_samples.write_solve(log, samples[0])
+    budget[0] = 2000  # the disk fills up during the next solve
+    assert not log_samples.write_solve(log, samples[1])
+    assert 'No space left on device' in log.last_error
+    assert str(opened[0]) in log.last_error
+    errors = log.error_count
+    assert not log_samples.write_solve(log, samples[2])  # still full: no file, no exception
+    assert log.error_count > errors
+    budget[0] = 10**9  # space again: the next solve starts a new file
+    assert log_samples.write_solve(log, samples[2]), log.last_error
+    assert log.close()
+    first = read_log(opened[0])
+    assert first.recovered and first.complete_solves == 1
+    assert [s.solve_id for s in first.solves if s.complete] == [samples[0]['request'].solve_id]
+    last = read_log(log.paths[-1])
+    assert last.closed and last.complete_solves == 1 and 'arm' in last.robots
+
+
+def test_closed_log_refuses_quietly(model, samples):
+    log = SolveLog.to_file(io.BytesIO())
+    log.close()
+    assert not log.begin_solve(samples[0]['request'])
+    assert 'closed' in log.last_error
+    assert log.close()
+
+
+# --------------------------------------------------------------------------- signals
+
+
+def _child(directory, *args):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(TEST_DIR), os.environ.get('PYTHONPATH', '')]))
+    return subprocess.Popen([sys.executable, str(TEST_DIR / 'log_samples.py'), str(directory),
+                             *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env)
+
+
+def _wait_for(proc, word, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    lines = []
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        lines.append(line.strip())
+        if line.strip() == word:
+            return lines
+    proc.kill()
+    raise AssertionError(f'child never printed {word!r}: {lines} {proc.stderr.read()}')
+
+
+def test_sigterm_closes_the_file_with_its_summary(tmp_path):
+    proc = _child(tmp_path, '--pause', '0.001')
+    try:
+        _wait_for(proc, 'done 2')
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, proc.stderr.read()
+    (path,) = tmp_path.glob('mctraj_*.mcap')
+    with open(path, 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None and summary.statistics.message_count > 0
+    result = read_log(path)
+    assert result.closed and not result.recovered, result.describe()
+    assert result.complete_solves >= 3
+
+
+def test_kill_9_keeps_every_completed_solve(tmp_path):
+    proc = _child(tmp_path, '--stop-after', '3')
+    try:
+        _wait_for(proc, 'mid-solve')
+        proc.kill()
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    (path,) = tmp_path.glob('mctraj_*.mcap')
+    result = read_log(path)
+    assert result.recovered and not result.closed
+    assert any('not closed' in problem for problem in result.problems), result.problems
+    assert result.complete_solves == 3
+    assert len(result.solves) == 4 and not result.solves[-1].complete
+    assert 'recovered 3 complete solves' in result.describe()
+    assert str(path) in result.describe()
+
+
+def test_kill_9_at_a_random_moment(tmp_path):
+    proc = _child(tmp_path, '--pause', '0.0005')
+    try:
+        done = _wait_for(proc, 'done 4')
+        time.sleep(0.013)
+        proc.kill()
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    printed = sum(1 for line in done if line.startswith('done'))
+    (path,) = tmp_path.glob('mctraj_*.mcap')
+    result = read_log(path)
+    assert result.complete_solves >= printed
+    assert all(solve.complete for solve in result.solves[:-1])
+    for solve in result.solves:
+        if solve.complete:
+            assert solve.summary.solve_id == solve.request.solve_id
+            assert len(solve.iterations) == 20
+
+
+# --------------------------------------------------------------------------- damage
+
+
+def test_truncated_and_corrupt_files(tmp_path, log_bytes, caplog, rng):
+    path = tmp_path / 'cut.mcap'
+    path.write_bytes(log_bytes[:len(log_bytes) * 2 // 3])
+    with caplog.at_level('WARNING'):
+        result = read_log(path)
+    assert result.recovered and result.complete_solves >= 1
+    assert str(path) in caplog.text and 'recovered' in caplog.text
+    # Garbage over the middle of the data: the chunks around it still read.
+    data = bytearray(log_bytes)
+    middle = len(data) // 3
+    data[middle:middle + 64] = rng.bytes(64)
+    path.write_bytes(bytes(data))
+    result = read_log(path)
+    assert result.recovered and any('corrupt' in p for p in result.problems), result.problems
+    assert 1 <= result.complete_solves <= 3
+    for text, needle in ((b'', 'empty'), (b'hello world, not mcap', 'not an MCAP file'),
+                         (log_bytes[:5], 'not an MCAP file')):
+        path.write_bytes(text)
+        with pytest.raises(MctrajError) as info:
+            read_log(path)
+        assert str(path) in str(info.value) and needle in str(info.value)
+    with pytest.raises(MctrajError, match='cannot read'):
+        read_log(tmp_path / 'missing.mcap')

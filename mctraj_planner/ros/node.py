@@ -1,0 +1,861 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+The ``mctraj_planner`` node: goals in, trajectories and link poses out.
+
+Inputs per robot R: ``~/R/goal`` (``geometry_msgs/PoseStamped``) and the
+service ``~/plan`` (``mctraj_msgs/srv/PlanTrajectory``); the start state comes
+from the request, else from the latest ``sensor_msgs/JointState`` on
+``joint_states_topic`` that names every joint of R, else from R's settings.
+Outputs: ``~/R/joint_trajectory``, ``~/R/link_poses``, ``~/R/markers`` (reliable,
+transient local, depth 1), ``~/iterations`` (best effort, live) and
+``~/status`` (one ``PlannerStatus`` per robot, on change and at
+``status_rate``). The README's "Topics and services" table has the details.
+
+Callbacks validate and hand off: a request becomes a core ``PlanRequest``
+(:mod:`.convert`) and goes to the robot's :class:`~.worker.RobotWorker`, whose
+separate process solves. The service callback is a coroutine that awaits the
+worker's answer, so the executor keeps spinning meanwhile.
+"""
+
+import functools
+import itertools
+import math
+import os
+import pathlib
+import sys
+import threading
+import time
+
+from geometry_msgs.msg import PoseStamped
+from mctraj_msgs.msg import LinkTrajectory
+from mctraj_msgs.msg import PlannerStatus
+from mctraj_msgs.msg import SolverIteration
+from mctraj_msgs.srv import PlanTrajectory
+from mctraj_planner.core import mechanism
+from mctraj_planner.core.types import PlanRequest
+from mctraj_planner.core.types import PlanResult
+from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import MctrajError
+from mctraj_planner.ros import convert
+from mctraj_planner.ros.worker import Job
+from mctraj_planner.ros.worker import RobotWorker
+from rcl_interfaces.msg import FloatingPointRange
+from rcl_interfaces.msg import IntegerRange
+from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.exceptions import InvalidParameterTypeException
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
+from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+import yaml
+
+NODE_NAME = 'mctraj_planner'
+DEFAULT_ROBOTS = ['acrobot', 'arm']
+HESSIANS = ('exact', 'lbfgs')
+# Knot and horizon limits of a request (the core's own limits).
+MAX_KNOTS = 2001
+MAX_DURATION = 60.0
+EXIT_PARAMETERS = 2
+
+
+class ParameterError(Exception):
+    """
+    A parameter value the node cannot start with.
+
+    Parameters
+    ----------
+    name : str
+        The parameter.
+    value : object
+        Its value.
+    reason : str
+        What is wrong with it.
+
+    """
+
+    def __init__(self, name, value, reason):
+        self.name = name
+        self.value = value
+        self.reason = reason
+        super().__init__(f'parameter {name!r} = {value!r} is invalid: {reason}')
+
+
+def default_log_directory():
+    """
+    Return ``$ROS_HOME/mctraj_logs``, or ``~/.ros/mctraj_logs`` without ROS_HOME.
+
+    Returns
+    -------
+    pathlib.Path
+
+    """
+    ros_home = os.environ.get('ROS_HOME') or os.path.join(os.path.expanduser('~'), '.ros')
+    return pathlib.Path(ros_home) / 'mctraj_logs'
+
+
+def _descriptor(description, constraints='', read_only=False, floating=None, integer=None,
+                type_=None, dynamic=False):
+    descriptor = ParameterDescriptor(description=description,
+                                     additional_constraints=constraints, read_only=read_only,
+                                     dynamic_typing=dynamic)
+    if floating is not None:
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=float(floating[0]), to_value=float(floating[1]), step=0.0)]
+    if integer is not None:
+        descriptor.integer_range = [IntegerRange(
+            from_value=int(integer[0]), to_value=int(integer[1]), step=1)]
+    if type_ is not None:
+        descriptor.type = type_
+    return descriptor
+
+
+def check_parameter(name, value):
+    """
+    Return why ``value`` is not valid for parameter ``name``, or ''.
+
+    Ranges are in the descriptors as well; this check also covers the values
+    ranges cannot express. Unknown names pass.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name.
+    value : object
+        Proposed value.
+
+    Returns
+    -------
+    str
+
+    """
+    positive = {'timeout': 3600.0, 'watchdog_margin': 600.0, 'status_rate': 100.0}
+    if name in positive:
+        if not math.isfinite(value) or not 0.0 < value <= positive[name]:
+            return f'must be > 0 and <= {positive[name]:g}'
+    elif name == 'default_duration':
+        if not math.isfinite(value) or not 0.0 <= value <= MAX_DURATION:
+            return f'must be 0 (the robot default) or in (0, {MAX_DURATION:g}] s'
+    elif name == 'default_knots':
+        if value != 0 and not 3 <= value <= MAX_KNOTS:
+            return f'must be 0 (the robot default) or in [3, {MAX_KNOTS}]'
+    elif name == 'queue_depth':
+        if not 0 <= value <= 100:
+            return 'must be in [0, 100]'
+    elif name == 'max_goal_rate':
+        if not math.isfinite(value) or not 0.0 <= value <= 1000.0:
+            return 'must be in [0, 1000] Hz (0: no limit)'
+    elif name == 'markers.max_knots':
+        if not 2 <= value <= 1000:
+            return 'must be in [2, 1000]'
+    elif name == 'solver.hessian':
+        if value not in HESSIANS:
+            return f'must be one of: {", ".join(HESSIANS)}'
+    elif name == 'solver.options':
+        if value is None:
+            return ''  # `options: []` in a params file: no options
+        if not isinstance(value, (list, tuple)) or any(not isinstance(v, str) for v in value):
+            return 'must be a list of NAME=VALUE strings'
+        try:
+            convert.parse_options([v for v in value if v.strip()], field=name)
+        except MctrajError as exc:
+            return exc.message
+    elif name in ('log.max_bytes', 'log.max_solves'):
+        if value < 0:
+            return 'must be >= 0 (0: no limit)'
+    elif name == 'joint_states_topic':
+        if not value:
+            return 'must name a topic'
+    elif name == 'robots':
+        if not value or any(not isinstance(n, str) or not n.isidentifier() for n in value):
+            return 'must list one or more robot names (letters, digits, underscores)'
+        if len(set(value)) != len(value):
+            return 'names a robot twice'
+    return ''
+
+
+def check_ipopt_options(options):
+    """
+    Return why Ipopt rejects one of ``options``, or ''.
+
+    Parameters
+    ----------
+    options : dict
+        Option name -> value (int, float or str, as :func:`convert.option_value` gives).
+
+    Returns
+    -------
+    str
+
+    """
+    import cyipopt
+
+    class _Probe:
+
+        def objective(self, z):
+            return float(z @ z)
+
+        def gradient(self, z):
+            return 2.0 * z
+
+    probe = cyipopt.Problem(n=1, m=0, problem_obj=_Probe(), lb=[-1.0], ub=[1.0])
+    try:
+        for name, value in options.items():
+            try:
+                probe.add_option(name, value)
+            except (TypeError, ValueError):
+                kind = type(value).__name__
+                return (f'Ipopt rejects {name}={value!r} ({kind}): unknown option, bad value or '
+                        'wrong type (a real number needs a point or an exponent, e.g. 1.0)')
+    finally:
+        probe.close()
+    return ''
+
+
+class PlannerNode(Node):
+    """
+    The planner node; see the module docstring.
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (``context``, ``parameter_overrides``,
+        ``cli_args``, ``namespace``, ...).
+
+    Raises
+    ------
+    ParameterError
+        For a parameter the node cannot start with (the message names it).
+
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self._lock = threading.Lock()
+        self._closing = False
+        self._counter = itertools.count(1)
+        self._run_id = time.strftime('%Y%m%dT%H%M%S')
+        self._joint_state = None
+        self._declare_parameters()
+        self._config = self._read_parameters()
+        self._models = self._load_robots()
+        self._log, self._log_error = self._open_log(), ''
+        self._log_lock = threading.Lock()
+        self._status = {name: {'last_error': '', 'last_summary': None} for name in self._models}
+
+        result_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        overridable = QoSOverridingOptions.with_default_policies()
+        self._service_group = ReentrantCallbackGroup()
+        self._input_group = MutuallyExclusiveCallbackGroup()
+        self._result_pubs = {}
+        for name in self._models:
+            self._result_pubs[name] = {
+                'joint_trajectory': self.create_publisher(
+                    JointTrajectory, f'~/{name}/joint_trajectory', result_qos,
+                    qos_overriding_options=overridable),
+                'link_poses': self.create_publisher(
+                    LinkTrajectory, f'~/{name}/link_poses', result_qos,
+                    qos_overriding_options=overridable),
+                'markers': self.create_publisher(
+                    MarkerArray, f'~/{name}/markers', result_qos,
+                    qos_overriding_options=overridable),
+            }
+        self._iteration_pub = self.create_publisher(
+            SolverIteration, '~/iterations',
+            QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT),
+            qos_overriding_options=overridable)
+        self._status_pub = self.create_publisher(
+            PlannerStatus, '~/status', QoSProfile(depth=10),
+            qos_overriding_options=overridable)
+        self._goal_subs = {
+            name: self.create_subscription(
+                PoseStamped, f'~/{name}/goal', functools.partial(self._on_goal, name),
+                QoSProfile(depth=10), callback_group=self._input_group)
+            for name in self._models}
+        self._joint_state_sub = self.create_subscription(
+            JointState, self._config['joint_states_topic'], self._on_joint_state,
+            qos_profile_sensor_data, callback_group=self._input_group)
+        self._plan_srv = self.create_service(
+            PlanTrajectory, '~/plan', self._on_plan, callback_group=self._service_group)
+        self._status_timer = self.create_timer(
+            1.0 / self._config['status_rate'], self._publish_all_status,
+            callback_group=self._input_group)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+
+        self.workers = {}
+        for name, model in self._models.items():
+            worker = RobotWorker(
+                model, on_finished=self._on_finished, on_iteration=self._on_iteration,
+                on_started=self._on_started, on_state=self._on_worker_state,
+                queue_depth=self._config['queue_depth'],
+                default_timeout=self._config['timeout'],
+                watchdog_margin=self._config['watchdog_margin'],
+                min_goal_interval=self._goal_interval(self._config['max_goal_rate']))
+            worker.start()
+            self.workers[name] = worker
+        robots = ', '.join(f'{n} ({m.nj} joints, frame {m.root_frame!r})'
+                           for n, m in self._models.items())
+        where = self._log_directory if self._log is not None else 'off'
+        self.get_logger().info(f'planning for {robots}; MCAP logs: {where}')
+
+    @property
+    def models(self):
+        """Return the robots' models by name (dict of MechanismModel)."""
+        return dict(self._models)
+
+    @property
+    def log_directory(self):
+        """Return the MCAP log folder, or None when logging is off."""
+        return self._log_directory if self._log is not None else None
+
+    @property
+    def log_paths(self):
+        """Return the MCAP files written so far (list of pathlib.Path)."""
+        return self._log.paths if self._log is not None else []
+
+    # ----------------------------------------------------------------------- parameters
+
+    def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
+        """
+        Declare a parameter like rclpy, raising ParameterError for a bad override.
+
+        Parameters
+        ----------
+        name : str
+            Parameter name.
+        value : object
+            Default value.
+        descriptor : rcl_interfaces.msg.ParameterDescriptor
+            Its description, constraints and ranges.
+        ignore_override : bool
+            As for :meth:`rclpy.node.Node.declare_parameter`.
+
+        Returns
+        -------
+        rclpy.parameter.Parameter
+
+        """
+        try:
+            return super().declare_parameter(name, value, descriptor, ignore_override)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            override = self._parameter_overrides.get(name)
+            given = override.value if override is not None else value
+            constraint = descriptor.additional_constraints if descriptor else ''
+            raise ParameterError(name, given, f'{constraint or "out of range"} ({exc})')
+
+    def _declare_parameters(self):
+        """Declare every parameter (defaults as in config/planner.yaml)."""
+        str_array = ParameterType.PARAMETER_STRING_ARRAY
+        self.declare_parameter('robots', list(DEFAULT_ROBOTS), _descriptor(
+            'Robots to plan for; each gets ~/<robot>/goal and the outputs.',
+            'One or more names. Shipped: acrobot, arm; any other needs robots.<name>.urdf '
+            'or robots.<name>.robot_description.', read_only=True, type_=str_array))
+        for name in self.get_parameter('robots').value:
+            self.declare_parameter(f'robots.{name}.urdf', '', _descriptor(
+                f'URDF file of robot {name}; empty: the shipped one.',
+                'A readable URDF path; not together with robot_description.', read_only=True))
+            self.declare_parameter(f'robots.{name}.robot_description', '', _descriptor(
+                f'URDF XML of robot {name}, an alternative to robots.{name}.urdf.',
+                'URDF XML text, or empty.', read_only=True))
+            self.declare_parameter(f'robots.{name}.settings', '', _descriptor(
+                f'Planning-settings YAML of robot {name} (schema: config/robots/*.yaml); '
+                'empty: the shipped settings (with the shipped URDF) or the defaults.',
+                'A readable YAML path, or empty.', read_only=True))
+        self.declare_parameter('default_duration', 0.0, _descriptor(
+            "Horizon (s) of requests that give none; 0: each robot's setting.",
+            f'0 or in (0, {MAX_DURATION:g}].', read_only=True, floating=(0.0, MAX_DURATION)))
+        self.declare_parameter('default_knots', 0, _descriptor(
+            "Knots of requests that give none (sets the NLP size); 0: each robot's setting.",
+            f'0 or in [3, {MAX_KNOTS}].', read_only=True, integer=(0, MAX_KNOTS)))
+        self.declare_parameter('solver.hessian', 'exact', _descriptor(
+            'Hessian of the Lagrangian: exact (analytic) or lbfgs (Ipopt limited-memory).',
+            f'Must be one of: {", ".join(HESSIANS)}.', read_only=True))
+        # An empty list declares as a byte array; dynamic typing lets a string list replace
+        # it (check_parameter insists on strings).
+        self.declare_parameter('solver.options', [], _descriptor(
+            "Ipopt option overrides as NAME=VALUE, over the robot's option set.",
+            'A list of NAME=VALUE strings; digits are integers, a point or exponent makes a '
+            'real, anything else is text; empty items are ignored.', read_only=True,
+            type_=str_array, dynamic=True))
+        self.declare_parameter('timeout', 30.0, _descriptor(
+            'Wall-time limit (s) of a solve whose request gives none.', 'In (0, 3600].',
+            floating=(0.0, 3600.0)))
+        self.declare_parameter('watchdog_margin', 5.0, _descriptor(
+            'Seconds past its timeout before a stuck solver process is killed and restarted.',
+            'In (0, 600].', floating=(0.0, 600.0)))
+        self.declare_parameter('queue_depth', 2, _descriptor(
+            'Service requests per robot that may wait behind the running solve; more are '
+            'answered ERROR_BUSY.', 'In [0, 100].', integer=(0, 100)))
+        self.declare_parameter('max_goal_rate', 5.0, _descriptor(
+            'Most topic goals per second and robot that start a solve; goals in between are '
+            'coalesced (the latest wins).', 'In [0, 1000]; 0: no limit.',
+            floating=(0.0, 1000.0)))
+        self.declare_parameter('constrain_goal_orientation', False, _descriptor(
+            'Impose the orientation of topic goals too (service requests say per call).'))
+        self.declare_parameter('joint_states_topic', 'joint_states', _descriptor(
+            'sensor_msgs/JointState topic whose latest message is the start state of requests '
+            'that give none (used only if it names every joint of the robot).',
+            'A topic name.', read_only=True))
+        self.declare_parameter('status_rate', 2.0, _descriptor(
+            'Rate (Hz) of ~/status besides every change.', 'In (0, 100].', read_only=True,
+            floating=(0.0, 100.0)))
+        self.declare_parameter('markers.max_knots', 11, _descriptor(
+            'Knots drawn as link skeletons in ~/<robot>/markers.', 'In [2, 1000].',
+            integer=(2, 1000)))
+        self.declare_parameter('log.enabled', True, _descriptor(
+            'Write every solve to MCAP files in log_directory.', read_only=True))
+        self.declare_parameter('log_directory', '', _descriptor(
+            'Folder of the MCAP solve logs; empty: $ROS_HOME/mctraj_logs (~/.ros/mctraj_logs).',
+            'A writable folder (created if missing).', read_only=True))
+        self.declare_parameter('log.max_bytes', 64 * 2 ** 20, _descriptor(
+            'Size (bytes) at which the log writer starts a new MCAP file; 0: no limit.',
+            '>= 0.', read_only=True, integer=(0, 2 ** 62)))
+        self.declare_parameter('log.max_solves', 500, _descriptor(
+            'Solves per MCAP file before a new one starts; 0: no limit.', '>= 0.',
+            read_only=True, integer=(0, 2 ** 31)))
+
+    def _read_parameters(self):
+        """Return the validated parameter values; raise ParameterError."""
+        config = {}
+        for name in ('robots', 'default_duration', 'default_knots', 'solver.hessian',
+                     'solver.options', 'timeout', 'watchdog_margin', 'queue_depth',
+                     'max_goal_rate', 'constrain_goal_orientation', 'joint_states_topic',
+                     'status_rate', 'markers.max_knots', 'log.enabled', 'log_directory',
+                     'log.max_bytes', 'log.max_solves'):
+            try:
+                value = self.get_parameter(name).value
+            except ParameterUninitializedException:
+                raise ParameterError(name, [], 'has no value (an empty YAML list has no type '
+                                     'in a params file; leave the parameter out instead)')
+            reason = check_parameter(name, value)
+            if reason:
+                raise ParameterError(name, value, reason)
+            config[name] = value
+        config['robots'] = list(config['robots'])
+        config['solver.options'] = [v for v in config['solver.options'] or () if v.strip()]
+        options = convert.parse_options(config['solver.options'])
+        reason = check_ipopt_options(options)
+        if reason:
+            raise ParameterError('solver.options', list(config['solver.options']), reason)
+        config['options'] = options
+        return config
+
+    def _load_robots(self):
+        """Build every robot's model from its parameters; raise ParameterError."""
+        overrides = {}
+        if self._config['default_duration'] > 0.0:
+            overrides['duration'] = float(self._config['default_duration'])
+        if self._config['default_knots'] > 0:
+            overrides['knots'] = int(self._config['default_knots'])
+        models = {}
+        for name in self._config['robots']:
+            prefix = f'robots.{name}'
+            urdf = self.get_parameter(f'{prefix}.urdf').value
+            description = self.get_parameter(f'{prefix}.robot_description').value
+            settings_path = self.get_parameter(f'{prefix}.settings').value
+            if urdf and description:
+                raise ParameterError(f'{prefix}.robot_description', '<URDF XML>',
+                                     f'set only one of {prefix}.urdf and '
+                                     f'{prefix}.robot_description')
+            blamed = (f'{prefix}.settings' if settings_path else
+                      f'{prefix}.urdf' if urdf else f'{prefix}.robot_description')
+            try:
+                models[name] = self._load_robot(name, urdf or description, settings_path,
+                                                overrides)
+            except MctrajError as exc:
+                value = urdf or settings_path or ('<URDF XML>' if description else '')
+                if exc.code == ErrorCode.UNKNOWN_ROBOT and not (urdf or description):
+                    raise ParameterError(
+                        f'{prefix}.urdf', '', f'robot {name!r} is not shipped (shipped: '
+                        f'{", ".join(mechanism.available_robots())}); set {prefix}.urdf or '
+                        f'{prefix}.robot_description')
+                raise ParameterError(blamed, value, exc.message)
+        return models
+
+    @staticmethod
+    def _load_robot(name, urdf, settings_path, overrides):
+        overrides = dict(overrides, name=name)
+        if not urdf:
+            return mechanism.load_robot(settings_path or name, overrides)
+        settings = {}
+        if settings_path:
+            try:
+                settings = yaml.safe_load(pathlib.Path(settings_path).read_text()) or {}
+            except (OSError, yaml.YAMLError) as exc:
+                raise MctrajError(ErrorCode.INVALID_REQUEST,
+                                  f'cannot read settings {settings_path!r}: {exc}')
+            if not isinstance(settings, dict):
+                raise MctrajError(ErrorCode.INVALID_REQUEST,
+                                  f'settings {settings_path!r} must hold a mapping')
+            settings.pop('urdf', None)
+        settings.update(overrides)
+        return mechanism.MechanismModel.from_urdf(urdf, settings)
+
+    def _on_set_parameters(self, parameters):
+        for parameter in parameters:
+            reason = check_parameter(parameter.name, parameter.value)
+            if reason:
+                return SetParametersResult(successful=False,
+                                           reason=f'{parameter.name}: {reason}')
+        return SetParametersResult(successful=True)
+
+    def _on_parameters_set(self, parameters):
+        for parameter in parameters:
+            if parameter.name in self._config:
+                self._config[parameter.name] = parameter.value
+        for worker in getattr(self, 'workers', {}).values():
+            worker.queue_depth = int(self._config['queue_depth'])
+            worker.default_timeout = float(self._config['timeout'])
+            worker.watchdog_margin = float(self._config['watchdog_margin'])
+            worker.min_goal_interval = self._goal_interval(self._config['max_goal_rate'])
+
+    @staticmethod
+    def _goal_interval(rate):
+        return 1.0 / rate if rate > 0.0 else 0.0
+
+    # ----------------------------------------------------------------------- log
+
+    def _open_log(self):
+        """Open the MCAP solve log (None if disabled); raise ParameterError if unwritable."""
+        directory = self._config['log_directory'] or str(default_log_directory())
+        self._log_directory = pathlib.Path(directory).expanduser()
+        if not self._config['log.enabled']:
+            return None
+        try:
+            from mctraj_planner.log.writer import SolveLog
+        except ImportError:
+            self.get_logger().warning('the MCAP log writer is not available; solves are not '
+                                      'logged')
+            return None
+        try:
+            log = SolveLog(self._log_directory, max_bytes=self._config['log.max_bytes'],
+                           max_solves=self._config['log.max_solves'],
+                           namespace=self.get_fully_qualified_name())
+            for name, model in self._models.items():
+                log.add_robot(name, model.urdf, mechanism.thaw(model.settings))
+        except (OSError, MctrajError) as exc:
+            reason = exc.message if isinstance(exc, MctrajError) else str(exc)
+            raise ParameterError('log_directory', directory,
+                                 f'cannot write MCAP logs there: {reason}')
+        return log
+
+    def _log_solve(self, job, summary):
+        """
+        Write one finished solve to the MCAP log, whole.
+
+        The writer takes one solve at a time while robots solve in parallel, so a
+        solve's records are kept with its job and written together at its end. A
+        write failure is reported on status (``last_error``); planning goes on.
+
+        """
+        if self._log is None or 'request_msg' not in job.context:
+            return
+        parts = job.context
+        calls = [('begin_solve', (parts['request_msg'],))]
+        calls.extend(('iteration', (msg,)) for msg in parts.get('iterations', ()))
+        calls.append(('end_solve', (parts.get('joint_trajectory'), parts.get('link_poses'),
+                                    parts.get('markers'), summary)))
+        with self._log_lock:
+            for method, args in calls:
+                try:
+                    ok = getattr(self._log, method)(*args)
+                except Exception as exc:  # noqa: B902 - a writer bug must not stop planning
+                    ok, self._log.last_error = False, f'{type(exc).__name__}: {exc}'
+                if ok is False:
+                    text = f'MCAP log of {job.solve_id}: {self._log.last_error}'
+                    if text != self._log_error:
+                        self.get_logger().error(text)
+                    self._log_error = text
+                    return
+            self._log_error = ''
+
+    # ----------------------------------------------------------------------- inputs
+
+    def _new_solve_id(self, robot):
+        return f'{robot or "unknown"}-{self._run_id}-{next(self._counter):04d}'
+
+    def _model(self, robot):
+        if robot not in self._models:
+            raise MctrajError(ErrorCode.UNKNOWN_ROBOT,
+                              f'unknown robot {robot!r}; this planner has '
+                              f'{", ".join(self._models)}', robot=robot)
+        return self._models[robot]
+
+    def _fill_request(self, request, model):
+        """Complete a request with the node's start state, timeout and solver settings."""
+        convert.check_horizon(request.duration, request.knots, request.timeout,
+                              max_duration=MAX_DURATION, max_knots=MAX_KNOTS)
+        if request.start is None:
+            request.start = self._joint_state_start(model)
+        if request.timeout <= 0.0:
+            request.timeout = float(self._config['timeout'])
+        request.hessian = self._config['solver.hessian']
+        request.options = dict(self._config['options'])
+        return request
+
+    def _joint_state_start(self, model):
+        with self._lock:
+            msg = self._joint_state
+        if msg is None:
+            return None
+        try:
+            return convert.start_from_joint_state(msg, model.joint_names, select=True,
+                                                  field=self._config['joint_states_topic'])
+        except MctrajError as exc:
+            self.get_logger().debug(f'not starting {model.name} from joint states: '
+                                    f'{exc.message}', throttle_duration_sec=5.0)
+            return None
+
+    def _on_joint_state(self, msg):
+        with self._lock:
+            self._joint_state = msg
+
+    def _on_goal(self, robot, msg):
+        solve_id = self._new_solve_id(robot)
+        try:
+            model = self._model(robot)
+            position, orientation = convert.goal_from_pose_stamped(
+                msg, model.root_frame, self._config['constrain_goal_orientation'])
+            request = self._fill_request(PlanRequest(
+                robot=robot, goal_position=position, goal_orientation=orientation,
+                solve_id=solve_id), model)
+            self.workers[robot].submit(Job(request=request, source='topic', context={
+                'frame_id': msg.header.frame_id, 'stamp': convert.stamp_from_seconds()}))
+        except MctrajError as exc:
+            self.get_logger().warning(f'goal {solve_id} for {robot} rejected: '
+                                      f'{exc.code.name}: {exc.message}')
+            self._record_error(robot, solve_id, exc)
+            return
+        self.get_logger().info(f'goal {solve_id} for {robot}: {position.round(4).tolist()}')
+
+    async def _on_plan(self, request, response):
+        robot = request.robot
+        solve_id = self._new_solve_id(robot)
+        try:
+            model = self._model(robot)
+            plan_request = self._fill_request(convert.plan_request_from_service(
+                request, model.root_frame, solve_id, joint_names=model.joint_names), model)
+            job = Job(request=plan_request, source='service', context={
+                'frame_id': request.goal.header.frame_id, 'stamp': convert.stamp_from_seconds()})
+            finished = Future(executor=self.executor)
+            # A done callback makes set_result (from the worker's thread) wake the executor.
+            finished.add_done_callback(_ignore)
+            job.done = finished.set_result
+            self.workers[robot].submit(job)
+        except MctrajError as exc:
+            self.get_logger().warning(f'plan request {solve_id} for {robot!r} refused: '
+                                      f'{exc.code.name}: {exc.message}')
+            self._record_error(robot, solve_id, exc)
+            return self._error_response(response, exc, solve_id, robot)
+        outcome = await finished
+        if isinstance(outcome, MctrajError):
+            return self._error_response(response, outcome, solve_id, robot)
+        parts = job.context
+        response.success = bool(outcome.success)
+        response.error_code = int(outcome.code)
+        response.message = outcome.message
+        response.summary = parts['summary']
+        if outcome.success:
+            response.trajectory = parts['joint_trajectory']
+            response.link_poses = parts['link_poses']
+        return response
+
+    @staticmethod
+    def _error_response(response, error, solve_id, robot):
+        response.success = False
+        response.error_code = int(error.code)
+        response.message = error.message
+        response.summary = convert.summary_msg(error, solve_id=solve_id, robot=robot)
+        return response
+
+    # ----------------------------------------------------------------------- worker events
+
+    def _on_started(self, job):
+        context = job.context
+        self.get_logger().info(f'solving {job.solve_id} ({job.source}) for {job.request.robot}')
+        context['request_msg'] = convert.request_to_msg(
+            job.request, job.source, stamp=context['stamp'], frame_id=context['frame_id'])
+        context['iterations'] = []
+
+    def _on_iteration(self, job, info):
+        if self._closing:
+            return
+        msg = convert.iteration_msg(info, job.solve_id, job.request.robot)
+        self._iteration_pub.publish(msg)
+        if self._log is not None:
+            job.context['iterations'].append(msg)
+        self.get_logger().debug(f'{job.solve_id} iteration {info.iteration}: objective '
+                                f'{info.objective:.6g} inf_pr {info.inf_pr:.2e}',
+                                throttle_duration_sec=1.0)
+
+    def _on_finished(self, job, outcome):
+        """Publish, log and remember one finished job (on the worker's thread)."""
+        robot = job.request.robot
+        model = self._models[robot]
+        stamp = convert.stamp_from_seconds()
+        if isinstance(outcome, PlanResult):
+            summary = convert.summary_msg(outcome, stamp=stamp)
+            parts = {'summary': summary}
+            if len(outcome.times):
+                parts['joint_trajectory'] = convert.result_to_joint_trajectory(outcome, stamp)
+                parts['link_poses'] = convert.result_to_link_trajectory(
+                    outcome, model.root_frame, stamp, model=model)
+                parts['markers'] = convert.result_to_markers(
+                    outcome, model, model.root_frame, stamp,
+                    max_knots=int(self._config['markers.max_knots']))
+        else:
+            summary = convert.summary_msg(outcome, solve_id=job.solve_id, robot=robot,
+                                          stamp=stamp)
+            parts = {'summary': summary}
+        job.context.update(parts)
+        started = job.started is not None
+        self._log_solve(job, summary)
+        if not self._closing and summary.success:
+            publishers = self._result_pubs[robot]
+            for key in ('joint_trajectory', 'link_poses', 'markers'):
+                publishers[key].publish(parts[key])
+        with self._lock:
+            if started:
+                self._status[robot]['last_summary'] = summary
+        preempted = summary.error_code == ErrorCode.CANCELLED and job.source == 'topic'
+        if summary.success:
+            self.get_logger().info(f'{job.solve_id} for {robot}: {summary.message} '
+                                   f'({summary.wall_time:.2f} s)')
+        elif preempted:
+            self.get_logger().info(f'{job.solve_id} for {robot}: {summary.message}')
+        else:
+            error = MctrajError(summary.error_code, summary.message)
+            self.get_logger().warning(f'{job.solve_id} for {robot} failed: '
+                                      f'{error.code.name}: {error.message}')
+            self._record_error(robot, job.solve_id, error, publish=False)
+
+    def _on_worker_state(self, worker):
+        self._publish_status(worker.robot)
+
+    def _record_error(self, robot, solve_id, error, publish=True):
+        if robot not in self._status:
+            return
+        with self._lock:
+            self._status[robot]['last_error'] = (f'{solve_id}: {error.code.name}: '
+                                                 f'{error.message}')
+        if publish:
+            self._publish_status(robot)
+
+    # ----------------------------------------------------------------------- status
+
+    def status_msg(self, robot):
+        """
+        Return the current ``PlannerStatus`` of ``robot``.
+
+        Parameters
+        ----------
+        robot : str
+            A configured robot.
+
+        Returns
+        -------
+        mctraj_msgs.msg.PlannerStatus
+
+        """
+        msg = PlannerStatus()
+        msg.header.stamp = convert.stamp_from_seconds()
+        msg.robot = robot
+        worker = getattr(self, 'workers', {}).get(robot)
+        if worker is not None:
+            current, queued = worker.state()
+            msg.state = PlannerStatus.STATE_SOLVING if current else PlannerStatus.STATE_IDLE
+            msg.current_solve_id = current
+            msg.queue_length = queued
+        with self._lock:
+            status = self._status[robot]
+            errors = [status['last_error'], self._log_error]
+            msg.last_error = ' | '.join(e for e in errors if e)
+            if status['last_summary'] is not None:
+                msg.last_summary = status['last_summary']
+        return msg
+
+    def _publish_status(self, robot):
+        if self._closing:
+            return
+        try:
+            self._status_pub.publish(self.status_msg(robot))
+        except Exception as exc:  # noqa: B902 - the context may be shutting down
+            self.get_logger().debug(f'status not published: {exc}')
+
+    def _publish_all_status(self):
+        for robot in self._models:
+            self._publish_status(robot)
+
+    # ----------------------------------------------------------------------- shutdown
+
+    def destroy_node(self):
+        """Stop the workers (open requests are answered), close the log, destroy the node."""
+        self._closing = True
+        for worker in getattr(self, 'workers', {}).values():
+            worker.stop()
+        log = getattr(self, '_log', None)
+        if log is not None:
+            with self._log_lock:
+                if not log.close():
+                    self.get_logger().error(f'MCAP log not closed cleanly: {log.last_error}')
+            self._log = None
+        return super().destroy_node()
+
+
+def _ignore(_future):
+    """Do nothing (a done callback that wakes the executor)."""
+
+
+def main(args=None):
+    """
+    Run the planner node until Ctrl-C; return the exit code.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        Command-line arguments for rclpy (``--ros-args ...``); sys.argv if None.
+
+    Returns
+    -------
+    int
+        0 after a normal shutdown, 2 if a parameter is invalid.
+
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlannerNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except ParameterError as exc:
+        rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {exc}')
+        return EXIT_PARAMETERS
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

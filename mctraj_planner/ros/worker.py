@@ -1,0 +1,610 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+The solve worker: one separate process per robot, supervised by one thread.
+
+Solves never run in the node's process. Each robot gets a child process made
+with the ``spawn`` start method (forking a process that has initialised rclpy
+and DDS is unsafe), which builds a :class:`~mctraj_planner.core.solve.Planner`
+for that robot and serves one solve at a time over a pipe. A native crash in
+Ipopt or MUMPS (a segfault, an abort) therefore kills only that child: the
+supervisor sees the process sentinel, answers the solve in flight with
+``INTERNAL`` and starts a new child. A solve that outlives its timeout by
+more than a margin (the core stops itself at the timeout, so this means it is
+stuck in native code) is answered ``TIMEOUT`` and its child is killed and
+restarted the same way.
+
+Scheduling per robot (all under one lock):
+
+- at most one solve runs; service requests wait in a FIFO of ``queue_depth``
+  (a full queue answers ``BUSY`` at once);
+- topic goals keep only the latest: a new goal replaces a waiting one and
+  cancels a running topic-goal solve (through a ``multiprocessing.Event``
+  the core polls every iteration), at most once per ``min_goal_interval``;
+  service solves are never cancelled by a goal;
+- the waiting request that arrived first runs next.
+
+This module imports no ROS package; the node passes callbacks.
+"""
+
+import collections
+import dataclasses
+import importlib
+import itertools
+import multiprocessing
+from multiprocessing import connection
+import os
+import signal
+import threading
+import time
+import traceback
+from typing import Any, Callable, Optional
+
+from mctraj_planner.core.types import PlanRequest
+from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import MctrajError
+
+DEFAULT_PLANNER = 'mctraj_planner.core.solve:Planner'
+SOURCES = ('topic', 'service', 'cli')
+# Restart delays after a child died before it was ready: 0.5 s doubling up to 10 s.
+_RESTART_DELAY_MIN = 0.5
+_RESTART_DELAY_MAX = 10.0
+# A child that must stop gets this long to exit before it is killed.
+_STOP_GRACE = 2.0
+
+
+@dataclasses.dataclass(eq=False)
+class Job:
+    """
+    One request for a worker.
+
+    Attributes
+    ----------
+    request : PlanRequest
+        What to plan; ``request.solve_id`` names the job.
+    source : str
+        ``'topic'`` (latest wins, may be preempted) or ``'service'`` (queued).
+    done : callable or None
+        ``done(outcome)``, called once after the worker's ``on_finished``.
+    context : object
+        Anything the caller wants back (e.g. the received message).
+    received, started : float
+        ``time.monotonic()`` when it was submitted and dispatched.
+    cancel_reason : str
+        Why a cancel was requested; empty if none.
+
+    """
+
+    request: PlanRequest
+    source: str
+    done: Optional[Callable[[Any], None]] = None
+    context: Any = None
+    received: float = dataclasses.field(default_factory=time.monotonic)
+    started: Optional[float] = None
+    cancel_reason: str = ''
+
+    @property
+    def solve_id(self):
+        """Return the request's solve id."""
+        return self.request.solve_id
+
+
+def _load(spec):
+    """Return the object ``'module:attribute'`` names (or spec itself if callable)."""
+    if callable(spec):
+        return spec
+    module_name, _, attribute = spec.partition(':')
+    return getattr(importlib.import_module(module_name), attribute)
+
+
+def serve(conn, cancel, model, planner_spec=DEFAULT_PLANNER):
+    """
+    Run the child's loop: build a planner for ``model`` and solve on request.
+
+    Messages from the parent: ``('solve', job_id, PlanRequest)`` and
+    ``('stop',)``. To the parent: ``('ready', pid)``, ``('fatal', text)``,
+    ``('iteration', job_id, IterationInfo)``, ``('result', job_id,
+    PlanResult)`` and ``('error', job_id, code, message)``.
+
+    Parameters
+    ----------
+    conn : multiprocessing.connection.Connection
+        The child's end of the pipe.
+    cancel : multiprocessing.Event
+        Set by the parent to stop the running solve (the core polls it).
+    model : MechanismModel
+        The robot (pickled as its URDF and settings, rebuilt here).
+    planner_spec : str or callable
+        ``'module:Class'`` of the planner (the core's Planner by default).
+
+    """
+    # Ctrl-C reaches the whole process group; the node decides when we stop.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        planner = _load(planner_spec)()
+        planner.add_robot(model)
+    except Exception as exc:  # noqa: B902 - reported to the parent, which gives up on us
+        conn.send(('fatal', f'{type(exc).__name__}: {exc}'))
+        return
+    conn.send(('ready', os.getpid()))
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        if message[0] == 'stop':
+            return
+        _, job_id, request = message
+
+        def on_iteration(info, job_id=job_id):
+            conn.send(('iteration', job_id, info))
+
+        try:
+            result = planner.plan(request, on_iteration=on_iteration, cancel=cancel)
+        except MctrajError as exc:
+            conn.send(('error', job_id, int(exc.code), exc.message))
+        except Exception as exc:  # noqa: B902 - any bug is answered, the child stays usable
+            where = traceback.extract_tb(exc.__traceback__)[-1]
+            conn.send(('error', job_id, int(ErrorCode.INTERNAL),
+                       f'{type(exc).__name__} in the solver: {exc} '
+                       f'({os.path.basename(where.filename)}:{where.lineno})'))
+        else:
+            conn.send(('result', job_id, result))
+
+
+def describe_exit(exitcode):
+    """
+    Return how a child process ended, for messages.
+
+    Parameters
+    ----------
+    exitcode : int or None
+        ``multiprocessing.Process.exitcode`` (negative: killed by a signal).
+
+    Returns
+    -------
+    str
+
+    """
+    if exitcode is None:
+        return 'still running'
+    if exitcode < 0:
+        try:
+            return f'killed by {signal.Signals(-exitcode).name}'
+        except ValueError:
+            return f'killed by signal {-exitcode}'
+    return f'exit code {exitcode}'
+
+
+class RobotWorker:
+    """
+    The solve process of one robot and the thread that supervises it.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot; sent to the child process.
+    on_finished : callable
+        ``on_finished(job, outcome)`` with a PlanResult or an MctrajError, for
+        every job submitted (also those refused later, superseded or stopped
+        at shutdown), on the supervisor thread.
+    on_iteration : callable, optional
+        ``on_iteration(job, info)`` per Ipopt iteration, on the supervisor thread.
+    on_started : callable, optional
+        ``on_started(job)`` when a job is handed to the child, on the
+        supervisor thread (before its first iteration).
+    on_state : callable, optional
+        ``on_state(worker)`` whenever running job or queue change.
+    queue_depth : int
+        Service requests that may wait behind the running solve.
+    default_timeout : float
+        Timeout (s) of requests that give none (the core's own default).
+    watchdog_margin : float
+        Seconds past a solve's timeout before its child is killed.
+    min_goal_interval : float
+        Least seconds between two topic goals starting (goals in between are
+        coalesced: the latest wins).
+    planner_spec : str or callable
+        The planner class the child builds (``'module:Class'``); the core's.
+
+    """
+
+    def __init__(self, model, on_finished, on_iteration=None, on_started=None, on_state=None,
+                 queue_depth=2, default_timeout=30.0, watchdog_margin=5.0,
+                 min_goal_interval=0.0, planner_spec=DEFAULT_PLANNER):
+        self.model = model
+        self.robot = model.name
+        self.queue_depth = int(queue_depth)
+        self.default_timeout = float(default_timeout)
+        self.watchdog_margin = float(watchdog_margin)
+        self.min_goal_interval = float(min_goal_interval)
+        self._on_finished = on_finished
+        self._on_iteration = on_iteration
+        self._on_started = on_started
+        self._on_state = on_state
+        self._planner_spec = planner_spec
+        self._context = multiprocessing.get_context('spawn')
+        self._lock = threading.Lock()
+        self._queue = collections.deque()
+        self._pending_goal = None
+        self._current = None
+        self._job_ids = itertools.count(1)
+        self._current_job_id = 0
+        self._last_goal_start = -float('inf')
+        self._stopping = False
+        self._process = None
+        self._conn = None
+        self._cancel = None
+        self._ready = False
+        self._pid = None
+        self._fatal = ''
+        self._failures = 0
+        self._restart_at = 0.0
+        self.restarts = 0
+        self._wake_r, self._wake_w = os.pipe()
+        self._thread = threading.Thread(target=self._supervise, name=f'worker-{self.robot}',
+                                        daemon=True)
+
+    # ----------------------------------------------------------------------- public
+
+    def start(self):
+        """Start the child process and the supervisor thread."""
+        self._spawn()
+        self._thread.start()
+
+    def wait_ready(self, timeout=None):
+        """
+        Wait until the child has built its planner.
+
+        Parameters
+        ----------
+        timeout : float, optional
+            Seconds; forever if None.
+
+        Returns
+        -------
+        bool
+            True if ready.
+
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            with self._lock:
+                if self._ready:
+                    return True
+                if self._fatal:
+                    return False
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
+            time.sleep(0.02)
+
+    @property
+    def pid(self):
+        """Return the process id of the current child, or None."""
+        with self._lock:
+            return self._pid if self._ready else None
+
+    def state(self):
+        """
+        Return ``(current_solve_id, queue_length)``.
+
+        Returns
+        -------
+        current : str
+            Solve id of the running job; empty when idle.
+        queue_length : int
+            Jobs waiting (service requests plus a waiting topic goal).
+
+        """
+        with self._lock:
+            current = self._current.solve_id if self._current is not None else ''
+            return current, len(self._queue) + (self._pending_goal is not None)
+
+    def submit(self, job):
+        """
+        Hand a job over; it is answered through ``on_finished`` later.
+
+        Parameters
+        ----------
+        job : Job
+            A ``'topic'`` job replaces a waiting goal and preempts a running
+            topic goal; any other source waits in the queue.
+
+        Raises
+        ------
+        MctrajError
+            ``BUSY`` if a service job finds the queue full, ``INTERNAL`` if the
+            worker cannot run (its child failed to start), and ``CANCELLED``
+            if the worker is stopping. The job is not taken then.
+
+        """
+        superseded = None
+        with self._lock:
+            if self._stopping:
+                raise MctrajError(ErrorCode.CANCELLED, 'the planner is shutting down')
+            if self._fatal:
+                raise MctrajError(ErrorCode.INTERNAL,
+                                  f'the solver process of {self.robot} cannot start: '
+                                  f'{self._fatal}')
+            if job.source == 'topic':
+                superseded, self._pending_goal = self._pending_goal, job
+            else:
+                busy = self._current is not None or self._queue
+                if busy and len(self._queue) >= self.queue_depth:
+                    running = self._current.solve_id if self._current else 'a solve'
+                    raise MctrajError(
+                        ErrorCode.BUSY,
+                        f'{self.robot} is busy with {running} and {len(self._queue)} '
+                        f'request(s) wait (queue_depth {self.queue_depth}); try again later',
+                        queue_length=len(self._queue))
+                self._queue.append(job)
+        if superseded is not None:
+            self._finish(superseded, MctrajError(
+                ErrorCode.CANCELLED, f'goal {superseded.solve_id} was superseded by goal '
+                f'{job.solve_id} before it started'), current=False)
+        self._wake()
+        self._notify_state()
+
+    def stop(self, timeout=_STOP_GRACE):
+        """
+        Stop the child and the supervisor; answer every open job ``CANCELLED``.
+
+        Parameters
+        ----------
+        timeout : float
+            Seconds the child gets to exit before it is killed.
+
+        """
+        with self._lock:
+            if self._stopping:
+                return
+            self._stopping = True
+            if self._cancel is not None:
+                self._cancel.set()
+        self._wake()
+        if self._thread.is_alive():
+            self._thread.join(timeout + 1.0)
+        self._halt_child(timeout)
+        with self._lock:
+            jobs = [job for job in (self._current, *self._queue, self._pending_goal)
+                    if job is not None]
+            self._current, self._pending_goal = None, None
+            self._queue.clear()
+        for job in jobs:
+            self._finish(job, MctrajError(ErrorCode.CANCELLED, 'the planner shut down'),
+                         current=False)
+        for fd in (self._wake_r, self._wake_w):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    # ----------------------------------------------------------------------- child
+
+    def _spawn(self):
+        parent_conn, child_conn = self._context.Pipe(duplex=True)
+        cancel = self._context.Event()
+        process = self._context.Process(
+            target=serve, args=(child_conn, cancel, self.model, self._planner_spec),
+            name=f'mctraj-worker-{self.robot}', daemon=True)
+        process.start()
+        child_conn.close()
+        with self._lock:
+            self._process, self._conn, self._cancel = process, parent_conn, cancel
+            self._ready = False
+            self._pid = process.pid
+
+    def _halt_child(self, timeout):
+        process, conn = self._process, self._conn
+        if process is None:
+            return
+        try:
+            conn.send(('stop',))
+        except (OSError, ValueError):
+            pass
+        process.join(timeout)
+        if process.is_alive():
+            process.kill()
+            process.join(timeout)
+        conn.close()
+
+    def _restart(self, reason):
+        """Replace a dead or stuck child (on the supervisor thread)."""
+        process = self._process
+        if process is not None and process.is_alive():
+            process.kill()
+            process.join(_STOP_GRACE)
+        if self._conn is not None:
+            self._conn.close()
+        with self._lock:
+            self._process = self._conn = None
+            self._ready = False
+            delay = 0.0
+            if self._failures:
+                delay = min(_RESTART_DELAY_MAX, _RESTART_DELAY_MIN * 2 ** (self._failures - 1))
+            self._restart_at = time.monotonic() + delay
+            self.restarts += 1
+
+    # ----------------------------------------------------------------------- supervisor
+
+    def _wake(self):
+        try:
+            os.write(self._wake_w, b'.')
+        except OSError:
+            pass
+
+    def _notify_state(self):
+        if self._on_state is not None:
+            self._on_state(self)
+
+    def _finish(self, job, outcome, current=True):
+        if current:
+            with self._lock:
+                if self._current is job:
+                    self._current = None
+        try:
+            self._on_finished(job, outcome)
+        finally:
+            if job.done is not None:
+                job.done(outcome)
+            self._notify_state()
+
+    def _dispatch(self):
+        """Start the next job or preempt a topic goal; returns seconds until a goal is due."""
+        now = time.monotonic()
+        started = None
+        with self._lock:
+            if self._stopping or not self._ready:
+                return None
+            goal = self._pending_goal
+            goal_due = self._last_goal_start + self.min_goal_interval
+            goal_wait = max(0.0, goal_due - now) if goal is not None else None
+            if self._current is not None:
+                running = self._current
+                if (goal is not None and goal_wait == 0.0 and running.source == 'topic'
+                        and not running.cancel_reason):
+                    running.cancel_reason = f'preempted by goal {goal.solve_id}'
+                    self._cancel.set()
+                # Wake up when a coalesced goal falls due; else the pipe wakes us.
+                return goal_wait or None
+            candidates = []
+            if self._queue:
+                candidates.append(self._queue[0])
+            if goal is not None and goal_wait == 0.0:
+                candidates.append(goal)
+            if not candidates:
+                return goal_wait
+            job = min(candidates, key=lambda j: j.received)
+            if job is goal:
+                self._pending_goal = None
+                self._last_goal_start = now
+            else:
+                self._queue.popleft()
+            self._cancel.clear()
+            self._current = started = job
+            job.started = now
+            self._current_job_id = next(self._job_ids)
+            try:
+                self._conn.send(('solve', self._current_job_id, job.request))
+            except (OSError, ValueError):
+                pass  # the sentinel reports the dead child next
+        if self._on_started is not None:
+            self._on_started(started)
+        self._notify_state()
+        return 0.0
+
+    def _watchdog(self):
+        """Return seconds to the running job's deadline, or kill a stuck child."""
+        with self._lock:
+            job = self._current
+            if job is None or job.started is None:
+                return None
+            limit = (job.request.timeout or self.default_timeout) + self.watchdog_margin
+            overrun = time.monotonic() - job.started - limit
+        if overrun < 0.0:
+            return -overrun
+        self._restart('watchdog')
+        self._finish(job, MctrajError(
+            ErrorCode.TIMEOUT, f'solve {job.solve_id} of {self.robot} ran '
+            f'{limit:.1f} s, past its timeout of {job.request.timeout or self.default_timeout:g} '
+            f's plus the {self.watchdog_margin:g} s margin; its solver process was killed '
+            'and restarted'))
+        return None
+
+    def _handle(self, message):
+        kind = message[0]
+        if kind == 'ready':
+            with self._lock:
+                self._ready, self._pid, self._failures = True, message[1], 0
+            self._notify_state()
+            return
+        if kind == 'fatal':
+            with self._lock:
+                self._fatal = message[1]
+            return
+        job_id = message[1]
+        with self._lock:
+            job = self._current if job_id == self._current_job_id else None
+        if job is None:
+            return
+        if kind == 'iteration':
+            if self._on_iteration is not None:
+                self._on_iteration(job, message[2])
+        elif kind == 'result':
+            self._finish(job, message[2])
+        elif kind == 'error':
+            code, text = ErrorCode(message[2]), message[3]
+            if code == ErrorCode.CANCELLED and job.cancel_reason:
+                text = f'{text} ({job.cancel_reason})'
+            self._finish(job, MctrajError(code, text))
+
+    def _child_died(self):
+        process = self._process
+        with self._lock:
+            job = self._current
+            was_ready = self._ready
+            if not was_ready:
+                self._failures += 1
+        exit_text = describe_exit(process.exitcode)
+        self._restart(exit_text)
+        if job is not None:
+            self._finish(job, MctrajError(
+                ErrorCode.INTERNAL, f'the solver process of {self.robot} (pid {process.pid}) '
+                f'died during solve {job.solve_id} ({exit_text}); it was restarted, the '
+                'request was not completed'))
+
+    def _fail_open_jobs(self):
+        """After a fatal start-up error, answer everything that waits."""
+        with self._lock:
+            jobs = [job for job in (*self._queue, self._pending_goal) if job is not None]
+            self._queue.clear()
+            self._pending_goal = None
+            fatal = self._fatal
+        for job in jobs:
+            self._finish(job, MctrajError(
+                ErrorCode.INTERNAL, f'the solver process of {self.robot} cannot start: {fatal}'),
+                current=False)
+
+    def _supervise(self):
+        while True:
+            with self._lock:
+                if self._stopping:
+                    return
+                fatal = self._fatal
+                need_spawn = self._process is None and time.monotonic() >= self._restart_at
+                spawn_wait = max(0.0, self._restart_at - time.monotonic())
+            if fatal:
+                self._fail_open_jobs()
+                self._wait([self._wake_r], None)
+                continue
+            if need_spawn:
+                self._spawn()
+            waits = [self._dispatch(), self._watchdog()]
+            if self._process is None:
+                waits.append(spawn_wait)
+                handles = [self._wake_r]
+            else:
+                handles = [self._conn, self._process.sentinel, self._wake_r]
+            pending = [w for w in waits if w is not None]
+            ready = self._wait(handles, min(pending) if pending else None)
+            if self._process is None:
+                continue
+            if self._conn in ready:
+                try:
+                    while self._conn.poll():
+                        self._handle(self._conn.recv())
+                except (EOFError, OSError):
+                    pass
+            if self._process is not None and self._process.sentinel in ready:
+                self._process.join(0.1)
+                if self._process.exitcode is not None:
+                    self._child_died()
+
+    def _wait(self, handles, timeout):
+        ready = connection.wait(handles, timeout)
+        if self._wake_r in ready:
+            try:
+                os.read(self._wake_r, 4096)
+            except OSError:
+                pass
+        return ready

@@ -137,7 +137,7 @@ _RESULT_QOS = {'history': 'keep_last', 'depth': 1, 'reliability': 'reliable',
 TOPIC_QOS = {
     'request': {'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
                 'durability': 'volatile'},
-    'iterations': {'history': 'keep_last', 'depth': 100, 'reliability': 'best_effort',
+    'iterations': {'history': 'keep_last', 'depth': 50, 'reliability': 'best_effort',
                    'durability': 'volatile'},
     'joint_trajectory': _RESULT_QOS,
     'link_poses': _RESULT_QOS,

@@ -1,0 +1,291 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+``mctraj replay``: listing, --json, --plots, --publish, --resolve and bad files.
+
+The logs are written by the tests themselves: synthetic solves (log_samples)
+for everything but ``--resolve``, which needs a real solve of the arm on 21
+knots so that re-running it can reproduce it.
+"""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+import log_samples
+from mctraj_planner.cli import main
+from mctraj_planner.log.reader import read_log
+from mctraj_planner.log.writer import SolveLog
+from mctraj_planner.log.writer import topic_name
+import pytest
+
+TEST_DIR = Path(__file__).resolve().parent
+ROOT = TEST_DIR.parent
+PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
+TICK_NS = 10_000_000  # 10 ms between logged messages
+
+
+class TickClock:
+    """Log times 10 ms apart, so --publish has a known timing to reproduce."""
+
+    def __init__(self):
+        self.now = 1_800_000_000_000_000_000
+
+    def __call__(self):
+        self.now += TICK_NS
+        return self.now
+
+
+@pytest.fixture(scope='module')
+def samples():
+    model = log_samples.robot_model('arm')
+    return [log_samples.solve_records(model, seed=k, iterations=8) for k in range(3)]
+
+
+@pytest.fixture(scope='module')
+def log_dir(tmp_path_factory, samples):
+    """Two rotated files (2 + 1 solves) of synthetic arm solves."""
+    directory = tmp_path_factory.mktemp('replay_logs')
+    model = log_samples.robot_model('arm')
+    with SolveLog(directory, max_solves=2, clock=TickClock()) as log:
+        log.add_robot(model.name, model.urdf, model.settings)
+        for sample in samples:
+            assert log_samples.write_solve(log, sample), log.last_error
+    return directory
+
+
+def log_files(directory):
+    return sorted(str(path) for path in Path(directory).glob('mctraj_*.mcap'))
+
+
+def run_json(capsys, *argv):
+    code = main(['replay', *argv, '--json'])
+    captured = capsys.readouterr()
+    lines = captured.out.strip().splitlines()
+    assert len(lines) == 1, f'--json must print one line: {captured.out!r}'
+    report = json.loads(lines[0])
+    assert report['exit_code'] == code
+    return code, report, captured.err
+
+
+# --------------------------------------------------------------------------- listing
+
+
+def test_listing_json(capsys, log_dir, samples):
+    files = log_files(log_dir)
+    code, report, _ = run_json(capsys, *files)
+    assert code == 0
+    assert [entry['solves'] for entry in report['files']] == [2, 1]
+    assert all(entry['closed'] and not entry['recovered'] for entry in report['files'])
+    assert [row['solve_id'] for row in report['solves']] == [
+        sample['request'].solve_id for sample in samples]
+    for row, sample in zip(report['solves'], samples):
+        summary = sample['summary']
+        goal = sample['request'].goal.pose.position
+        assert row['robot'] == 'arm' and row['status'] == 'ok' and row['success'] is True
+        assert row['iterations'] == summary.iterations
+        assert row['wall_time'] == pytest.approx(summary.wall_time)
+        assert row['cost'] == pytest.approx(summary.cost)
+        assert row['goal'] == pytest.approx([goal.x, goal.y, goal.z])
+        assert row['time'].startswith('2027-01-15T')
+
+
+def test_listing_text_goes_to_stderr(capsys, log_dir, samples):
+    code = main(['replay', *log_files(log_dir)])
+    captured = capsys.readouterr()
+    assert code == 0 and captured.out == ''
+    for sample in samples:
+        assert sample['request'].solve_id in captured.err
+    assert '(closed)' in captured.err and 'cost' in captured.err
+
+
+def test_plots(tmp_path, capsys, log_dir):
+    code, report, _ = run_json(capsys, *log_files(log_dir), '--plots', str(tmp_path / 'png'))
+    assert code == 0
+    assert len(report['plots']) == 9
+    for kind in ('convergence', 'torques', 'ee_path'):
+        paths = sorted((tmp_path / 'png').glob(f'*_{kind}.png'))
+        assert len(paths) == 3, kind
+        for path in paths:
+            assert path.read_bytes()[:8] == PNG_MAGIC and path.stat().st_size > 5000
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+def test_truncated_corrupt_and_missing_files(tmp_path, capsys, log_dir):
+    good, second = log_files(log_dir)
+    data = Path(good).read_bytes()
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(data[:int(len(data) * 0.8)])
+    junk = tmp_path / 'junk.mcap'
+    junk.write_bytes(b'definitely not an mcap file\n' * 10)
+    code, report, err = run_json(capsys, str(cut), str(junk), second,
+                                 str(tmp_path / 'missing.mcap'))
+    assert code == 3
+    cut_entry, junk_entry, second_entry, missing_entry = report['files']
+    assert cut_entry['recovered'] and cut_entry['complete_solves'] >= 1
+    assert any('truncated' in problem for problem in cut_entry['problems'])
+    assert 'not an MCAP file' in junk_entry['error'] and str(junk) in junk_entry['error']
+    assert second_entry['closed'] and second_entry['solves'] == 1
+    assert 'cannot read' in missing_entry['error']
+    assert f'error: {cut}: recovered {cut_entry["complete_solves"]} complete solves' in err
+    assert str(junk) in err
+    # What could be read is still listed.
+    assert {row['file'] for row in report['solves']} == {str(cut), second}
+
+
+def test_usage_errors(capsys, log_dir):
+    files = log_files(log_dir)
+    assert main(['replay', *files, '--rate', '0']) == 2
+    assert '--rate' in capsys.readouterr().err
+    assert main(['replay', *files, '--iter-tol', '-1']) == 2
+    with pytest.raises(SystemExit) as info:
+        main(['replay'])
+    assert info.value.code == 2
+
+
+# --------------------------------------------------------------------------- --publish
+
+
+@pytest.mark.ros
+def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, samples):
+    import rclpy
+    from mctraj_msgs.msg import SolverIteration
+    from mctraj_msgs.msg import SolveSummary
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import DurabilityPolicy
+    from rclpy.qos import QoSProfile
+    from rclpy.qos import ReliabilityPolicy
+    from trajectory_msgs.msg import JointTrajectory
+
+    node = rclpy.create_node('replay_listener', context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    received = {'summary': [], 'iterations': [], 'joint_trajectory': []}
+    latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(SolveSummary, topic_name('summary'),
+                             lambda msg: received['summary'].append(msg), latched)
+    node.create_subscription(JointTrajectory, topic_name('joint_trajectory', 'arm'),
+                             lambda msg: received['joint_trajectory'].append(msg), latched)
+    node.create_subscription(
+        SolverIteration, topic_name('iterations'),
+        lambda msg: received['iterations'].append((time.monotonic(), msg)),
+        QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+    env = dict(os.environ)
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'mctraj_planner', 'replay', *log_files(log_dir), '--publish',
+         '--rate', '2', '--json'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=env, cwd=str(ROOT))
+    try:
+        done = spin_until(executor, lambda: len(received['summary']) == 3 and proc.poll()
+                          is not None, timeout=60.0)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        executor.shutdown()
+        node.destroy_node()
+    assert done, f'received {[(k, len(v)) for k, v in received.items()]}; {err}'
+    assert proc.returncode == 0, err
+    report = json.loads(out)
+    n_messages = sum(len(s['iterations']) + 5 for s in samples)
+    assert report['published']['messages'] == n_messages
+    assert received['summary'] == [sample['summary'] for sample in samples]
+    assert received['joint_trajectory'] == [sample['joint_trajectory'] for sample in samples]
+    iterations = [msg for _, msg in received['iterations']]
+    assert iterations == [msg for sample in samples for msg in sample['iterations']]
+    # Logged 10 ms apart, replayed at --rate 2: about 5 ms apart (never faster).
+    stamps = [t for t, _ in received['iterations'][:8]]
+    assert stamps[-1] - stamps[0] >= 7 * TICK_NS * 1e-9 / 2 * 0.8
+    assert report['published']['duration'] >= (n_messages - 3) * TICK_NS * 1e-9 / 2 * 0.8
+
+
+# --------------------------------------------------------------------------- --resolve
+
+
+@pytest.fixture(scope='module')
+def real_solve():
+    """Solve the arm on 21 knots for real and build the node's messages of it."""
+    from mctraj_planner.core import mechanism
+    from mctraj_planner.core.solve import Planner
+    from mctraj_planner.core.types import PlanRequest
+    from mctraj_planner.ros import convert
+
+    model = log_samples.robot_model('arm')
+    request = PlanRequest(robot='arm', goal_position=mechanism.default_goal(model), knots=21,
+                          solve_id='arm-real-0001')
+    infos = []
+    result = Planner().plan(request, on_iteration=infos.append)
+    assert result.success, result.message
+    records = {
+        'request': convert.request_to_msg(request, 'cli', frame_id=model.root_frame),
+        'iterations': [convert.iteration_msg(info, request.solve_id, 'arm') for info in infos],
+        'joint_trajectory': convert.result_to_joint_trajectory(result),
+        'link_poses': convert.result_to_link_trajectory(result, model.root_frame,
+                                                        model=model),
+        'markers': convert.result_to_markers(result, model, model.root_frame),
+        'summary': convert.summary_msg(result),
+    }
+    return model, result, records
+
+
+def write_single(path, model, records):
+    log = SolveLog.to_file(path)
+    log.add_robot(model.name, model.urdf, mechanism_settings(model))
+    assert log_samples.write_solve(log, records), log.last_error
+    assert log.close()
+
+
+def mechanism_settings(model):
+    from mctraj_planner.core import mechanism
+
+    return mechanism.thaw(model.settings)
+
+
+@pytest.mark.slow
+def test_resolve_reproduces_a_logged_solve(tmp_path, capsys, real_solve):
+    model, result, records = real_solve
+    path = tmp_path / 'real.mcap'
+    write_single(path, model, records)
+    assert read_log(path).solves[0].plan_request().knots == 21
+    code, report, err = run_json(capsys, str(path), '--resolve')
+    assert code == 0, err
+    (row,) = report['resolve']
+    assert row['ok'] and row['compared'], row['reasons']
+    assert row['logged_status'] == row['new_status'] == 'ok'
+    assert row['iteration_diff'] == 0
+    assert row['max_traj_diff'] <= 1e-9
+    assert row['cost_rel_diff'] <= 1e-9
+
+
+@pytest.mark.slow
+def test_resolve_flags_a_regression(tmp_path, capsys, real_solve):
+    model, result, records = real_solve
+    tampered = dict(records)
+    summary = log_samples.canonical(records['summary'])
+    summary.cost = summary.cost * 1.05
+    summary.iterations = summary.iterations + 40
+    tampered['summary'] = summary
+    trajectory = log_samples.canonical(records['joint_trajectory'])
+    positions = list(trajectory.points[10].positions)
+    positions[0] += 0.1
+    trajectory.points[10].positions = positions
+    tampered['joint_trajectory'] = trajectory
+    path = tmp_path / 'tampered.mcap'
+    write_single(path, model, tampered)
+    code, report, err = run_json(capsys, str(path), '--resolve')
+    assert code == 1
+    (row,) = report['resolve']
+    assert not row['ok']
+    reasons = ' '.join(row['reasons'])
+    assert 'cost' in reasons and 'iterations' in reasons and 'joint-angle' in reasons
+    assert row['max_traj_diff'] == pytest.approx(0.1, rel=1e-6)
+    # Looser tolerances accept it.
+    code, report, err = run_json(capsys, str(path), '--resolve', '--cost-rtol', '0.1',
+                                 '--iter-tol', '50', '--traj-atol', '0.2')
+    assert code == 0, report['resolve']

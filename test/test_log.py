@@ -217,6 +217,29 @@ def test_independent_decoder_rejects_damage():
         cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, b'\x01\x00' + data[2:])
 
 
+def test_record_plan_logs_core_results_and_errors(model):
+    from mctraj_planner.core.types import IterationInfo
+
+    request = log_samples.sample_request(model, 'cli-0001')
+    result = log_samples.synthetic_result(model, solve_id='cli-0001')
+    infos = [IterationInfo(k, 1.0 / (k + 1), 0.1, 0.1, 0.1, 0.1, 0.0, 1.0, 1.0, 1, 0.01 * k)
+             for k in range(5)]
+    error = MctrajError(ErrorCode.UNREACHABLE, 'goal out of reach')
+    stream = io.BytesIO()
+    log = SolveLog.to_file(stream)
+    assert log.record_plan(request, result, model=model, iterations=infos)
+    assert log.record_plan(request, error)
+    assert log.close()
+    first, second = read_log(stream.getvalue()).solves
+    assert first.complete and first.summary.success and len(first.iterations) == 5
+    assert first.request.source == 'cli' and first.request.goal.header.frame_id == 'world'
+    assert len(first.joint_trajectory.points) == 21 and first.markers.markers
+    assert len(first.link_poses.poses) == 21 * model.nb
+    assert second.complete and not second.summary.success
+    assert second.summary.error_code == int(ErrorCode.UNREACHABLE)
+    assert second.joint_trajectory is None and second.summary.message == 'goal out of reach'
+
+
 # --------------------------------------------------------------------------- files
 
 
@@ -437,3 +460,51 @@ def test_truncated_and_corrupt_files(tmp_path, log_bytes, caplog, rng):
         assert str(path) in str(info.value) and needle in str(info.value)
     with pytest.raises(MctrajError, match='cannot read'):
         read_log(tmp_path / 'missing.mcap')
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_the_node_closes_its_log_on_sigterm(tmp_path, ros_context, spin_until):
+    import rclpy
+    from geometry_msgs.msg import Point
+    from mctraj_msgs.srv import PlanTrajectory
+    from mctraj_planner.core import mechanism
+    from rclpy.executors import SingleThreadedExecutor
+
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'mctraj_planner.ros.node', '--ros-args',
+         '-p', f'log_directory:={tmp_path}', '-p', 'robots:=[arm]'],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    node = rclpy.create_node('log_sigterm_client', context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        client = node.create_client(PlanTrajectory, '/mctraj_planner/plan')
+        assert spin_until(executor, client.service_is_ready, timeout=60.0), 'no ~/plan'
+        request = PlanTrajectory.Request(robot='arm', knots=21)
+        goal = mechanism.default_goal(log_samples.robot_model('arm'))
+        request.goal.header.frame_id = 'world'
+        request.goal.pose.position = Point(x=float(goal[0]), y=float(goal[1]),
+                                           z=float(goal[2]))
+        future = client.call_async(request)
+        assert spin_until(executor, future.done, timeout=120.0), 'no answer from ~/plan'
+        response = future.result()
+        assert response.success, response.message
+        proc.send_signal(signal.SIGTERM)
+        output, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        executor.shutdown()
+        node.destroy_node()
+    (path,) = tmp_path.glob('mctraj_*.mcap')
+    with open(path, 'rb') as stream:
+        assert make_reader(stream).get_summary() is not None, output
+    result = read_log(path)
+    assert result.closed and not result.recovered, result.describe()
+    (solve,) = result.solves
+    assert solve.complete and solve.summary.solve_id == response.summary.solve_id
+    assert solve.joint_trajectory == response.trajectory
+    assert 'arm' in result.robots and solve.iterations
+    topics = {message.topic for message in solve.messages}
+    assert topic_name('joint_trajectory', 'arm') in topics, topics

@@ -209,12 +209,11 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
 
 
 @pytest.fixture(scope='module')
-def real_solve():
-    """Solve the arm on 21 knots for real and build the node's messages of it."""
+def real_solve(tmp_path_factory):
+    """Solve the arm on 21 knots for real and log it as ``mctraj plan --mcap`` does."""
     from mctraj_planner.core import mechanism
     from mctraj_planner.core.solve import Planner
     from mctraj_planner.core.types import PlanRequest
-    from mctraj_planner.ros import convert
 
     model = log_samples.robot_model('arm')
     request = PlanRequest(robot='arm', goal_position=mechanism.default_goal(model), knots=21,
@@ -222,36 +221,31 @@ def real_solve():
     infos = []
     result = Planner().plan(request, on_iteration=infos.append)
     assert result.success, result.message
-    records = {
-        'request': convert.request_to_msg(request, 'cli', frame_id=model.root_frame),
-        'iterations': [convert.iteration_msg(info, request.solve_id, 'arm') for info in infos],
-        'joint_trajectory': convert.result_to_joint_trajectory(result),
-        'link_poses': convert.result_to_link_trajectory(result, model.root_frame,
-                                                        model=model),
-        'markers': convert.result_to_markers(result, model, model.root_frame),
-        'summary': convert.summary_msg(result),
-    }
-    return model, result, records
+    path = tmp_path_factory.mktemp('real') / 'real.mcap'
+    log = SolveLog.to_file(path)
+    log.add_robot(model.name, model.urdf, mechanism.thaw(model.settings))
+    assert log.record_plan(request, result, model=model, iterations=infos), log.last_error
+    assert log.close()
+    (solve,) = read_log(path).solves
+    records = {kind: getattr(solve, kind) for kind in
+               ('request', 'iterations', 'joint_trajectory', 'link_poses', 'markers',
+                'summary')}
+    assert len(records['iterations']) == len(infos) and solve.markers.markers
+    return model, result, path, records
 
 
 def write_single(path, model, records):
+    from mctraj_planner.core import mechanism
+
     log = SolveLog.to_file(path)
-    log.add_robot(model.name, model.urdf, mechanism_settings(model))
+    log.add_robot(model.name, model.urdf, mechanism.thaw(model.settings))
     assert log_samples.write_solve(log, records), log.last_error
     assert log.close()
 
 
-def mechanism_settings(model):
-    from mctraj_planner.core import mechanism
-
-    return mechanism.thaw(model.settings)
-
-
 @pytest.mark.slow
 def test_resolve_reproduces_a_logged_solve(tmp_path, capsys, real_solve):
-    model, result, records = real_solve
-    path = tmp_path / 'real.mcap'
-    write_single(path, model, records)
+    model, result, path, records = real_solve
     assert read_log(path).solves[0].plan_request().knots == 21
     code, report, err = run_json(capsys, str(path), '--resolve')
     assert code == 0, err
@@ -265,7 +259,7 @@ def test_resolve_reproduces_a_logged_solve(tmp_path, capsys, real_solve):
 
 @pytest.mark.slow
 def test_resolve_flags_a_regression(tmp_path, capsys, real_solve):
-    model, result, records = real_solve
+    model, result, _, records = real_solve
     tampered = dict(records)
     summary = log_samples.canonical(records['summary'])
     summary.cost = summary.cost * 1.05

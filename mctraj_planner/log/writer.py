@@ -786,6 +786,56 @@ class SolveLog:
                 return False
             return self._write_op('sync the solve', lambda f: f.flush(sync=True)) and ok
 
+    def record_plan(self, request, outcome, model=None, iterations=(), source='cli',
+                    stamp=None):
+        """
+        Log one whole solve from core types (for ``mctraj plan --mcap``).
+
+        Builds the messages with :mod:`mctraj_planner.ros.convert` exactly as
+        the node does, then writes them with :meth:`begin_solve`,
+        :meth:`iteration` and :meth:`end_solve`.
+
+        Parameters
+        ----------
+        request : mctraj_planner.core.types.PlanRequest
+            What was planned.
+        outcome : PlanResult or MctrajError
+            The result, or the error the request raised (then only the
+            request and the summary are logged).
+        model : MechanismModel, optional
+            The robot; needed for the markers and for URDF link-frame poses
+            (without it no markers are logged and the poses are body frames).
+        iterations : iterable of IterationInfo
+            The iterations streamed by ``Planner.plan(on_iteration=...)``.
+        source : str
+            ``'cli'``, ``'service'`` or ``'topic'``.
+        stamp : builtin_interfaces.msg.Time, optional
+            Stamp of the result messages; now if None.
+
+        Returns
+        -------
+        bool
+
+        """
+        from mctraj_planner.ros import convert
+
+        frame = model.root_frame if model is not None else ''
+        stamp = convert.stamp_from_seconds() if stamp is None else stamp
+        ok = self.begin_solve(convert.request_to_msg(request, source, frame_id=frame))
+        for info in iterations:
+            ok = self.iteration(convert.iteration_msg(info, request.solve_id, request.robot))
+        if isinstance(outcome, MctrajError):
+            summary = convert.summary_msg(outcome, solve_id=request.solve_id,
+                                          robot=request.robot, stamp=stamp)
+            return self.end_solve(summary=summary) and ok
+        markers = None
+        if model is not None:
+            markers = convert.result_to_markers(outcome, model, frame, stamp=stamp)
+        return self.end_solve(
+            convert.result_to_joint_trajectory(outcome, stamp=stamp),
+            convert.result_to_link_trajectory(outcome, frame, stamp=stamp, model=model),
+            markers, convert.summary_msg(outcome, stamp=stamp)) and ok
+
     def close(self):
         """
         Finish the current file (summary section, footer, fsync) and stop logging.

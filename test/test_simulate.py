@@ -186,10 +186,6 @@ def test_failed_step_raises_a_clear_error(robots, h, torque):
         f'h = {h}, torque = {torque}: code {info.value.code!r}, message {info.value.message!r}'
 
 
-@pytest.mark.filterwarnings('ignore::RuntimeWarning')
-@pytest.mark.xfail(strict=True, raises=ZeroDivisionError,
-                   reason='simulate.step does not validate h: h = 0 divides by zero in '
-                          'dynamics._dlt; it should raise MctrajError(INVALID_REQUEST)')
 def test_zero_step_size_is_rejected(robots):
     acrobot = robots['acrobot']
     x = mechanism.forward_kinematics(acrobot, ACROBOT_START)
@@ -199,9 +195,6 @@ def test_zero_step_size_is_rejected(robots):
     assert info.value.code == ErrorCode.INVALID_REQUEST, f'code {info.value.code!r}'
 
 
-@pytest.mark.xfail(strict=True, raises=MctrajError,
-                   reason='simulate.NEWTON_TOL = 1e-12 is absolute; the DEL rows of the '
-                          "arm's 95 kg base carry round-off eps m |r| / h > 1e-12 at small h")
 def test_newton_tolerance_scales_with_the_residual(robots, rng):
     arm = robots['arm']
     h = 5e-4

@@ -12,14 +12,17 @@ Decision variables (REFERENCE.md note 14: nothing inert is kept):
 
 Constraints, in this order: the DEL residual at k = 1..N-2 (eq. 25/41, 6 per
 body), the joint constraints at k = 2..N-1 (eq. 22, 5 per joint), unit norms
-at k = 2..N-1, attitude steps ``q_k . q_{k+1} >= cos(max_step / 2)`` for the
-intervals k = 1..N-2, and the end-effector goal at the last knot as a box
+at k = 2..N-1, attitude steps ``tan^2(max_step/2) s^2 - |v|^2 >= 0`` with
+``[s; v] = q_k* (x) q_{k+1}`` for the intervals k = 1..N-2, and the end-effector goal at the last knot as a box
 (eq. 29, note 15), optionally with an attitude goal ``vec(q_goal* (x) q_ee)``.
 
 The step rows are ours, not the paper's: the midpoint angular velocity
 ``(2/h) vec(q_k* (x) q_{k+1})`` saturates for large steps, so the discrete
 dynamics admit a link "flipping" in one time step (the paper's failure); a
-bounded step rules it out, like a velocity limit.
+bounded step rules it out, like a velocity limit. The form is homogeneous in
+each quaternion, so on its boundary its gradient is tangent to the unit
+sphere and independent of the unit-norm rows (``q . q' >= cos`` is not, and
+made the Jacobian nearly singular).
 
 Objective (notes 16-17): ``sum_k 1/2 w_ee |r_ee,k - r_goal|^2`` over the free
 knots, ``sum 1/2 w_vl |(r_{k+1} - r_k)/h|^2 + 1/2 w_va |w_k|^2`` over every
@@ -272,7 +275,10 @@ class TrajectoryProblem:
         a.add('w_hlc', lam, qc)
         qn = ix[late][:, :, 3:].reshape(-1, 4)
         a.add('norm', qn, qn, np.eye(4, dtype=bool), symmetric=True)
-        a.add('step', ix[1:-1, :, 3:].reshape(-1, 4), qn, np.eye(4, dtype=bool))
+        q_prev = ix[1:-1, :, 3:].reshape(-1, 4)
+        a.add('step_11', q_prev, q_prev, symmetric=True)
+        a.add('step_12', q_prev, qn)
+        a.add('step_22', qn, qn, symmetric=True)
         ee = ix[late, mdl.ee_body]
         a.add('goal', ee[-1:, 3:], ee[-1:, 3:], symmetric=True)
         a.add('cost_ee', ee, ee, symmetric=True)
@@ -332,8 +338,8 @@ class TrajectoryProblem:
         Torques are bounded by the URDF effort limits. The goal rows are a box
         of half-width ``tol / sqrt(3) - constr_viol_tol`` per component, so
         that the Euclidean error stays within ``tol`` even at Ipopt's allowed
-        violation. The step rows bound ``q_k . q_{k+1} = cos(angle / 2)`` from
-        below: no body turns by more than ``max_step`` between two knots.
+        violation. The step rows keep every body's turn between two knots
+        within ``max_step`` (see :meth:`_step_value`).
         """
         lb = np.full(self.n, -INF)
         ub = np.full(self.n, INF)
@@ -346,7 +352,7 @@ class TrajectoryProblem:
                   0.5 * self.goal_tolerance / np.sqrt(3.0))
         cl[self.row_goal] = -box
         cu[self.row_goal] = box
-        cl[self.row_step] = np.cos(0.5 * self.max_step)
+        cl[self.row_step] = 0.0
         cu[self.row_step] = INF
         return lb, ub, cl, cu
 
@@ -433,6 +439,18 @@ class TrajectoryProblem:
         psi[..., 0] = 0.0
         return self.weights.velocity_angular * (4.0 / self.h ** 2) * psi
 
+    def _step_value(self, x):
+        """``tan^2(max_step/2) s^2 - |v|^2`` of ``psi = q_k* (x) q_{k+1}``; (N-2, nb)."""
+        psi = dynamics.relative_attitude(x[1:-1, :, 3:], x[2:, :, 3:])
+        t2 = np.tan(0.5 * self.max_step) ** 2
+        return t2 * psi[..., 0] ** 2 - np.sum(psi[..., 1:] ** 2, axis=-1)
+
+    def _step_grad_psi(self, psi):
+        t2 = np.tan(0.5 * self.max_step) ** 2
+        grad = -2.0 * psi
+        grad[..., 0] = 2.0 * t2 * psi[..., 0]
+        return grad
+
     def constraints(self, z):
         """Constraint values, shape (m,), in row order."""
         st = self._state(z)
@@ -443,7 +461,7 @@ class TrajectoryProblem:
         c[self.row_joint.ravel()] = dynamics.joint_constraint(
             mdl, st['xp'][2:], st['xc'][2:]).ravel()
         c[self.row_norm.ravel()] = dynamics.unit_norm(x[2:, :, 3:]).ravel()
-        c[self.row_step.ravel()] = np.sum(x[1:-1, :, 3:] * x[2:, :, 3:], axis=-1).ravel()
+        c[self.row_step.ravel()] = self._step_value(x).ravel()
         c[self.row_goal[:3]] = dynamics.end_effector(mdl, x[-1]) - self.goal_position
         if self.orientation_goal:
             c[self.row_goal[3:]] = quat.mul(quat.conj(self.goal_orientation),
@@ -475,8 +493,10 @@ class TrajectoryProblem:
         vals['jc_dxp'] = dp.reshape(-1, 5, 7)
         vals['jc_dxc'] = dc.reshape(-1, 5, 7)
         vals['norm'] = 2.0 * x[2:, :, 3:].reshape(-1, 1, 4)
-        vals['step_q0'] = x[2:, :, 3:].reshape(-1, 1, 4)
-        vals['step_q1'] = x[1:-1, :, 3:].reshape(-1, 1, 4)
+        q0, q1 = x[1:-1, :, 3:], x[2:, :, 3:]
+        grad = self._step_grad_psi(dynamics.relative_attitude(q0, q1))
+        vals['step_q0'] = np.einsum('...i,...ij->...j', grad, quat.rmat(q1) @ T).reshape(-1, 1, 4)
+        vals['step_q1'] = np.einsum('...i,...ji->...j', grad, quat.lmat(q0)).reshape(-1, 1, 4)
         q_ee = x[-1, mdl.ee_body, 3:]
         goal = np.zeros((1, 3, 7))
         goal[0, :, :3] = np.eye(3)
@@ -514,7 +534,15 @@ class TrajectoryProblem:
         for name, block in zip(('w_hpp', 'w_hpc', 'w_hcc', 'w_hlp', 'w_hlc'), wh):
             vals[name] = h * block.reshape((-1,) + block.shape[-2:])
         vals['norm'] = 2.0 * lagrange[self.row_norm].reshape(-1, 1, 1) * np.eye(4)
-        vals['step'] = lagrange[self.row_step].reshape(-1, 1, 1) * np.eye(4)
+        mu = lagrange[self.row_step][..., None]
+        q0, q1 = x[1:-1, :, 3:], x[2:, :, 3:]
+        t2 = np.tan(0.5 * self.max_step) ** 2
+        h11, h12, h22 = dynamics.psi_chain_hessian(
+            q0, q1, mu * self._step_grad_psi(dynamics.relative_attitude(q0, q1)),
+            mu[..., None] * np.diag([2.0 * t2, -2.0, -2.0, -2.0]))
+        vals['step_11'] = h11.reshape(-1, 4, 4)
+        vals['step_12'] = h12.reshape(-1, 4, 4)
+        vals['step_22'] = h22.reshape(-1, 4, 4)
         vals['goal'] = quat.rotate_hess(mdl.ee_offset, lagrange[self.row_goal[:3]])[None]
         vals.update(self._cost_hessian(x, obj_factor))
         return self.hess.assemble(vals)

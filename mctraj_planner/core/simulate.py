@@ -50,6 +50,7 @@ def step(model, x0, x1, u0, u1, h, lam_guess=None, x2_guess=None):
         Joint forces at knot k.
     """
     nb, nj = model.nb, model.nj
+    _check_step_inputs(h, x0, x1, u0, u1)
     x2 = pose.integrate(x1, pose.difference(x0, x1)) if x2_guess is None else x2_guess.copy()
     lam = np.zeros((nj, 5)) if lam_guess is None else lam_guess.copy()
     fixed = dynamics.dlt2(model, x0, x1, h) + 0.5 * h * (dynamics.actuation_matrix(model)
@@ -57,13 +58,17 @@ def step(model, x0, x1, u0, u1, h, lam_guess=None, x2_guess=None):
     xp1, xc1 = dynamics.parent_child_poses(model, x1)
     jac_w = dynamics.joint_wrench_jacobians(model, xp1, xc1, lam)
     d_dlam = h * _scatter_rows(model, jac_w[4], jac_w[5])
+    # Round-off in the momentum rows grows like eps m |r| / h: scale those rows.
+    scale = np.concatenate([
+        np.full(6 * nb, max(1.0, float(model.mass.max() * np.abs(x1[:, :3]).max()) / h)),
+        np.ones(5 * nj)])
     for _ in range(NEWTON_MAX_ITER):
         wp, wc = dynamics.joint_wrench(model, xp1, xc1, lam)
         r_del = fixed + dynamics.dlt1(model, x1, x2, h) + h * dynamics.body_wrench(model, wp, wc)
         xp2, xc2 = dynamics.parent_child_poses(model, x2)
         r_joint = dynamics.joint_constraint(model, xp2, xc2)
         res = np.concatenate([r_del.ravel(), r_joint.ravel()])
-        if np.max(np.abs(res)) < NEWTON_TOL:
+        if np.max(np.abs(res) / scale) < NEWTON_TOL:
             return x2, lam
         g2 = pose.error_jacobian(x2)
         d1 = dynamics.dlt_jacobians(model, x1, x2, h)[1] @ g2
@@ -85,6 +90,14 @@ def step(model, x0, x1, u0, u1, h, lam_guess=None, x2_guess=None):
     raise MctrajError(ErrorCode.SOLVER_FAILED,
                       f'variational integrator step did not converge in {NEWTON_MAX_ITER} '
                       f'Newton iterations (residual {np.max(np.abs(res)):.2e})')
+
+
+def _check_step_inputs(h, *arrays):
+    if not (np.isfinite(h) and h > 0.0):
+        raise MctrajError(ErrorCode.INVALID_REQUEST, f'time step must be finite and positive, '
+                          f'got {h}', field='h', value=h)
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        raise MctrajError(ErrorCode.INVALID_REQUEST, 'simulation inputs must be finite')
 
 
 def simulate(model, x0, x1, u, h):

@@ -481,6 +481,8 @@ class PlannerNode(Node):
                                                 overrides)
             except MctrajError as exc:
                 value = urdf or settings_path or ('<URDF XML>' if description else '')
+                if exc.code == ErrorCode.UNKNOWN_ROBOT and settings_path:
+                    raise ParameterError(blamed, value, f'no settings file {settings_path!r}')
                 if exc.code == ErrorCode.UNKNOWN_ROBOT and not (urdf or description):
                     raise ParameterError(
                         f'{prefix}.urdf', '', f'robot {name!r} is not shipped (shipped: '

@@ -531,7 +531,10 @@ class RobotWorker:
             if self._on_iteration is not None:
                 self._on_iteration(job, message[2])
         elif kind == 'result':
-            self._finish(job, message[2])
+            result = message[2]
+            if job.cancel_reason and getattr(result, 'code', None) == ErrorCode.CANCELLED:
+                result.message = f'{result.message} ({job.cancel_reason})'
+            self._finish(job, result)
         elif kind == 'error':
             code, text = ErrorCode(message[2]), message[3]
             if code == ErrorCode.CANCELLED and job.cancel_reason:

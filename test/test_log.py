@@ -471,15 +471,17 @@ def test_the_node_closes_its_log_on_sigterm(tmp_path, ros_context, spin_until):
     from mctraj_planner.core import mechanism
     from rclpy.executors import SingleThreadedExecutor
 
+    # A namespace of this test only: other test runs on the DDS domain may run planners too.
+    namespace = f'/log_test_{os.getpid()}'
     proc = subprocess.Popen(
-        [sys.executable, '-m', 'mctraj_planner.ros.node', '--ros-args',
-         '-p', f'log_directory:={tmp_path}', '-p', 'robots:=[arm]'],
+        [sys.executable, '-m', 'mctraj_planner.ros.node', '--ros-args', '-r',
+         f'__ns:={namespace}', '-p', f'log_directory:={tmp_path}', '-p', 'robots:=[arm]'],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     node = rclpy.create_node('log_sigterm_client', context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     try:
-        client = node.create_client(PlanTrajectory, '/mctraj_planner/plan')
+        client = node.create_client(PlanTrajectory, f'{namespace}/mctraj_planner/plan')
         assert spin_until(executor, client.service_is_ready, timeout=60.0), 'no ~/plan'
         request = PlanTrajectory.Request(robot='arm', knots=21)
         goal = mechanism.default_goal(log_samples.robot_model('arm'))
@@ -507,4 +509,4 @@ def test_the_node_closes_its_log_on_sigterm(tmp_path, ros_context, spin_until):
     assert solve.joint_trajectory == response.trajectory
     assert 'arm' in result.robots and solve.iterations
     topics = {message.topic for message in solve.messages}
-    assert topic_name('joint_trajectory', 'arm') in topics, topics
+    assert topic_name('joint_trajectory', 'arm', f'{namespace}/mctraj_planner') in topics, topics

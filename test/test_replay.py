@@ -26,6 +26,9 @@ TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 TICK_NS = 10_000_000  # 10 ms between logged messages
+# A topic prefix of this test run only, so that nodes of concurrent test runs on the same
+# DDS domain never mix with the replayed topics.
+NAMESPACE = f'/replay_test_{os.getpid()}/mctraj_planner'
 
 
 class TickClock:
@@ -50,7 +53,7 @@ def log_dir(tmp_path_factory, samples):
     """Two rotated files (2 + 1 solves) of synthetic arm solves."""
     directory = tmp_path_factory.mktemp('replay_logs')
     model = log_samples.robot_model('arm')
-    with SolveLog(directory, max_solves=2, clock=TickClock()) as log:
+    with SolveLog(directory, max_solves=2, clock=TickClock(), namespace=NAMESPACE) as log:
         log.add_robot(model.name, model.urdf, model.settings)
         for sample in samples:
             assert log_samples.write_solve(log, sample), log.last_error
@@ -168,12 +171,13 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
     received = {'summary': [], 'iterations': [], 'joint_trajectory': []}
     latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    node.create_subscription(SolveSummary, topic_name('summary'),
+    node.create_subscription(SolveSummary, topic_name('summary', namespace=NAMESPACE),
                              lambda msg: received['summary'].append(msg), latched)
-    node.create_subscription(JointTrajectory, topic_name('joint_trajectory', 'arm'),
+    node.create_subscription(JointTrajectory,
+                             topic_name('joint_trajectory', 'arm', NAMESPACE),
                              lambda msg: received['joint_trajectory'].append(msg), latched)
     node.create_subscription(
-        SolverIteration, topic_name('iterations'),
+        SolverIteration, topic_name('iterations', namespace=NAMESPACE),
         lambda msg: received['iterations'].append((time.monotonic(), msg)),
         QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
     env = dict(os.environ)

@@ -8,7 +8,9 @@
 # start-up with a message naming the parameter.
 mctraj_planner:
   ros__parameters:
-    # Robots to plan for (read-only). Each gets ~/<robot>/goal and the outputs. Per robot R:
+    # Robots to plan for (read-only). Each gets ~/<robot>/goal and the outputs. Per robot R
+    # (write these keys dotted, e.g. `robots.arm.settings: /path/arm.yaml`, since `robots`
+    # itself is a list):
     #   robots.R.urdf               URDF file; empty: the shipped one (acrobot, arm)
     #   robots.R.robot_description  URDF XML instead of a file (not both)
     #   robots.R.settings           planning-settings YAML (schema: config/robots/*.yaml);

@@ -31,7 +31,10 @@ import yaml
 pytestmark = pytest.mark.ros
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-NODE = '/mctraj_planner'
+# Every node of this module runs under its own namespace, so that concurrent test runs on the
+# same DDS domain cannot mix in.
+NAMESPACE = '/node_test'
+NODE = f'{NAMESPACE}/mctraj_planner'
 # A goal of the arm other than its default, reachable by construction.
 ARM_ANGLES_B = np.deg2rad([20.0, 30.0, 80.0, -60.0, 70.0, 30.0])
 
@@ -178,7 +181,8 @@ def harness(tmp_path_factory, arm21):
     rclpy.init(context=context)
     log_dir = tmp_path_factory.mktemp('logs')
     node = PlannerNode(
-        context=context, cli_args=['--params-file', str(ROOT / 'config' / 'planner.yaml')],
+        context=context, namespace=NAMESPACE,
+        cli_args=['--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml')],
         parameter_overrides=[Parameter('log_directory', value=str(log_dir)),
                              Parameter('robots.arm.settings', value=str(arm21))])
     for worker in node.workers.values():
@@ -219,7 +223,7 @@ def test_yaml_holds_the_declared_defaults(ros_context):
 
     from mctraj_planner.ros.node import PlannerNode
 
-    node = PlannerNode(context=ros_context,
+    node = PlannerNode(context=ros_context, namespace=f'{NAMESPACE}_defaults',
                        parameter_overrides=[Parameter('log.enabled', value=False)])
     try:
         shipped = yaml.safe_load((ROOT / 'config' / 'planner.yaml').read_text())
@@ -271,7 +275,8 @@ def test_invalid_parameters_refuse_to_start(ros_context, name, value, needle):
     from mctraj_planner.ros.node import PlannerNode
 
     with pytest.raises(ParameterError) as info:
-        PlannerNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
+        PlannerNode(context=ros_context, namespace=f'{NAMESPACE}_bad',
+                    parameter_overrides=[Parameter(name, value=value)])
     assert needle in str(info.value)
     assert info.value.name.startswith(name.split('.')[0])
 
@@ -527,7 +532,7 @@ def test_start_state_from_joint_states(harness):
     from sensor_msgs.msg import JointState
     node = harness.node
     model = node.models['acrobot']
-    publisher = harness.client.create_publisher(JointState, '/joint_states', 10)
+    publisher = harness.client.create_publisher(JointState, f'{NAMESPACE}/joint_states', 10)
     assert harness.spin_until(lambda: publisher.get_subscription_count() > 0)
     # Naming every joint of the acrobot (and another robot's): used as the start.
     msg = JointState(name=['other', 'joint2', 'joint1'], position=[9.0, 0.25, -3.0],
@@ -588,7 +593,8 @@ def _planner_node():
 
 
 def test_node_process_refuses_bad_parameters():
-    run = subprocess.run(_planner_node() + ['--ros-args', '-p', 'timeout:=-1.0'],
+    run = subprocess.run(_planner_node() + ['--ros-args', '-p', 'timeout:=-1.0', '-r',
+                                            f'__ns:={NAMESPACE}_refused'],
                          capture_output=True, text=True, timeout=60, env=_env())
     assert run.returncode == 2, run.stderr
     assert "parameter 'timeout' = -1.0 is invalid" in run.stderr
@@ -604,14 +610,15 @@ def test_node_in_a_separate_process(ros_context, tmp_path, spin_until):
     command = _planner_node() + [
         '--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml'),
         '-p', 'robots:=[arm]', '-p', f'robots.arm.settings:={arm}',
-        '-p', f'log_directory:={tmp_path / "logs"}', '-r', '__ns:=/remote']
+        '-p', f'log_directory:={tmp_path / "logs"}', '-r', f'__ns:={NAMESPACE}_remote']
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True, env=_env())
     client_node = rclpy.create_node('test_remote_client', context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(client_node)
     try:
-        client = client_node.create_client(PlanTrajectory, f'/remote{NODE}/plan')
+        service = f'{NAMESPACE}_remote/mctraj_planner/plan'
+        client = client_node.create_client(PlanTrajectory, service)
         assert client.wait_for_service(timeout_sec=30.0), 'the node process offers no ~/plan'
         model = mechanism.load_robot(arm)
         future = client.call_async(plan_request('arm', mechanism.default_goal(model)))

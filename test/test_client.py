@@ -1,0 +1,161 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+``mctraj goal``, ``mctraj call`` and ``mctraj demo`` against a real planner node.
+
+The planner runs in this process under the namespace ``/cli_test`` (so that it
+cannot be confused with another planner on the test domain), spun in a
+thread; each command makes its own rclpy context and talks to it over DDS.
+"""
+
+import json
+import pathlib
+import threading
+
+from mctraj_planner import cli
+from mctraj_planner.core import mechanism
+import numpy as np
+import pytest
+import yaml
+
+pytestmark = pytest.mark.ros
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+NAMESPACE = '/cli_test'
+NODE = f'{NAMESPACE}/mctraj_planner'
+
+
+def arm21(folder):
+    settings = yaml.safe_load((mechanism.config_dir() / 'robots' / 'arm.yaml').read_text())
+    settings['urdf'] = str(mechanism.config_dir() / 'robots' / 'arm.urdf')
+    settings['knots'] = 21
+    path = pathlib.Path(folder) / 'arm21.yaml'
+    path.write_text(yaml.safe_dump(settings))
+    return path
+
+
+@pytest.fixture(scope='module')
+def planner(tmp_path_factory):
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from mctraj_planner.ros.node import PlannerNode
+
+    folder = tmp_path_factory.mktemp('cli')
+    context = Context()
+    rclpy.init(context=context)
+    node = PlannerNode(context=context, namespace=NAMESPACE, parameter_overrides=[
+        Parameter('log_directory', value=str(folder / 'logs')),
+        Parameter('robots.arm.settings', value=str(arm21(folder)))])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        for worker in node.workers.values():
+            assert worker.wait_ready(60.0)
+        yield node
+    finally:
+        executor.shutdown()
+        thread.join(10.0)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def run(capsys, *argv):
+    code = cli.main(list(argv))
+    captured = capsys.readouterr()
+    out = captured.out.strip()
+    return code, (json.loads(out) if out else None), captured.err
+
+
+@pytest.mark.slow
+def test_call_plans_and_prints_one_json_object(planner, capsys):
+    code, out, err = run(capsys, 'call', '--robot', 'arm', '--json', '--node', NODE)
+    assert code == 0, err
+    assert out['success'] and out['error'] == 'OK' and out['points'] == 21
+    assert out['ee_error'] <= 1e-4 and out['iterations'] > 0
+    model = planner.models['arm']
+    angles = np.array([out['final_positions'][name] for name in model.joint_names])
+    ee = mechanism.end_effector_position(model, mechanism.forward_kinematics(model, angles))
+    assert np.linalg.norm(ee - mechanism.default_goal(model)) <= 1e-4
+    assert 'arm: OK in' in err
+
+
+@pytest.mark.parametrize('argv, code, error', [
+    (['--xyz', 'nan', '0', '0.5'], 2, 'INVALID_REQUEST'),
+    (['--xyz', '3', '0', '0.5'], 2, 'UNREACHABLE'),
+    (['--xyz', '0.3', '0.2', '0.5', '--frame', 'base_link'], 2, 'INVALID_REQUEST'),
+    (['--knots', '2'], 2, 'INVALID_REQUEST'),
+])
+def test_call_reports_bad_input(planner, capsys, argv, code, error):
+    got, out, err = run(capsys, 'call', '--robot', 'arm', '--json', '--node', NODE, *argv)
+    assert got == code, err
+    assert out['success'] is False and out['error'] == error
+
+
+def test_call_unknown_robot_without_goal_is_a_usage_error(capsys):
+    code, out, err = run(capsys, 'call', '--robot', 'r2d2', '--node', NODE)
+    assert code == 2 and out is None
+    assert '--xyz is required' in err
+
+
+def test_call_without_a_planner_is_an_environment_error(capsys):
+    code, out, err = run(capsys, 'call', '--robot', 'arm', '--node', '/nobody/mctraj_planner',
+                         '--wait', '1.5')
+    assert code == 3 and out is None
+    assert 'no service /nobody/mctraj_planner/plan' in err
+
+
+@pytest.mark.slow
+def test_goal_publishes_and_waits_for_the_plan(planner, capsys):
+    code, out, err = run(capsys, 'goal', '--robot', 'arm', '--xyz', '0.3', '0.2', '0.5',
+                         '--json', '--node', NODE)
+    model = planner.models['arm']
+    assert code == 0, err
+    assert out['success'] and out['points'] == 21
+    angles = np.array([out['final_positions'][name] for name in model.joint_names])
+    ee = mechanism.end_effector_position(model, mechanism.forward_kinematics(model, angles))
+    assert np.linalg.norm(ee - [0.3, 0.2, 0.5]) <= 1e-4
+
+
+def test_goal_refused_is_reported(planner, capsys):
+    code, out, err = run(capsys, 'goal', '--robot', 'arm', '--xyz', '0.3', '0.2', '0.5',
+                         '--frame', 'tool0', '--json', '--node', NODE)
+    assert code == 2, err
+    assert out['error'] == 'INVALID_REQUEST' and "'tool0'" in out['message']
+    assert 'goal refused' in err
+
+
+def test_goal_without_a_planner_is_an_environment_error(capsys):
+    code, _, err = run(capsys, 'goal', '--robot', 'arm', '--node', '/nobody/mctraj_planner',
+                       '--wait', '1.5')
+    assert code == 3 and 'no planner subscribes' in err
+
+
+@pytest.mark.slow
+def test_demo_plans_both_robots_and_logs(tmp_path, capsys):
+    params = tmp_path / 'demo.yaml'
+    params.write_text(yaml.safe_dump({'/demo_test/mctraj_planner': {'ros__parameters': {
+        'robots.arm.settings': str(arm21(tmp_path)), 'log_directory': str(tmp_path / 'logs')}}}))
+    code, out, err = run(capsys, 'demo', '--params-file', str(params), '--json',
+                         '--ros-args', '-r', '__ns:=/demo_test')
+    assert code == 0, err
+    assert out['success']
+    assert [(s['robot'], s['task'], s['success']) for s in out['solves']] == [
+        ('acrobot', 'swing-up', True), ('arm', 'reach', True)]
+    assert all(s['ee_error'] <= 1e-4 for s in out['solves'])
+    assert out['log_directory'] == str(tmp_path / 'logs')
+    assert out['log_files'] and all(pathlib.Path(f).is_file() for f in out['log_files'])
+    assert 'acrobot swing-up: OK' in err and 'arm reach: OK' in err and 'MCAP log:' in err
+
+
+def test_demo_with_a_bad_parameter_is_a_usage_error(tmp_path, capsys):
+    params = tmp_path / 'bad.yaml'
+    params.write_text(yaml.safe_dump({'/demo_bad/mctraj_planner': {'ros__parameters': {
+        'timeout': -1.0}}}))
+    code, _, err = run(capsys, 'demo', '--params-file', str(params), '--ros-args', '-r',
+                       '__ns:=/demo_bad')
+    assert code == 2 and "parameter 'timeout' = -1.0 is invalid" in err

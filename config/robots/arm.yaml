@@ -21,8 +21,9 @@
 #                    (link midpoint velocities), control (torques), attitude (1 - |q . q_ref|,
 #                    q_ref from a joint-space line to the goal angles; note 17)
 #   solver           name of an Ipopt option set in config/solver/
-#   initial_guess    method (gravity_compensation: x_0 at every knot, torques and lambda of the
-#                    static gravity compensation at the start; note 19)
+#   initial_guess    method (interpolation: joint angles on a straight line from the start to an
+#                    inverse-kinematics goal configuration, with the torques and lambda of the
+#                    static gravity compensation at every knot; note 19 is why lambda is seeded)
 urdf: arm.urdf
 ee_link: link6
 ee_offset: [0.0, 0.0, 0.10]
@@ -47,4 +48,4 @@ cost:
   attitude: 0.1
 solver: arm
 initial_guess:
-  method: gravity_compensation
+  method: interpolation

@@ -12,3 +12,6 @@ mu_strategy: adaptive
 linear_solver: mumps
 print_level: 0
 sb: 'yes'
+# Our own variable scaling (torques and joint forces as impulses h u, h lambda; see
+# nlp.TrajectoryProblem.variable_scaling) instead of Ipopt's gradient-based row scaling.
+nlp_scaling_method: user-scaling

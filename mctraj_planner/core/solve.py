@@ -352,6 +352,7 @@ class Planner:
         problem, key = self.problem(model, prep.knots, prep.h, prep.orientation is not None)
         x0, u0, lam0, q_ref, warm = _initial_guess(prep, problem, request)
         problem.set_parameters(prep.x_start, prep.goal, prep.tolerance, prep.orientation, q_ref,
+                               # A joint turns by at most its parent's plus its child's turn.
                                max_step=0.5 * float(model.settings['max_joint_step']),
                                constr_viol_tol=float(prep.options['constr_viol_tol']))
         lb, ub, cl, cu = problem.bounds(model.effort_limit)
@@ -365,6 +366,8 @@ class Planner:
                                 lb=lb, ub=ub, cl=cl, cu=cu)
         for name, value in options.items():
             ipopt.add_option(name, value)
+        # Ipopt applies these only with nlp_scaling_method user-scaling (our default).
+        ipopt.set_problem_scaling(1.0, problem.variable_scaling(), None)
         solve_kwargs = {}
         if warm is not None:
             ipopt.add_option('warm_start_init_point', 'yes')

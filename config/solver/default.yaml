@@ -15,3 +15,8 @@ sb: 'yes'
 # Our own variable scaling (torques and joint forces as impulses h u, h lambda; see
 # nlp.TrajectoryProblem.variable_scaling) instead of Ipopt's gradient-based row scaling.
 nlp_scaling_method: user-scaling
+# MUMPS: approximate minimum degree ordering and its scaling option 8 (measured here: the arm
+# reach 1.10-1.35 s instead of 1.53-1.90 s, same iterations and optimum).
+mumps_pivot_order: 0
+mumps_scaling: 8
+fast_step_computation: 'yes'

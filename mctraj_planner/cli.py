@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""The ``mctraj`` command: plan, bench, goal, call, replay, demo.
+"""
+The ``mctraj`` command: plan, bench, goal, call, replay, demo.
 
 ``--json`` prints exactly one JSON object on stdout; human-readable text goes
 to stderr. Exit codes: 0 ok; 1 the solve ran but failed; 2 usage or input

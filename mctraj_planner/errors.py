@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""The one exception type of the package and its stable error codes.
+"""
+The one exception type of the package and its stable error codes.
 
 Solver outcomes are results (:class:`mctraj_planner.core.types.PlanResult`);
 misuse and bad input raise :class:`MctrajError`. The numeric values equal the
@@ -26,7 +27,8 @@ class ErrorCode(enum.IntEnum):
 
 
 class MctrajError(Exception):
-    """An error with a stable code and a message built from structured fields.
+    """
+    An error with a stable code and a message built from structured fields.
 
     Parameters
     ----------
@@ -37,6 +39,7 @@ class MctrajError(Exception):
     **fields
         Structured context (e.g. ``field='goal.position', value=nan``), kept in
         :attr:`fields` for logs and JSON output.
+
     """
 
     def __init__(self, code, message, **fields):

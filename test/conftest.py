@@ -68,3 +68,17 @@ def spin_until():
         return True
 
     return spin
+
+
+@pytest.fixture(scope='session')
+def acrobot():
+    """Return the shipped acrobot model (problem A)."""
+    from mctraj_planner.core import mechanism
+    return mechanism.load_robot('acrobot')
+
+
+@pytest.fixture(scope='session')
+def arm():
+    """Return the shipped arm model (problem B), gravity on."""
+    from mctraj_planner.core import mechanism
+    return mechanism.load_robot('arm')

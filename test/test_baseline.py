@@ -2,12 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """Minimal-coordinate reference (pinocchio ABA + RK4), energy, static torques and IK."""
 
-import numpy as np
-import pytest
-
 from mctraj_planner.core import baseline
 from mctraj_planner.core import mechanism
 from mctraj_planner.errors import MctrajError
+import numpy as np
+import pytest
 
 SEED = 1234
 ENERGY_REL_TOL = 1e-6
@@ -20,18 +19,6 @@ ARM_GOAL_DEG = [0, 45, 90, -70, 90, 45]
 def rng():
     """Seeded generator for this module."""
     return np.random.default_rng(SEED)
-
-
-@pytest.fixture(scope='module')
-def acrobot():
-    """The shipped acrobot."""
-    return mechanism.load_robot('acrobot')
-
-
-@pytest.fixture(scope='module')
-def arm():
-    """The shipped arm, gravity on."""
-    return mechanism.load_robot('arm')
 
 
 def test_rk4_conserves_energy_of_unactuated_acrobot(acrobot):

@@ -4,19 +4,18 @@
 
 import types
 
-import numpy as np
-import pytest
-
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import numdiff
 from mctraj_planner.core import quaternion as quat
+import numpy as np
+import pytest
 
 H_STEP = 0.05
 TOL = 1e-6
 
 
 def random_tree_model(rng, nb=3, parents=(-1, 0, 0)):
-    """A branching mechanism with general inertias, offsets and axes."""
+    """Build a branching mechanism with general inertias, offsets and axes."""
     nj = len(parents)
     a = rng.normal(size=(nb, 3, 3))
     axis = rng.normal(size=(nj, 3))

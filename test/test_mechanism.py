@@ -7,13 +7,12 @@ import math
 import pathlib
 import pickle
 
-import numpy as np
-import pinocchio
-import pytest
-
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.errors import ErrorCode, MctrajError
+import numpy as np
+import pinocchio
+import pytest
 
 SEED = 1234
 TIGHT = 1e-12
@@ -64,20 +63,8 @@ def rng():
 
 
 @pytest.fixture(scope='module')
-def acrobot():
-    """The shipped acrobot (problem A)."""
-    return mechanism.load_robot('acrobot')
-
-
-@pytest.fixture(scope='module')
-def arm():
-    """The shipped arm (problem B)."""
-    return mechanism.load_robot('arm')
-
-
-@pytest.fixture(scope='module')
 def chain5():
-    """The 5-joint test chain with rotated origins and merged fixed links."""
+    """Build the 5-joint test chain with rotated origins and merged fixed links."""
     return mechanism.MechanismModel.from_urdf(DATA / 'chain5.urdf', CHAIN5_SETTINGS)
 
 

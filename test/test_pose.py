@@ -2,12 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """Poses on R3 x S3 (eqs. 13-16, notes 2-3): composition, retraction, G(x)."""
 
-import numpy as np
-import pytest
-
 from mctraj_planner.core import numdiff
 from mctraj_planner.core import pose
 from mctraj_planner.core import quaternion as quat
+import numpy as np
+import pytest
 
 SEED = 1234
 SAMPLES = 8

@@ -2,12 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """Quaternion algebra (eqs. 1-16, notes 1-4): identities and finite differences."""
 
+from mctraj_planner.core import numdiff
+from mctraj_planner.core import quaternion as quat
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-
-from mctraj_planner.core import numdiff
-from mctraj_planner.core import quaternion as quat
 
 SEED = 1234
 SAMPLES = 8
@@ -22,7 +21,7 @@ def rng():
 
 
 def random_unit(rng, n=SAMPLES):
-    """Unit quaternions shaped (n, 4), scalar sign mixed."""
+    """Draw unit quaternions shaped (n, 4), scalar sign mixed."""
     q = rng.normal(size=(n, 4))
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 

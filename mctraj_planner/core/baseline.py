@@ -11,12 +11,11 @@ convert to pinocchio configurations only through
 :func:`mechanism.to_pinocchio_q`.
 """
 
-import numpy as np
-import pinocchio
-
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion
 from mctraj_planner.errors import ErrorCode, MctrajError
+import numpy as np
+import pinocchio
 
 STEP_COUNT_TOLERANCE = 1e-9
 IK_TOLERANCE = 1e-10

@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""Discrete dynamics in maximal coordinates and their exact derivatives.
+"""
+Discrete dynamics in maximal coordinates and their exact derivatives.
 
 Jackson, "Trajectory Optimization in Maximal Coordinates", sections II-III and
 the Appendix, read with REFERENCE.md notes 5-13. Every body has a pose
@@ -19,10 +20,9 @@ connects parent body ``joint_parent[j]`` (-1 = the fixed world) to child
 ``joint_child[j]``; ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)``.
 """
 
-import numpy as np
-
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import H, T
+import numpy as np
 
 WORLD_POSE = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 WORLD_POSE.setflags(write=False)
@@ -41,7 +41,8 @@ def _mt(m):
 # --------------------------------------------------------------------------
 
 def relative_attitude(q1, q2):
-    """``psi = q1* (x) q2``; the midpoint angular velocity is ``(2/h) vec(psi)``.
+    """
+    ``psi = q1* (x) q2``; the midpoint angular velocity is ``(2/h) vec(psi)``.
 
     Eq. (37) with note 9; shapes (..., 4).
     """
@@ -49,7 +50,8 @@ def relative_attitude(q1, q2):
 
 
 def discrete_lagrangian(model, x1, x2, h):
-    """Midpoint discrete Lagrangian, eq. (35b) with notes 7-10; (..., nb).
+    """
+    Midpoint discrete Lagrangian, eq. (35b) with notes 7-10; (..., nb).
 
     ``h [1/2 m |(r2 - r1)/h|^2 + 1/2 w^T J w + m g . (r1 + r2)/2]`` with
     ``w = (2/h) vec(q1* (x) q2)`` and g the gravity vector (so the potential
@@ -64,7 +66,8 @@ def discrete_lagrangian(model, x1, x2, h):
 
 
 def dlt1(model, x1, x2, h):
-    """``D1 L_d(x1, x2)`` mapped by ``G(x1)^T``, eq. (26) with notes 7-11.
+    """
+    ``D1 L_d(x1, x2)`` mapped by ``G(x1)^T``, eq. (26) with notes 7-11.
 
     ``L_d = h [1/2 m |v|^2 + 1/2 w^T J w + m g . (r1 + r2)/2]`` with
     ``v = (r2 - r1)/h`` and ``w = (2/h) vec(q1* (x) q2)``. With
@@ -73,13 +76,20 @@ def dlt1(model, x1, x2, h):
 
     Parameters
     ----------
-    x1, x2 : ndarray, shape (..., nb, 7)
+    model : MechanismModel
+        Masses, inertias, joint graph and gravity.
+    x1 : ndarray, shape (..., nb, 7)
+        Poses at the start of the interval.
+    x2 : ndarray, shape (..., nb, 7)
+        Poses at its end.
     h : float
+        Time step, s.
 
     Returns
     -------
     ndarray, shape (..., nb, 6)
         Force (world frame) then torque (body frame).
+
     """
     return _dlt(model, x1, x2, h, -1.0)
 
@@ -114,12 +124,14 @@ def _dlt_rot_dpsi(model, psi, h, sign):
 
 
 def dlt_jacobians(model, x1, x2, h):
-    """Jacobians of dlt1 and dlt2 in x1 and x2 (raw 7-vectors).
+    """
+    Jacobians of dlt1 and dlt2 in x1 and x2 (raw 7-vectors).
 
     Returns
     -------
     d1_dx1, d1_dx2, d2_dx1, d2_dx2 : ndarray, shape (..., nb, 6, 7)
         ``dpsi/dq1 = R(q2) T`` and ``dpsi/dq2 = L(q1)^T``.
+
     """
     q1 = x1[..., 3:]
     q2 = x2[..., 3:]
@@ -139,7 +151,8 @@ def dlt_jacobians(model, x1, x2, h):
 
 
 def psi_chain_hessian(q1, q2, grad_psi, hess_psi):
-    """Hessian in (q1, q2) of ``g(psi(q1, q2))`` from g's psi-derivatives.
+    """
+    Hessian in (q1, q2) of ``g(psi(q1, q2))`` from g's psi-derivatives.
 
     ``psi = q1* (x) q2`` is bilinear, so besides the Gauss-Newton terms the
     mixed block gains ``T L(grad) T`` (from ``w^T (a (x) b) = a^T L(w) T b``).
@@ -148,6 +161,7 @@ def psi_chain_hessian(q1, q2, grad_psi, hess_psi):
     -------
     h11, h12, h22 : ndarray, shape (..., 4, 4)
         ``d2g/dq1^2``, ``d2g/dq1 dq2^T``, ``d2g/dq2^2``.
+
     """
     a1 = quat.rmat(q2) @ T
     a2 = _mt(quat.lmat(q1))
@@ -158,16 +172,29 @@ def psi_chain_hessian(q1, q2, grad_psi, hess_psi):
 
 
 def dlt_hessian(model, x1, x2, h, mu1, mu2):
-    """Hessian of ``mu1 . dlt1(x1, x2) + mu2 . dlt2(x1, x2)`` in the attitudes.
+    """
+    Hessian of ``mu1 . dlt1(x1, x2) + mu2 . dlt2(x1, x2)`` in the attitudes.
 
     Parameters
     ----------
-    mu1, mu2 : ndarray, shape (..., nb, 6)
+    model : MechanismModel
+        Masses, inertias, joint graph and gravity.
+    x1 : ndarray, shape (..., nb, 7)
+        Poses at the start of the interval.
+    x2 : ndarray, shape (..., nb, 7)
+        Poses at its end.
+    h : float
+        Time step, s.
+    mu1 : ndarray, shape (..., nb, 6)
+        Multipliers of dlt1.
+    mu2 : ndarray, shape (..., nb, 6)
+        Multipliers of dlt2.
 
     Returns
     -------
     h11, h12, h22 : ndarray, shape (..., nb, 4, 4)
         Blocks (q1, q1), (q1, q2), (q2, q2); all position blocks are zero.
+
     """
     psi = relative_attitude(x1[..., 3:], x2[..., 3:])
     s = psi[..., 0]
@@ -195,15 +222,21 @@ def dlt_hessian(model, x1, x2, h, mu1, mu2):
 # --------------------------------------------------------------------------
 
 def parent_child_poses(model, x):
-    """Gather parent and child poses per joint; the world is the identity pose.
+    """
+    Gather parent and child poses per joint; the world is the identity pose.
 
     Parameters
     ----------
+    model : MechanismModel
+        Masses, inertias, joint graph and gravity.
     x : ndarray, shape (..., nb, 7)
+        Body poses.
 
     Returns
     -------
     xp, xc : ndarray, shape (..., nj, 7)
+        Parent and child pose of every joint.
+
     """
     padded = np.concatenate(
         [x, np.broadcast_to(WORLD_POSE, x.shape[:-2] + (1, 7))], axis=-2)
@@ -216,7 +249,8 @@ def _joint_psi(model, qp, qc):
 
 
 def joint_constraint(model, xp, xc):
-    """Revolute joint constraint, eq. (22) with note 5; (..., nj, 5).
+    """
+    Revolute joint constraint, eq. (22) with note 5; (..., nj, 5).
 
     Rows 0-2: ``r_p + A(q_p) p1 - r_c - A(q_c) p2`` (world frame).
     Rows 3-4: ``P vec(q0* (x) q_p* (x) q_c)`` with P the two axis normals:
@@ -230,7 +264,8 @@ def joint_constraint(model, xp, xc):
 
 
 def joint_constraint_jacobians(model, xp, xc):
-    """Jacobians of :func:`joint_constraint`; each (..., nj, 5, 7).
+    """
+    Jacobians of :func:`joint_constraint`; each (..., nj, 5, 7).
 
     ``d psi_j/dq_p = L(q0)^T R(q_c) T``, ``d psi_j/dq_c = L(q0)^T L(q_p)^T``.
     """
@@ -250,16 +285,25 @@ def joint_constraint_jacobians(model, xp, xc):
 
 
 def joint_constraint_hessian(model, xp, xc, mu):
-    """Hessian of ``mu . joint_constraint`` in the attitudes.
+    """
+    Hessian of ``mu . joint_constraint`` in the attitudes.
 
     Parameters
     ----------
+    model : MechanismModel
+        Masses, inertias, joint graph and gravity.
+    xp : ndarray, shape (..., nj, 7)
+        Parent pose of every joint (the world is the identity).
+    xc : ndarray, shape (..., nj, 7)
+        Child pose of every joint.
     mu : ndarray, shape (..., nj, 5)
+        Multipliers of the joint rows.
 
     Returns
     -------
     hpp, hpc, hcc : ndarray, shape (..., nj, 4, 4)
         Blocks (q_p, q_p), (q_p, q_c), (q_c, q_c).
+
     """
     hpp = quat.rotate_hess(model.joint_p1, mu[..., :3])
     hcc = -quat.rotate_hess(model.joint_p2, mu[..., :3])
@@ -269,7 +313,8 @@ def joint_constraint_hessian(model, xp, xc, mu):
 
 
 def joint_wrench(model, xp, xc, lam):
-    """Reaction wrenches ``G(x)^T Dc(x)^T lambda`` on parent and child (note 12).
+    """
+    Reaction wrenches ``G(x)^T Dc(x)^T lambda`` on parent and child (note 12).
 
     Closed forms: with ``l = H P^T lambda_rot`` and ``psi = q_p* (x) q_c``,
     parent ``[lambda_pos; p1 x A(q_p)^T lambda_pos - 1/2 vec(q0 (x) l (x) psi*)]``,
@@ -277,12 +322,20 @@ def joint_wrench(model, xp, xc, lam):
 
     Parameters
     ----------
+    model : MechanismModel
+        Masses, inertias, joint graph and gravity.
+    xp : ndarray, shape (..., nj, 7)
+        Parent pose of every joint (the world is the identity).
+    xc : ndarray, shape (..., nj, 7)
+        Child pose of every joint.
     lam : ndarray, shape (..., nj, 5)
+        Joint forces: three position rows, two rotation rows.
 
     Returns
     -------
     wp, wc : ndarray, shape (..., nj, 6)
         Force in the world frame, torque in the body frame.
+
     """
     qp = xp[..., 3:]
     qc = xc[..., 3:]
@@ -298,13 +351,15 @@ def joint_wrench(model, xp, xc, lam):
 
 
 def joint_wrench_jacobians(model, xp, xc, lam):
-    """Jacobians of :func:`joint_wrench` in q_p, q_c (as 7-columns) and lambda.
+    """
+    Jacobians of :func:`joint_wrench` in q_p, q_c (as 7-columns) and lambda.
 
     Returns
     -------
     wp_dxp, wp_dxc, wc_dxp, wc_dxc : ndarray, shape (..., nj, 6, 7)
         Position columns are zero.
     wp_dlam, wc_dlam : ndarray, shape (..., nj, 6, 5)
+
     """
     qp = xp[..., 3:]
     qc = xc[..., 3:]
@@ -345,12 +400,23 @@ def joint_wrench_jacobians(model, xp, xc, lam):
 
 
 def joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c):
-    """Hessian of ``mu_p . wp + mu_c . wc`` (see :func:`joint_wrench`).
+    """
+    Hessian of ``mu_p . wp + mu_c . wc`` (see :func:`joint_wrench`).
 
     Parameters
     ----------
-    mu_p, mu_c : ndarray, shape (..., nj, 6)
-        Multipliers of the parent and child DEL rows.
+    model : MechanismModel
+        Masses, inertias, joint graph and gravity.
+    xp : ndarray, shape (..., nj, 7)
+        Parent pose of every joint (the world is the identity).
+    xc : ndarray, shape (..., nj, 7)
+        Child pose of every joint.
+    lam : ndarray, shape (..., nj, 5)
+        Joint forces: three position rows, two rotation rows.
+    mu_p : ndarray, shape (..., nj, 6)
+        Multipliers of the parent's DEL rows (zero for the world).
+    mu_c : ndarray, shape (..., nj, 6)
+        Multipliers of the child's DEL rows.
 
     Returns
     -------
@@ -358,12 +424,12 @@ def joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c):
         Attitude blocks (q_p, q_p), (q_p, q_c), (q_c, q_c).
     hlp, hlc : ndarray, shape (..., nj, 5, 4)
         Mixed blocks (lambda, q_p) and (lambda, q_c); (lambda, lambda) is zero.
+
     """
     qp = xp[..., 3:]
     qc = xc[..., 3:]
     lp = lam[..., :3]
     ell = quat.pure(_mv(_mt(model.joint_perp), lam[..., 3:]))
-    psi = relative_attitude(qp, qc)
     # Position part: lambda^T A(q_p) w_p - lambda^T A(q_c) w_c.
     w_p = np.cross(mu_p[..., 3:], model.joint_p1)
     w_c = np.cross(mu_c[..., 3:], model.joint_p2)
@@ -392,7 +458,8 @@ def joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c):
 # --------------------------------------------------------------------------
 
 def actuation_matrix(model):
-    """Map of actuated joint torques to body wrenches; shape (nb, 6, nu).
+    """
+    Map of actuated joint torques to body wrenches; shape (nb, 6, nu).
 
     The torque u of joint j acts on its child as ``a u`` (axis in the child
     frame) and on its parent as ``-A(q0) a u`` (axis in the parent frame); the
@@ -428,23 +495,29 @@ def body_wrench(model, wp, wc):
 
 
 def del_residual(model, x, u, lam, h):
-    """Discrete Euler-Lagrange residual, eq. (25)/(41) with notes 12-13.
+    """
+    Discrete Euler-Lagrange residual, eq. (25)/(41) with notes 12-13.
 
     ``DLT2(x_{k-1}, x_k) + DLT1(x_k, x_{k+1}) + h/2 B (u_{k-1} + u_k)
     + h G(x_k)^T Dc(x_k)^T lambda_k`` for every interior knot.
 
     Parameters
     ----------
+    model : MechanismModel
+        Masses, inertias, joint graph and gravity.
     x : ndarray, shape (N, nb, 7)
+        Poses at every knot.
     u : ndarray, shape (N-1, nu)
         Torques held on [t_k, t_{k+1}].
     lam : ndarray, shape (N-2, nj, 5)
         Joint forces at the interior knots.
     h : float
+        Time step, s.
 
     Returns
     -------
     ndarray, shape (N-2, nb, 6)
+
     """
     d2 = dlt2(model, x[:-2], x[1:-1], h)
     d1 = dlt1(model, x[1:-1], x[2:], h)

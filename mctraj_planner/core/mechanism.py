@@ -78,13 +78,12 @@ import pathlib
 import types
 import xml.etree.ElementTree as ElementTree
 
-import numpy as np
-import pinocchio
-import yaml
-
 from mctraj_planner.core import pose as pose_ops
 from mctraj_planner.core import quaternion
 from mctraj_planner.errors import ErrorCode, MctrajError
+import numpy as np
+import pinocchio
+import yaml
 
 PACKAGE_NAME = 'mctraj_planner'
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)

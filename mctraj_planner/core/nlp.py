@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""The maximal-coordinate trajectory optimisation problem (28) for cyipopt.
+"""
+The maximal-coordinate trajectory optimisation problem (28) for cyipopt.
 
 Decision variables (REFERENCE.md note 14: nothing inert is kept):
 
@@ -13,8 +14,9 @@ Decision variables (REFERENCE.md note 14: nothing inert is kept):
 Constraints, in this order: the DEL residual at k = 1..N-2 (eq. 25/41, 6 per
 body), the joint constraints at k = 2..N-1 (eq. 22, 5 per joint), unit norms
 at k = 2..N-1, attitude steps ``tan^2(max_step/2) s^2 - |v|^2 >= 0`` with
-``[s; v] = q_k* (x) q_{k+1}`` for the intervals k = 1..N-2, and the end-effector goal at the last knot as a box
-(eq. 29, note 15), optionally with an attitude goal ``vec(q_goal* (x) q_ee)``.
+``[s; v] = q_k* (x) q_{k+1}`` for the intervals k = 1..N-2, and the
+end-effector goal at the last knot as a box (eq. 29, note 15), optionally
+with an attitude goal ``vec(q_goal* (x) q_ee)``.
 
 The step rows are ours, not the paper's: the midpoint angular velocity
 ``(2/h) vec(q_k* (x) q_{k+1})`` saturates for large steps, so the discrete
@@ -39,11 +41,10 @@ into the unique nonzeros with one ``bincount``.
 
 import dataclasses
 
-import numpy as np
-
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import T
+import numpy as np
 
 INF = 1e19
 
@@ -86,10 +87,13 @@ class _Assembler:
         self._cols = []
 
     def add(self, name, rows, cols, pattern=None, symmetric=False):
-        """Register a block type.
+        """
+        Register a block type.
 
         Parameters
         ----------
+        name : str
+            Key of the block values passed to :meth:`assemble`.
         rows : ndarray of int, shape (K, a)
             Row index of each block row (-1: not a row/variable; dropped).
         cols : ndarray of int, shape (K, b)
@@ -99,6 +103,7 @@ class _Assembler:
         symmetric : bool
             Hessian only: rows and cols index the same variables, so only the
             entries on or below the diagonal are kept.
+
         """
         rows = np.asarray(rows, dtype=np.int64)
         cols = np.asarray(cols, dtype=np.int64)
@@ -138,7 +143,8 @@ class _Assembler:
 
 
 class TrajectoryProblem:
-    """Problem (28) for one robot and shape; its structure is built once.
+    """
+    Problem (28) for one robot and shape; its structure is built once.
 
     Parameters
     ----------
@@ -153,6 +159,7 @@ class TrajectoryProblem:
 
     Per-solve data (start state, goal, reference attitudes, tolerance) are
     set with :meth:`set_parameters` without touching the structure.
+
     """
 
     def __init__(self, model, knots, h, weights, orientation_goal=False):
@@ -299,13 +306,15 @@ class TrajectoryProblem:
 
     def set_parameters(self, x_start, goal_position, goal_tolerance, goal_orientation=None,
                        q_ref=None, max_step=np.pi / 2, constr_viol_tol=1e-6):
-        """Set the per-solve data.
+        """
+        Set the per-solve data.
 
         Parameters
         ----------
         x_start : ndarray, shape (2, nb, 7)
             The fixed knots 0 and 1.
         goal_position : ndarray, shape (3,)
+            End-effector target.
         goal_tolerance : float
             Euclidean end-effector tolerance; each component gets a box of
             ``goal_tolerance / sqrt(3)`` so the distance is within it.
@@ -317,6 +326,7 @@ class TrajectoryProblem:
             Largest attitude change of any body between two knots, rad.
         constr_viol_tol : float
             Ipopt's constraint tolerance, kept out of the goal box.
+
         """
         self.x_start = np.array(x_start, dtype=float)
         self.goal_position = np.array(goal_position, dtype=float)
@@ -333,7 +343,8 @@ class TrajectoryProblem:
         self._cache_key = None
 
     def bounds(self, effort_limit):
-        """Variable and constraint bounds ``(lb, ub, cl, cu)``.
+        """
+        Variable and constraint bounds ``(lb, ub, cl, cu)``.
 
         Torques are bounded by the URDF effort limits. The goal rows are a box
         of half-width ``tol / sqrt(3) - constr_viol_tol`` per component, so
@@ -357,7 +368,8 @@ class TrajectoryProblem:
         return lb, ub, cl, cu
 
     def variable_scaling(self):
-        """Ipopt's variable scaling, shape (n,): torques and forces as impulses.
+        """
+        Ipopt's variable scaling, shape (n,): torques and forces as impulses.
 
         Torques and joint forces enter the DEL residual multiplied by h, the
         poses with ``m / h``; scaling both by h lets the solver work with the

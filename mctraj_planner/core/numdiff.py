@@ -1,15 +1,15 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""The one central-difference helper, for tests only (never in a solver path).
+"""
+The one central-difference helper, for tests only (never in a solver path).
 
 Step sizes follow scipy.optimize's ``approx_derivative``: relative step
 ``EPS**(1/3) * max(1, |x|)`` for central differences. The error metric is
 scipy's ``check_derivative``: relative where ``|J| > 1``, absolute elsewhere.
 """
 
-import numpy as np
-
 from mctraj_planner.core import quaternion
+import numpy as np
 
 EPS = np.finfo(float).eps
 
@@ -24,17 +24,22 @@ class NumDiffError(AssertionError):
 
 
 def approx_jacobian(fun, x, rel_step=None):
-    """Central-difference Jacobian of ``fun`` at the flat vector x.
+    """
+    Central-difference Jacobian of ``fun`` at the flat vector x.
 
     Parameters
     ----------
     fun : callable
         Maps an ndarray of shape (n,) to an ndarray of shape (m,) (or scalar).
     x : ndarray, shape (n,)
+        The point.
+    rel_step : float, optional
+        Relative step; default ``EPS**(1/3)``.
 
     Returns
     -------
     ndarray, shape (m, n)
+
     """
     x = np.asarray(x, dtype=float)
     rel_step = EPS ** (1.0 / 3.0) if rel_step is None else rel_step
@@ -48,7 +53,8 @@ def approx_jacobian(fun, x, rel_step=None):
 
 
 def approx_tangent_jacobian(fun, poses, rel_step=None):
-    """Central differences of ``fun`` along the error state of poses.
+    """
+    Central differences of ``fun`` along the error state of poses.
 
     Each pose ``[r; q]`` is perturbed as ``[r + dr; q (x) cayley(dphi)]``
     (6 tangent coordinates per pose), never by adding to q.
@@ -58,10 +64,14 @@ def approx_tangent_jacobian(fun, poses, rel_step=None):
     fun : callable
         Maps poses of shape (nb, 7) to an ndarray of shape (m,).
     poses : ndarray, shape (nb, 7)
+        The point.
+    rel_step : float, optional
+        Relative step; default ``EPS**(1/3)``.
 
     Returns
     -------
     ndarray, shape (m, 6 * nb)
+
     """
     poses = np.asarray(poses, dtype=float)
     nb = poses.shape[0]
@@ -77,7 +87,7 @@ def approx_tangent_jacobian(fun, poses, rel_step=None):
 
 
 def derivative_error(analytic, numeric):
-    """scipy's ``check_derivative`` metric: max of relative/absolute error."""
+    """Return scipy's ``check_derivative`` metric: max of relative/absolute error."""
     analytic = np.asarray(analytic, dtype=float)
     numeric = np.asarray(numeric, dtype=float)
     err = np.abs(analytic - numeric)

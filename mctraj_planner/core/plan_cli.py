@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""Handlers of ``mctraj plan`` and ``mctraj bench`` (offline, no ROS graph).
+"""
+Handlers of ``mctraj plan`` and ``mctraj bench`` (offline, no ROS graph).
 
 Human-readable text goes to stderr; ``--json`` prints one object on stdout.
 """
@@ -14,12 +15,11 @@ import sys
 import tempfile
 import time
 
-import numpy as np
-
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
+import numpy as np
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_ENVIRONMENT = 0, 1, 2, 3
 
@@ -27,7 +27,8 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_ENVIRONMENT = 0, 1, 2, 3
 BENCH_PROBLEMS = {'acrobot': ('acrobot', None), 'arm': ('arm', None), 'arm_nograv': ('arm', 0.0)}
 
 _FACTORIZATIONS = re.compile(r'Number of trial factorizations performed:\s+(\d+)')
-_TIMER = re.compile(r'^\s*(\S[^.:]*?)\.*:\s+[-\d.e+]+\s+\(sys:\s+[-\d.e+]+\s+wall:\s+([-\d.e+]+)\)')
+_TIMER = re.compile(
+    r'^\s*(\S[^.:]*?)\.*:\s+[-\d.e+]+\s+\(sys:\s+[-\d.e+]+\s+wall:\s+([-\d.e+]+)\)')
 
 
 def _err(text):
@@ -56,7 +57,7 @@ def parse_options(pairs):
 
 
 def summary_dict(result):
-    """The JSON form of a result's figures (issue 4 item 6 keys first)."""
+    """Return the JSON form of a result's figures (issue 4 item 6 keys first)."""
     s = result.stats
     return {
         'robot': result.robot, 'status': result.code.name.lower(), 'success': result.success,
@@ -186,7 +187,8 @@ def _write_mcap(path, request, outcome, model, iterations):
 
 
 def instrumented_split(planner, request):
-    """Solve once with Ipopt's timing statistics and factorization counts.
+    """
+    Solve once with Ipopt's timing statistics and factorization counts.
 
     Returns the result and a dict with the wall time Ipopt spent in function
     evaluations (our callbacks plus cyipopt's value copies), in the linear
@@ -237,7 +239,8 @@ def run_bench(args):
         walls = [r.stats.wall_time for r in results]
         entry = summary_dict(first)
         entry.update({
-            'problem': name, 'repeat': len(results), 'median_wall_time_s': statistics.median(walls),
+            'problem': name, 'repeat': len(results),
+            'median_wall_time_s': statistics.median(walls),
             'min_wall_time_s': min(walls), 'all_success': all(r.success for r in results),
             'iterations_all': [r.stats.iterations for r in results],
             'median_time_callbacks_s': statistics.median(r.stats.time_callbacks

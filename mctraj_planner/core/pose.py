@@ -12,9 +12,8 @@ REFERENCE.md notes 2-3). All rotation algebra comes from
 leading axes.
 """
 
-import numpy as np
-
 from mctraj_planner.core import quaternion
+import numpy as np
 
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 IDENTITY.setflags(write=False)

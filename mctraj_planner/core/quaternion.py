@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""Scalar-first Hamilton quaternion algebra, batched over leading axes.
+"""
+Scalar-first Hamilton quaternion algebra, batched over leading axes.
 
 The only copy of the rotation algebra in the project. Notation follows
 Jackson, "Trajectory Optimization in Maximal Coordinates", eqs. (1)-(16):
@@ -84,7 +85,8 @@ def pure(v):
 
 
 def rotmat(q):
-    """Rotation matrix ``A(q) = H^T L(q) R(q)^T H``, eq. (5); (..., 3, 3).
+    """
+    Rotation matrix ``A(q) = H^T L(q) R(q)^T H``, eq. (5); (..., 3, 3).
 
     Quadratic in q; equals the usual rotation matrix for unit q.
     """
@@ -103,7 +105,8 @@ def rotate(q, p):
 
 
 def drotate_dq(q, p):
-    """Jacobian of ``A(q) p`` with respect to the 4-vector q; (..., 3, 4).
+    """
+    Jacobian of ``A(q) p`` with respect to the 4-vector q; (..., 3, 4).
 
     ``d(q (x) p^ (x) q*) = R(p^ (x) q*) dq + L(q (x) p^) T dq``.
     """
@@ -113,7 +116,8 @@ def drotate_dq(q, p):
 
 
 def rotate_hess(p, w):
-    """Hessian in q of ``w^T A(q) p``; (..., 4, 4), constant in q.
+    """
+    Hessian in q of ``w^T A(q) p``; (..., 4, 4), constant in q.
 
     ``w^T A(q) p = q^T S q`` with ``S = L([0; w]) T L([0; p]) T``, so the
     Hessian is ``S + S^T``.
@@ -123,7 +127,8 @@ def rotate_hess(p, w):
 
 
 def product_cross_hess(w):
-    """Mixed Hessian of ``w^T (a (x) b)``: ``d2/da db^T = L(w) T``; (..., 4, 4).
+    """
+    Mixed Hessian of ``w^T (a (x) b)``: ``d2/da db^T = L(w) T``; (..., 4, 4).
 
     Follows from ``w^T (a (x) b) = a^T L(w) T b``.
     """
@@ -131,7 +136,8 @@ def product_cross_hess(w):
 
 
 def cayley(phi):
-    """Scaled Cayley map ``[1; phi/2] / sqrt(1 + |phi|^2/4)``; (..., 4).
+    """
+    Scaled Cayley map ``[1; phi/2] / sqrt(1 + |phi|^2/4)``; (..., 4).
 
     Scaled so that the derivative of ``q (x) cayley(phi)`` at 0 is
     ``1/2 L(q) H`` (note 3), i.e. phi is a rotation vector to first order.
@@ -153,7 +159,8 @@ def attitude_jacobian(q):
 
 
 def attitude_jacobian_t_grad(b):
-    """``d(G(q)^T b)/dq = 1/2 H^T R(b) T``, the attitude part of grad G; (..., 3, 4).
+    """
+    ``d(G(q)^T b)/dq = 1/2 H^T R(b) T``, the attitude part of grad G; (..., 3, 4).
 
     Uses ``L(q)^T b = q* (x) b = R(b) T q``.
     """
@@ -161,14 +168,14 @@ def attitude_jacobian_t_grad(b):
 
 
 def axis_angle(axis, angle):
-    """Unit quaternion of a rotation by ``angle`` about unit ``axis``; (..., 4)."""
+    """Return the unit quaternion of a rotation by ``angle`` about ``axis``; (..., 4)."""
     axis = np.asarray(axis, dtype=float)
     half = 0.5 * np.asarray(angle, dtype=float)[..., None]
     return np.concatenate([np.cos(half), np.sin(half) * axis], axis=-1)
 
 
 def from_rotmat(m):
-    """Unit quaternion (scalar first, s >= 0) of rotation matrices; (..., 4)."""
+    """Return the unit quaternion (scalar first, s >= 0) of rotation matrices; (..., 4)."""
     m = np.asarray(m, dtype=float)
     tr = np.trace(m, axis1=-2, axis2=-1)
     cands = np.stack([

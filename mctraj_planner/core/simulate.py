@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""Forward simulation by the variational integrator, and multiplier guesses.
+"""
+Forward simulation by the variational integrator, and multiplier guesses.
 
 Given ``x_{k-1}``, ``x_k`` and the torques, each step solves the DEL residual
 (eq. 25/41, notes 12-13) together with the joint constraints at ``x_{k+1}``
@@ -9,11 +10,10 @@ attitude update is ``q (x) cayley(dphi)``, so quaternions stay unit without
 projection.
 """
 
-import numpy as np
-
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import pose
 from mctraj_planner.errors import ErrorCode, MctrajError
+import numpy as np
 
 NEWTON_TOL = 1e-12
 NEWTON_MAX_ITER = 25
@@ -32,15 +32,27 @@ def _scatter_rows(model, blocks_p, blocks_c):
 
 
 def step(model, x0, x1, u0, u1, h, lam_guess=None, x2_guess=None):
-    """One variational-integrator step.
+    """
+    One variational-integrator step.
 
     Parameters
     ----------
-    x0, x1 : ndarray, shape (nb, 7)
-        Poses at knots k-1 and k.
-    u0, u1 : ndarray, shape (nu,)
-        Torques held on [t_{k-1}, t_k] and [t_k, t_{k+1}].
+    model : MechanismModel
+        The robot.
+    x0 : ndarray, shape (nb, 7)
+        Poses at knot k-1.
+    x1 : ndarray, shape (nb, 7)
+        Poses at knot k.
+    u0 : ndarray, shape (nu,)
+        Torques held on [t_{k-1}, t_k].
+    u1 : ndarray, shape (nu,)
+        Torques held on [t_k, t_{k+1}].
     h : float
+        Time step, s.
+    lam_guess : ndarray, shape (nj, 5), optional
+        Newton's start for the joint forces (default zero).
+    x2_guess : ndarray, shape (nb, 7), optional
+        Newton's start for the next poses (default constant velocity).
 
     Returns
     -------
@@ -48,13 +60,14 @@ def step(model, x0, x1, u0, u1, h, lam_guess=None, x2_guess=None):
         Poses at knot k+1.
     lam : ndarray, shape (nj, 5)
         Joint forces at knot k.
+
     """
     nb, nj = model.nb, model.nj
     _check_step_inputs(h, x0, x1, u0, u1)
     x2 = pose.integrate(x1, pose.difference(x0, x1)) if x2_guess is None else x2_guess.copy()
     lam = np.zeros((nj, 5)) if lam_guess is None else lam_guess.copy()
-    fixed = dynamics.dlt2(model, x0, x1, h) + 0.5 * h * (dynamics.actuation_matrix(model)
-                                                          @ (u0 + u1))
+    fixed = (dynamics.dlt2(model, x0, x1, h)
+             + 0.5 * h * (dynamics.actuation_matrix(model) @ (u0 + u1)))
     xp1, xc1 = dynamics.parent_child_poses(model, x1)
     jac_w = dynamics.joint_wrench_jacobians(model, xp1, xc1, lam)
     d_dlam = h * _scatter_rows(model, jac_w[4], jac_w[5])
@@ -101,21 +114,28 @@ def _check_step_inputs(h, *arrays):
 
 
 def simulate(model, x0, x1, u, h):
-    """Roll the variational integrator forward.
+    """
+    Roll the variational integrator forward.
 
     Parameters
     ----------
-    x0, x1 : ndarray, shape (nb, 7)
-        The first two knots (equal poses: at rest at t = h/2).
+    model : MechanismModel
+        The robot.
+    x0 : ndarray, shape (nb, 7)
+        The first knot.
+    x1 : ndarray, shape (nb, 7)
+        The second knot (equal to x0: at rest at t = h/2).
     u : ndarray, shape (N-1, nu)
         Torques; u[k] is held on [t_k, t_{k+1}].
     h : float
+        Time step, s.
 
     Returns
     -------
     x : ndarray, shape (N, nb, 7)
     lam : ndarray, shape (N-2, nj, 5)
         Joint forces at the interior knots.
+
     """
     u = np.asarray(u, dtype=float)
     n = u.shape[0] + 1
@@ -131,7 +151,8 @@ def simulate(model, x0, x1, u, h):
 
 
 def gravity_compensation(model, x):
-    """Torques and joint forces that hold the poses x at rest; least squares.
+    """
+    Torques and joint forces that hold the poses x at rest; least squares.
 
     At rest the DEL residual reduces to ``h m g + h B u + h W(x, lambda)``
     (the midpoint terms of DLT1 and DLT2 add up to ``h m g``), which is
@@ -140,12 +161,16 @@ def gravity_compensation(model, x):
 
     Parameters
     ----------
+    model : MechanismModel
+        The robot.
     x : ndarray, shape (nb, 7)
+        The poses to hold.
 
     Returns
     -------
     u : ndarray, shape (nu,)
     lam : ndarray, shape (nj, 5)
+
     """
     xp, xc = dynamics.parent_child_poses(model, x)
     jac_w = dynamics.joint_wrench_jacobians(model, xp, xc, np.zeros((model.nj, 5)))

@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""The solver driver: ``Planner.plan(request) -> PlanResult`` on cyipopt.
+"""
+The solver driver: ``Planner.plan(request) -> PlanResult`` on cyipopt.
 
 A :class:`Planner` holds robot models and the NLP structures built for them
 (cached per robot and shape, so a repeat solve builds nothing). ``plan``
@@ -20,10 +21,12 @@ Initial guesses (:data:`INITIAL_GUESSES`; ``auto`` takes the robot setting):
 ``gravity_compensation``
     The start pose at every knot with the torques and multipliers that hold it
     at rest (note 19: from zero multipliers the arm under gravity fails).
-    Default for the arm and for any URDF.
+    Default for any URDF without settings of its own.
 ``interpolation``
     Joint angles on a straight line from the start to an inverse-kinematics
     goal configuration, with the static torques and multipliers of each knot.
+    Default for the arm: measured here 17-26 iterations against 44-167 from
+    gravity compensation (with and without gravity).
 ``warm``
     The primal and dual solution of ``request.warm_start`` (same robot and
     shape; otherwise its joint trajectory resampled to the new knots).
@@ -35,9 +38,6 @@ import threading
 import time
 
 import cyipopt
-import numpy as np
-import yaml
-
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
@@ -46,6 +46,8 @@ from mctraj_planner.core import simulate
 from mctraj_planner.core.baseline import inverse_kinematics
 from mctraj_planner.core.types import PlanResult, SolveStats, Validation
 from mctraj_planner.errors import ErrorCode, MctrajError
+import numpy as np
+import yaml
 
 LOG = logging.getLogger(__name__)
 
@@ -176,7 +178,8 @@ class _IpoptAdapter:
 
 
 class Planner:
-    """Robots, their cached NLP structures, and :meth:`plan`.
+    """
+    Robots, their cached NLP structures, and :meth:`plan`.
 
     One planner serves one solve at a time (the NLP objects keep per-solve
     state); the node runs it in a worker process.
@@ -186,6 +189,7 @@ class Planner:
     robots : iterable of MechanismModel, optional
         Robots besides the shipped ones (``acrobot``, ``arm``), which load
         lazily by name.
+
     """
 
     def __init__(self, robots=()):
@@ -206,7 +210,7 @@ class Planner:
         return tuple(self._robots)
 
     def robot(self, name):
-        """The model of robot ``name``; raises ``MctrajError(UNKNOWN_ROBOT)``."""
+        """Return the model of robot ``name``; raises ``MctrajError(UNKNOWN_ROBOT)``."""
         if name not in self._robots:
             if not isinstance(name, str) or name not in mechanism.available_robots():
                 known = sorted(set(self._robots) | set(mechanism.available_robots()))
@@ -316,7 +320,7 @@ class Planner:
     # ------------------------------------------------------------------ solving
 
     def problem(self, model, knots, h, orientation_goal):
-        """The cached :class:`nlp.TrajectoryProblem` of a robot and shape."""
+        """Return the cached :class:`nlp.TrajectoryProblem` of a robot and shape."""
         key = (model.name, tuple(model.gravity), knots, round(h, 12), orientation_goal)
         with self._lock:
             if key not in self._problems:
@@ -326,11 +330,13 @@ class Planner:
             return self._problems[key], key
 
     def plan(self, request, on_iteration=None, cancel=None):
-        """Plan a trajectory.
+        """
+        Plan a trajectory.
 
         Parameters
         ----------
         request : PlanRequest
+            What to plan.
         on_iteration : callable, optional
             Called with an :class:`IterationInfo` after every Ipopt iteration.
         cancel : threading.Event-like, optional
@@ -345,6 +351,7 @@ class Planner:
         ------
         MctrajError
             For bad requests, before any solve.
+
         """
         t_start = time.perf_counter()
         prep = self._prepare(request)
@@ -558,13 +565,13 @@ def _initial_guess(prep, problem, request):
 
 
 def problem_key(problem):
-    """The cache key of a problem (robot, gravity, knots, h, orientation goal)."""
+    """Return the cache key of a problem (robot, gravity, knots, h, orientation goal)."""
     return (problem.model.name, tuple(problem.model.gravity), problem.knots,
             round(problem.h, 12), problem.orientation_goal)
 
 
 def validate_plan(model, prep, x, u, angles, violation):
-    """The checks of issue 4 item 7; returns a :class:`Validation`."""
+    """Run the checks of issue 4 item 7; returns a :class:`Validation`."""
     failures = []
     ee_error = float(np.linalg.norm(mechanism.end_effector_position(model, x[-1]) - prep.goal))
     if not ee_error <= prep.tolerance:

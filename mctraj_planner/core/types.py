@@ -1,6 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
-"""Plain dataclasses that cross the core boundary (numpy only, no ROS).
+"""
+Plain dataclasses that cross the core boundary (numpy only, no ROS).
 
 Shapes use N knots, nb bodies (moving links), nj revolute joints and nu
 actuated joints. Quaternions are scalar-first (w, x, y, z) everywhere.
@@ -9,14 +10,14 @@ actuated joints. Quaternions are scalar-first (w, x, y, z) everywhere.
 import dataclasses
 from typing import Optional
 
-import numpy as np
-
 from mctraj_planner.errors import ErrorCode
+import numpy as np
 
 
 @dataclasses.dataclass
 class JointStart:
-    """A start state in joint space; any joint not named keeps its default.
+    """
+    A start state in joint space; any joint not named keeps its default.
 
     Attributes
     ----------
@@ -26,6 +27,7 @@ class JointStart:
         Joint angles in radians.
     velocities : ndarray, shape (len(names),) or None
         Joint rates in rad/s; None means at rest.
+
     """
 
     names: tuple
@@ -35,7 +37,8 @@ class JointStart:
 
 @dataclasses.dataclass
 class PlanRequest:
-    """What to plan: the core's view of a goal, topic or service alike.
+    """
+    What to plan: the core's view of a goal, topic or service alike.
 
     Attributes
     ----------
@@ -66,6 +69,7 @@ class PlanRequest:
         A previous result of the same robot and shape to start from.
     solve_id : str
         Caller's identifier, copied into the result and the logs.
+
     """
 
     robot: str
@@ -102,7 +106,8 @@ class IterationInfo:
 
 @dataclasses.dataclass
 class SolveStats:
-    """Figures of one solve.
+    """
+    Figures of one solve.
 
     Times are wall seconds: ``wall_time`` is the whole ``plan`` call,
     ``time_build`` building or fetching the NLP, ``time_callbacks`` inside our
@@ -129,7 +134,8 @@ class SolveStats:
 
 @dataclasses.dataclass
 class Validation:
-    """The checks every plan passes before it is called a success.
+    """
+    The checks every plan passes before it is called a success.
 
     Attributes
     ----------
@@ -146,6 +152,7 @@ class Validation:
         its torques over the first quarter of the horizon, radians.
     failures : list of str
         One line per failed check.
+
     """
 
     ok: bool = False
@@ -158,7 +165,8 @@ class Validation:
 
 @dataclasses.dataclass
 class PlanResult:
-    """What a solve produced. A failed solve is a result, not an exception.
+    """
+    What a solve produced. A failed solve is a result, not an exception.
 
     Attributes
     ----------
@@ -189,6 +197,7 @@ class PlanResult:
     solution : dict
         Raw primal and dual vectors (``z``, ``mult_g``, ``mult_x_l``,
         ``mult_x_u``) and the problem ``shape`` key, for warm starts.
+
     """
 
     solve_id: str

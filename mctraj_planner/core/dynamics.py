@@ -106,7 +106,7 @@ def _dlt(model, x1, x2, h, sign):
     s = psi[..., :1]
     u = psi[..., 1:]
     ju = _mv(model.inertia, u)
-    rot = (2.0 / h) * (sign * s * ju - np.cross(u, ju))
+    rot = (2.0 / h) * (sign * s * ju - quat.cross(u, ju))
     return np.concatenate([lin, rot], axis=-1)
 
 
@@ -342,9 +342,9 @@ def joint_wrench(model, xp, xc, lam):
     lp = lam[..., :3]
     ell = quat.pure(_mv(_mt(model.joint_perp), lam[..., 3:]))
     psi, psi_j = _joint_psi(model, qp, qc)
-    tp = (np.cross(model.joint_p1, quat.rotate(quat.conj(qp), lp))
+    tp = (quat.cross(model.joint_p1, quat.rotate(quat.conj(qp), lp))
           - 0.5 * quat.mul(quat.mul(model.joint_q0, ell), quat.conj(psi))[..., 1:])
-    tc = (-np.cross(model.joint_p2, quat.rotate(quat.conj(qc), lp))
+    tc = (-quat.cross(model.joint_p2, quat.rotate(quat.conj(qc), lp))
           + 0.5 * quat.mul(quat.conj(psi_j), ell)[..., 1:])
     return (np.concatenate([lp, tp], axis=-1),
             np.concatenate([-lp, tc], axis=-1))
@@ -431,8 +431,8 @@ def joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c):
     lp = lam[..., :3]
     ell = quat.pure(_mv(_mt(model.joint_perp), lam[..., 3:]))
     # Position part: lambda^T A(q_p) w_p - lambda^T A(q_c) w_c.
-    w_p = np.cross(mu_p[..., 3:], model.joint_p1)
-    w_c = np.cross(mu_c[..., 3:], model.joint_p2)
+    w_p = quat.cross(mu_p[..., 3:], model.joint_p1)
+    w_c = quat.cross(mu_c[..., 3:], model.joint_p2)
     hpp = quat.rotate_hess(w_p, lp)
     hcc = -quat.rotate_hess(w_c, lp)
     # Attitude part: linear in psi = q_p* (x) q_c, which is bilinear.

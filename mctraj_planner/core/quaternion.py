@@ -61,15 +61,37 @@ def rmat(q):
     return _lr(q, -1.0)
 
 
+def cross(a, b):
+    """Return ``a x b`` for 3-vectors broadcast over leading axes; (..., 3).
+
+    Written out by components: ``np.cross`` moves axes on every call, which
+    dominated the small batched products here.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def mul(p, q):
-    """Hamilton product ``p (x) q``, eq. (3); shape (..., 4)."""
+    """
+    Return the Hamilton product ``p (x) q``, eq. (3); shape (..., 4).
+
+    ``[ps qs - pv . qv; ps qv + qs pv + pv x qv]``, by components.
+    """
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
-    ps, pv = p[..., :1], p[..., 1:]
-    qs, qv = q[..., :1], q[..., 1:]
-    s = ps * qs - np.sum(pv * qv, axis=-1, keepdims=True)
-    v = ps * qv + qs * pv + np.cross(pv, qv)
-    return np.concatenate([s, v], axis=-1)
+    p0, p1, p2, p3 = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
+    out[..., 0] = p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3
+    out[..., 1] = p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2
+    out[..., 2] = p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1
+    out[..., 3] = p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0
+    return out
 
 
 def conj(q):

@@ -26,39 +26,43 @@ IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 IDENTITY.setflags(write=False)
 
 
+def _skew_direct(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _lr_direct(q, sign):
+    out = q[0] * np.eye(4)
+    out[0, 1:] = -q[1:]
+    out[1:, 0] = q[1:]
+    out[1:, 1:] += sign * _skew_direct(q[1:])
+    return out
+
+
+# [.]x, L and R are linear in their argument: one tensordot with these basis
+# tensors builds a whole batch (cheaper than assembling it element by element).
+_SKEW_BASIS = np.stack([_skew_direct(e) for e in np.eye(3)]).reshape(3, 9)
+_L_BASIS = np.stack([_lr_direct(e, 1.0) for e in np.eye(4)]).reshape(4, 16)
+_R_BASIS = np.stack([_lr_direct(e, -1.0) for e in np.eye(4)]).reshape(4, 16)
+
+
+def _linear_map(v, basis, n):
+    v = np.asarray(v, dtype=float)
+    return (v.reshape(-1, v.shape[-1]) @ basis).reshape(v.shape[:-1] + (n, n))
+
+
 def skew(v):
     """Return ``[v]x`` with ``[v]x w = v x w``; shape (..., 3, 3)."""
-    v = np.asarray(v, dtype=float)
-    out = np.zeros(v.shape + (3,))
-    out[..., 0, 1] = -v[..., 2]
-    out[..., 0, 2] = v[..., 1]
-    out[..., 1, 0] = v[..., 2]
-    out[..., 1, 2] = -v[..., 0]
-    out[..., 2, 0] = -v[..., 1]
-    out[..., 2, 1] = v[..., 0]
-    return out
-
-
-def _lr(q, sign):
-    q = np.asarray(q, dtype=float)
-    out = np.empty(q.shape[:-1] + (4, 4))
-    s = q[..., 0]
-    v = q[..., 1:]
-    out[..., 0, 0] = s
-    out[..., 0, 1:] = -v
-    out[..., 1:, 0] = v
-    out[..., 1:, 1:] = s[..., None, None] * np.eye(3) + sign * skew(v)
-    return out
+    return _linear_map(v, _SKEW_BASIS, 3)
 
 
 def lmat(q):
     """Left-multiplication matrix L(q), eq. (4): ``L(q) p = q (x) p``; (..., 4, 4)."""
-    return _lr(q, 1.0)
+    return _linear_map(q, _L_BASIS, 4)
 
 
 def rmat(q):
     """Right-multiplication matrix R(q), eq. (5) (note 1): ``R(q) p = p (x) q``."""
-    return _lr(q, -1.0)
+    return _linear_map(q, _R_BASIS, 4)
 
 
 def cross(a, b):

@@ -43,6 +43,8 @@ def _lr_direct(q, sign):
 _SKEW_BASIS = np.stack([_skew_direct(e) for e in np.eye(3)]).reshape(3, 9)
 _L_BASIS = np.stack([_lr_direct(e, 1.0) for e in np.eye(4)]).reshape(4, 16)
 _R_BASIS = np.stack([_lr_direct(e, -1.0) for e in np.eye(4)]).reshape(4, 16)
+# Structure constants of the Hamilton product: row 4 i + j is e_i (x) e_j.
+_PRODUCT = np.stack([_lr_direct(a, 1.0) @ b for a in np.eye(4) for b in np.eye(4)])
 
 
 def _linear_map(v, basis, n):
@@ -84,18 +86,12 @@ def mul(p, q):
     """
     Return the Hamilton product ``p (x) q``, eq. (3); shape (..., 4).
 
-    ``[ps qs - pv . qv; ps qv + qs pv + pv x qv]``, by components.
+    Computed as ``vec(p q^T) @ C`` with the structure constants
+    ``C[i, j] = e_i (x) e_j``: one outer product and one matmul per batch.
     """
-    p = np.asarray(p, dtype=float)
-    q = np.asarray(q, dtype=float)
-    p0, p1, p2, p3 = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
-    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
-    out[..., 0] = p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3
-    out[..., 1] = p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2
-    out[..., 2] = p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1
-    out[..., 3] = p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0
-    return out
+    p, q = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(q, dtype=float))
+    outer = p[..., :, None] * q[..., None, :]
+    return (outer.reshape(-1, 16) @ _PRODUCT).reshape(p.shape)
 
 
 def conj(q):

@@ -36,6 +36,7 @@ def _err(text):
 
 
 def _option_value(text):
+    # Ipopt tells integer from real options: '3' is an int, '3.0' or '1e-8' a real.
     for cast in (int, float):
         try:
             return cast(text)
@@ -66,7 +67,8 @@ def summary_dict(result):
         'n_variables': s.n_variables, 'n_constraints': s.n_constraints,
         'nnz_jac': s.nnz_jac, 'nnz_hess': s.nnz_hess, 'solver_status': s.solver_status,
         'solver_status_text': s.solver_status_text, 'message': result.message,
-        'time_build_s': s.time_build, 'time_callbacks_s': s.time_callbacks,
+        'time_build_s': s.time_build, 'time_guess_s': s.time_guess,
+        'regularised_iterations': s.regularised_iterations, 'time_callbacks_s': s.time_callbacks,
         'time_ipopt_s': s.time_ipopt, 'knots': int(result.times.size),
         'duration_s': float(result.times[-1]),
         'validation': {'ok': result.validation.ok,
@@ -95,6 +97,7 @@ def _human(result):
     head = 'OK' if result.success else result.code.name
     return (f'{result.robot}: {head} - {result.message}\n'
             f'  {s.iterations} iterations, {s.wall_time:.3f} s (build {s.time_build:.3f}, '
+            f'guess {s.time_guess:.3f}, '
             f'callbacks {s.time_callbacks:.3f}, Ipopt {s.time_ipopt:.3f}); cost {s.cost:.6g}; '
             f'ee error {s.ee_error:.2e} m; max violation {s.max_violation:.1e}\n'
             f'  {s.n_variables} variables, {s.n_constraints} constraints, '

@@ -356,8 +356,12 @@ class Planner:
         t_start = time.perf_counter()
         prep = self._prepare(request)
         model = prep.model
+        t_build = time.perf_counter()
         problem, key = self.problem(model, prep.knots, prep.h, prep.orientation is not None)
+        t_build = time.perf_counter() - t_build
+        t_guess = time.perf_counter()
         x0, u0, lam0, q_ref, warm = _initial_guess(prep, problem, request)
+        t_guess = time.perf_counter() - t_guess
         problem.set_parameters(prep.x_start, prep.goal, prep.tolerance, prep.orientation, q_ref,
                                # A joint turns by at most its parent's plus its child's turn.
                                max_step=0.5 * float(model.settings['max_joint_step']),
@@ -369,10 +373,11 @@ class Planner:
         options['hessian_approximation'] = 'exact' if exact else 'limited-memory'
         options.setdefault('max_wall_time', float(prep.timeout))
         adapter = _IpoptAdapter(problem, on_iteration, cancel, t_start + prep.timeout, exact)
+        t_ipopt_setup = time.perf_counter()
         ipopt = cyipopt.Problem(n=problem.n, m=problem.m, problem_obj=adapter,
                                 lb=lb, ub=ub, cl=cl, cu=cu)
         for name, value in options.items():
-            ipopt.add_option(name, value)
+            _add_option(ipopt, name, value)
         # Ipopt applies these only with nlp_scaling_method user-scaling (our default).
         ipopt.set_problem_scaling(1.0, problem.variable_scaling(), None)
         solve_kwargs = {}
@@ -380,7 +385,7 @@ class Planner:
             ipopt.add_option('warm_start_init_point', 'yes')
             solve_kwargs = {'lagrange': warm['mult_g'], 'zl': warm['mult_x_l'],
                             'zu': warm['mult_x_u']}
-        t_build = time.perf_counter() - t_start
+        t_build += time.perf_counter() - t_ipopt_setup
         t_solve = time.perf_counter()
         z, info = ipopt.solve(z0, **solve_kwargs)
         t_solve = time.perf_counter() - t_solve
@@ -388,6 +393,7 @@ class Planner:
         result = self._result(request, prep, problem, key, z, info, adapter, options)
         stats = result.stats
         stats.time_build = t_build
+        stats.time_guess = t_guess
         stats.time_callbacks = adapter.time_callbacks
         stats.time_ipopt = t_solve - adapter.time_callbacks
         stats.wall_time = time.perf_counter() - t_start
@@ -444,6 +450,28 @@ class Planner:
             ee_positions=ee, stats=stats, validation=validation,
             solution={'z': z, 'mult_g': info['mult_g'], 'mult_x_l': info['mult_x_L'],
                       'mult_x_u': info['mult_x_U'], 'shape': key})
+
+
+def _add_option(ipopt, name, value):
+    """Set an Ipopt option; ints are retried as reals, strings as numbers."""
+    candidates = [value]
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        candidates.append(float(value))
+    if isinstance(value, str):
+        for cast in (int, float):
+            try:
+                candidates.append(cast(value))
+            except ValueError:
+                pass
+    for candidate in candidates:
+        try:
+            ipopt.add_option(str(name), candidate)
+            return
+        except TypeError:
+            continue
+    raise MctrajError(ErrorCode.INVALID_REQUEST,
+                      f'Ipopt rejects option {name}={value!r} (unknown name or bad value)',
+                      option=str(name))
 
 
 def adapter_exact(adapter):

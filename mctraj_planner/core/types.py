@@ -110,14 +110,18 @@ class SolveStats:
     Figures of one solve.
 
     Times are wall seconds: ``wall_time`` is the whole ``plan`` call,
-    ``time_build`` building or fetching the NLP, ``time_callbacks`` inside our
-    Ipopt callbacks, ``time_ipopt`` the rest of the solve (Ipopt, MUMPS and
-    cyipopt's copies).
+    ``time_build`` building (or fetching from the cache) the NLP structure
+    and the cyipopt problem, ``time_guess`` the initial guess (inverse
+    kinematics, forward simulation), ``time_callbacks`` inside our Ipopt
+    callbacks, ``time_ipopt`` the rest of the solve (Ipopt, MUMPS and
+    cyipopt's copies). ``regularised_iterations`` counts the iterations whose
+    KKT matrix needed an inertia correction.
     """
 
     iterations: int = 0
     wall_time: float = 0.0
     time_build: float = 0.0
+    time_guess: float = 0.0
     time_callbacks: float = 0.0
     time_ipopt: float = 0.0
     n_variables: int = 0
@@ -129,6 +133,7 @@ class SolveStats:
     ee_error: float = float('nan')
     solver_status: int = 0
     solver_status_text: str = ''
+    regularised_iterations: int = 0
     options: dict = dataclasses.field(default_factory=dict)
 
 

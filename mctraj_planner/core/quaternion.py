@@ -68,7 +68,8 @@ def rmat(q):
 
 
 def cross(a, b):
-    """Return ``a x b`` for 3-vectors broadcast over leading axes; (..., 3).
+    """
+    Return ``a x b`` for 3-vectors broadcast over leading axes; (..., 3).
 
     Written out by components: ``np.cross`` moves axes on every call, which
     dominated the small batched products here.

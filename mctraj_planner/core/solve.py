@@ -117,9 +117,8 @@ class _IpoptAdapter:
         self.regularised = 0
         self.stop_reason = None
         self.start = time.perf_counter()
-        if not exact_hessian:
-            self.hessian = None
-            del self.hessian
+        # With hessian_approximation limited-memory Ipopt never calls hessian().
+        self.exact_hessian = bool(exact_hessian)
 
     def _timed(self, fun, *args):
         t = time.perf_counter()
@@ -415,7 +414,7 @@ class Planner:
         validation = validate_plan(model, prep, x, u, angles, violation)
         stats = SolveStats(
             iterations=adapter.iterations, n_variables=problem.n, n_constraints=problem.m,
-            nnz_jac=problem.jac.nnz, nnz_hess=problem.hess.nnz if adapter_exact(adapter) else 0,
+            nnz_jac=problem.jac.nnz, nnz_hess=problem.hess.nnz if adapter.exact_hessian else 0,
             cost=float(info['obj_val']), max_violation=violation,
             ee_error=validation.ee_error, solver_status=status,
             solver_status_text=status_text, options={k: str(v) for k, v in options.items()})
@@ -472,11 +471,6 @@ def _add_option(ipopt, name, value):
     raise MctrajError(ErrorCode.INVALID_REQUEST,
                       f'Ipopt rejects option {name}={value!r} (unknown name or bad value)',
                       option=str(name))
-
-
-def adapter_exact(adapter):
-    """Whether the adapter hands Ipopt an exact Hessian."""
-    return hasattr(adapter, 'hessian')
 
 
 def _invalid(message, **fields):

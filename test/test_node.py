@@ -281,6 +281,26 @@ def test_invalid_parameters_refuse_to_start(ros_context, name, value, needle):
     assert info.value.name.startswith(name.split('.')[0])
 
 
+def test_robot_from_a_robot_description(ros_context):
+    from rclpy.parameter import Parameter
+
+    from mctraj_planner.ros.node import PlannerNode
+
+    urdf = (ROOT / 'test' / 'data' / 'chain5.urdf').read_text()
+    node = PlannerNode(context=ros_context, namespace=f'{NAMESPACE}_chain', parameter_overrides=[
+        Parameter('robots', value=['chain']), Parameter('log.enabled', value=False),
+        Parameter('robots.chain.robot_description', value=urdf)])
+    try:
+        model = node.models['chain']
+        assert model.name == 'chain' and model.nj == 5 and model.root_frame == 'world'
+        assert list(node.workers) == ['chain'] and node.workers['chain'].wait_ready(30.0)
+        topics = dict(node.get_publisher_names_and_types_by_node(node.get_name(),
+                                                                 node.get_namespace()))
+        assert f'{NAMESPACE}_chain/mctraj_planner/chain/joint_trajectory' in topics
+    finally:
+        node.destroy_node()
+
+
 def test_runtime_parameters_are_validated(harness):
     from rclpy.parameter import Parameter
     node = harness.node
@@ -592,12 +612,17 @@ def _planner_node():
                                                   'mctraj_planner.ros.node']
 
 
-def test_node_process_refuses_bad_parameters():
-    run = subprocess.run(_planner_node() + ['--ros-args', '-p', 'timeout:=-1.0', '-r',
+@pytest.mark.parametrize('argument, needle', [
+    ('timeout:=-1.0', "parameter 'timeout' = -1.0 is invalid"),
+    ('robots:=[arm, arm]', 'names a robot twice'),
+    ('robots.arm.robot_description:=<!-- a: b\n -->\n<robot/>', 'bad ROS arguments'),
+])
+def test_node_process_refuses_bad_parameters(argument, needle):
+    run = subprocess.run(_planner_node() + ['--ros-args', '-p', argument, '-r',
                                             f'__ns:={NAMESPACE}_refused'],
                          capture_output=True, text=True, timeout=60, env=_env())
     assert run.returncode == 2, run.stderr
-    assert "parameter 'timeout' = -1.0 is invalid" in run.stderr
+    assert needle in run.stderr
 
 
 @pytest.mark.slow
@@ -758,3 +783,31 @@ def harness_wait(predicate, timeout=10.0):
             return False
         time.sleep(0.005)
     return True
+
+
+def test_readme_examples_name_real_fields_and_topics():
+    """The multi-line ros2 service call and the echo lines of the README fit the node."""
+    import re
+
+    from mctraj_msgs.srv import PlanTrajectory
+
+    readme = (ROOT / 'README.md').read_text(encoding='utf-8')
+    calls = re.findall(r'^ros2 service call (\S+) (\S+) \\\n  "(.*)"$', readme, re.MULTILINE)
+    assert calls, 'no multi-line ros2 service call in the README'
+    for service, type_name, text in calls:
+        assert (service, type_name) == ('/mctraj_planner/plan', 'mctraj_msgs/srv/PlanTrajectory')
+
+        def fill(msg, values):
+            for name, value in values.items():
+                assert name in msg.get_fields_and_field_types(), name
+                if isinstance(value, dict):
+                    fill(getattr(msg, name), value)
+                else:
+                    setattr(msg, name, value)
+            return msg
+
+        request = fill(PlanTrajectory.Request(), yaml.safe_load(text))
+        assert request.goal.header.frame_id == 'world' and request.constrain_orientation
+    echoes = re.findall(r'^ros2 topic echo (?:--\S+ \S+ )?(\S+)$', readme, re.MULTILINE)
+    assert set(echoes) == {'/mctraj_planner/arm/joint_trajectory',
+                           '/mctraj_planner/iterations', '/mctraj_planner/status'}

@@ -56,6 +56,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSPolicyKind
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 from rclpy.qos_overriding_options import QoSOverridingOptions
@@ -260,7 +261,9 @@ class PlannerNode(Node):
 
         result_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        overridable = QoSOverridingOptions.with_default_policies()
+        overridable = QoSOverridingOptions(policy_kinds=(
+            QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH, QoSPolicyKind.RELIABILITY,
+            QoSPolicyKind.DURABILITY))
         self._service_group = ReentrantCallbackGroup()
         self._input_group = MutuallyExclusiveCallbackGroup()
         self._result_pubs = {}
@@ -367,7 +370,11 @@ class PlannerNode(Node):
             'Robots to plan for; each gets ~/<robot>/goal and the outputs.',
             'One or more names. Shipped: acrobot, arm; any other needs robots.<name>.urdf '
             'or robots.<name>.robot_description.', read_only=True, type_=str_array))
-        for name in self.get_parameter('robots').value:
+        robots = self.get_parameter('robots').value
+        reason = check_parameter('robots', robots)
+        if reason:
+            raise ParameterError('robots', list(robots or ()), reason)
+        for name in robots:
             self.declare_parameter(f'robots.{name}.urdf', '', _descriptor(
                 f'URDF file of robot {name}; empty: the shipped one.',
                 'A readable URDF path; not together with robot_description.', read_only=True))
@@ -837,10 +844,14 @@ def main(args=None):
     Returns
     -------
     int
-        0 after a normal shutdown, 2 if a parameter is invalid.
+        0 after a normal shutdown, 2 if a parameter or a ROS argument is invalid.
 
     """
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as exc:  # rclpy's RCLError: unparsable --ros-args
+        print(f'{NODE_NAME}: cannot start: bad ROS arguments: {exc}', file=sys.stderr)
+        return EXIT_PARAMETERS
     node = None
     try:
         node = PlannerNode()

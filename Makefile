@@ -124,10 +124,10 @@ $(STAMP_PKG): $(STAMP_MSG)
 	ln -sfn $(ROOT)/config $(VENV)/share/mctraj_planner/config
 	touch $@
 
+# The main job: start the node in-process and plan both robots through ~/plan.
+# Discovery stays on this machine (the demo's client is in the same process).
 run: setup
-	@echo 'Setup is complete: .venv holds mctraj_msgs and mctraj_planner.'
-	@echo 'The planner demo (.venv/bin/mctraj demo) is not implemented yet, so there is'
-	@echo 'nothing more to run. See README.md.'
+	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(VENV)/bin/mctraj demo
 
 # pytest exits 5 when it collected no test: that counts as a failure here.
 test: setup

@@ -550,7 +550,6 @@ def _initial_guess(prep, problem, request):
             x = mechanism.forward_kinematics(model, theta)
             u, lam = _static_guess(model, x[1:-1])
             u = np.concatenate([u, u[-1:]])
-        ref_theta = mechanism.joint_angles(model, x)
     elif prep.guess == 'interpolation':
         theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
         s = np.linspace(0.0, 1.0, n)[:, None]

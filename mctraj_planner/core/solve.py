@@ -58,6 +58,7 @@ DEFAULT_TIMEOUT = 60.0
 MAX_VIOLATION = 1e-6
 SIM_CHECK_TOL = 1e-2
 SIM_CHECK_FRACTION = 0.25
+STEP_ACTIVE_TOL = 1e-6
 IK_REACH_TOL = 1e-4
 IK_RESTARTS = 8
 IK_SEED = 7
@@ -166,7 +167,8 @@ class _IpoptAdapter:
                 iteration=int(iter_count), objective=float(obj_value), inf_pr=float(inf_pr),
                 inf_du=float(inf_du), mu=float(mu), d_norm=float(d_norm),
                 regularization_size=float(regularization_size), alpha_du=float(alpha_du),
-                alpha_pr=float(alpha_pr), ls_trials=int(ls_trials), elapsed=elapsed))
+                alpha_pr=float(alpha_pr), ls_trials=int(ls_trials), elapsed=elapsed,
+                restoration=alg_mod == 1))
         if self.cancel is not None and self.cancel.is_set():
             self.stop_reason = ErrorCode.CANCELLED
             return False
@@ -194,6 +196,7 @@ class Planner:
     def __init__(self, robots=()):
         self._robots = {}
         self._problems = {}
+        self._guesses = {}
         self._lock = threading.Lock()
         for model in robots:
             self.add_robot(model)
@@ -202,6 +205,7 @@ class Planner:
         """Make ``model`` plannable under ``model.name`` (replacing any robot of that name)."""
         self._robots[model.name] = model
         self._problems = {k: v for k, v in self._problems.items() if k[0] != model.name}
+        self._guesses = {k: v for k, v in self._guesses.items() if k[0][0] != model.name}
 
     @property
     def robot_names(self):
@@ -359,7 +363,7 @@ class Planner:
         problem, key = self.problem(model, prep.knots, prep.h, prep.orientation is not None)
         t_build = time.perf_counter() - t_build
         t_guess = time.perf_counter()
-        x0, u0, lam0, q_ref, warm = _initial_guess(prep, problem, request)
+        x0, u0, lam0, q_ref, warm = _initial_guess(prep, problem, request, self._guesses)
         t_guess = time.perf_counter() - t_guess
         problem.set_parameters(prep.x_start, prep.goal, prep.tolerance, prep.orientation, q_ref,
                                # A joint turns by at most its parent's plus its child's turn.
@@ -439,6 +443,12 @@ class Planner:
             message = 'solve cancelled'
         else:
             message = f'Ipopt ended with {status_text} after {stats.iterations} iterations'
+        if code == ErrorCode.SOLVER_FAILED:
+            steps = c[problem.row_step]
+            if steps.size and np.min(steps) <= STEP_ACTIVE_TOL:
+                message += (f'; the attitude-step limit of {problem.max_step:.3g} rad per knot '
+                            f'(half of max_joint_step) is active: this motion may need more '
+                            f'knots than {prep.knots}')
         return PlanResult(
             solve_id=request.solve_id, robot=model.name, success=code == ErrorCode.OK,
             code=code, message=message, times=np.arange(prep.knots) * prep.h,
@@ -529,8 +539,13 @@ def _static_guess(model, x):
     return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
 
-def _initial_guess(prep, problem, request):
-    """Poses, torques, multipliers, reference attitudes and warm-start duals."""
+def _initial_guess(prep, problem, request, sim_cache):
+    """
+    Build poses, torques, multipliers, reference attitudes and warm-start duals.
+
+    ``sim_cache`` keeps the paper guess's forward simulations (deterministic
+    in robot, shape, start and torque slope), so a repeat solve redoes none.
+    """
     model, n, h = prep.model, prep.knots, prep.h
     lim = np.where(np.isfinite(model.effort_limit), model.effort_limit, np.inf)
     warm = None
@@ -564,11 +579,15 @@ def _initial_guess(prep, problem, request):
         if prep.guess == 'paper':
             slope = float(model.settings['initial_guess']['torque_slope'])
             u = slope * np.arange(n - 1)[:, None] * h * np.ones(model.nu)
-            try:
-                _, lam = simulate.simulate(model, prep.x_start[0], prep.x_start[1], u, h)
-            except MctrajError:
-                lam = np.broadcast_to(simulate.gravity_compensation(model, x[1])[1],
-                                      (n - 2, model.nj, 5)).copy()
+            key = (problem_key(problem), prep.x_start.tobytes(), slope)
+            if key not in sim_cache:
+                try:
+                    sim_cache[key] = simulate.simulate(
+                        model, prep.x_start[0], prep.x_start[1], u, h)[1]
+                except MctrajError:
+                    sim_cache[key] = np.broadcast_to(
+                        simulate.gravity_compensation(model, x[1])[1], (n - 2, model.nj, 5))
+            lam = sim_cache[key].copy()
         else:
             ug, lg = simulate.gravity_compensation(model, x[1])
             u = np.broadcast_to(ug, (n - 1, model.nu)).copy()

@@ -89,7 +89,12 @@ class PlanRequest:
 
 @dataclasses.dataclass
 class IterationInfo:
-    """One Ipopt iteration, as streamed to ``on_iteration`` callbacks."""
+    """
+    One Ipopt iteration, as streamed to ``on_iteration`` callbacks.
+
+    ``restoration`` is true inside Ipopt's feasibility restoration phase; the
+    iteration that leaves it is reported twice, once in each mode.
+    """
 
     iteration: int
     objective: float
@@ -102,6 +107,7 @@ class IterationInfo:
     alpha_pr: float
     ls_trials: int
     elapsed: float
+    restoration: bool = False
 
 
 @dataclasses.dataclass

@@ -811,3 +811,30 @@ def test_readme_examples_name_real_fields_and_topics():
     echoes = re.findall(r'^ros2 topic echo (?:--\S+ \S+ )?(\S+)$', readme, re.MULTILINE)
     assert set(echoes) == {'/mctraj_planner/arm/joint_trajectory',
                            '/mctraj_planner/iterations', '/mctraj_planner/status'}
+
+
+def test_worker_survives_a_failing_callback():
+    from mctraj_planner.ros.worker import RobotWorker
+    outcomes = _Outcomes()
+    calls = []
+
+    def on_finished(job, outcome):
+        calls.append(job.solve_id)
+        if len(calls) == 1:
+            raise RuntimeError('a bug in the caller')
+        outcomes(job, outcome)
+
+    worker = RobotWorker(mechanism.load_robot('acrobot'), on_finished, planner_spec=StuckPlanner)
+    worker.start()
+    try:
+        assert worker.wait_ready(30.0)
+        answered = []
+        first = _job('quick', 'service')
+        first.done = answered.append
+        worker.submit(first)
+        assert harness_wait(lambda: answered), 'done() must run even if on_finished fails'
+        worker.submit(_job('quick', 'service'))
+        assert outcomes.wait(1), 'the supervisor stopped after a callback failed'
+        assert answered == ['done'] and calls == ['quick', 'quick']
+    finally:
+        worker.stop()

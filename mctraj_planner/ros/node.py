@@ -666,7 +666,7 @@ class PlannerNode(Node):
             finished = Future(executor=self.executor)
             # A done callback makes set_result (from the worker's thread) wake the executor.
             finished.add_done_callback(_ignore)
-            job.done = finished.set_result
+            job.done = functools.partial(_resolve, finished)
             self.workers[robot].submit(job)
         except MctrajError as exc:
             self.get_logger().warning(f'plan request {solve_id} for {robot!r} refused: '
@@ -674,6 +674,7 @@ class PlannerNode(Node):
             self._record_error(robot, solve_id, exc)
             return self._error_response(response, exc, solve_id, robot)
         outcome = await finished
+        outcome = job.context.get('error', outcome)
         if isinstance(outcome, MctrajError):
             return self._error_response(response, outcome, solve_id, robot)
         parts = job.context
@@ -717,22 +718,15 @@ class PlannerNode(Node):
     def _on_finished(self, job, outcome):
         """Publish, log and remember one finished job (on the worker's thread)."""
         robot = job.request.robot
-        model = self._models[robot]
         stamp = convert.stamp_from_seconds()
-        if isinstance(outcome, PlanResult):
-            summary = convert.summary_msg(outcome, stamp=stamp)
-            parts = {'summary': summary}
-            if len(outcome.times):
-                parts['joint_trajectory'] = convert.result_to_joint_trajectory(outcome, stamp)
-                parts['link_poses'] = convert.result_to_link_trajectory(
-                    outcome, model.root_frame, stamp, model=model)
-                parts['markers'] = convert.result_to_markers(
-                    outcome, model, model.root_frame, stamp,
-                    max_knots=int(self._config['markers.max_knots']))
-        else:
-            summary = convert.summary_msg(outcome, solve_id=job.solve_id, robot=robot,
-                                          stamp=stamp)
-            parts = {'summary': summary}
+        try:
+            parts = self._result_messages(job, outcome, stamp)
+        except Exception as exc:  # noqa: B902 - a conversion bug is answered, not fatal
+            error = MctrajError(ErrorCode.INTERNAL, f'the result of {job.solve_id} could not be '
+                                f'converted to messages: {type(exc).__name__}: {exc}')
+            parts = {'error': error, 'summary': convert.summary_msg(
+                error, solve_id=job.solve_id, robot=robot, stamp=stamp)}
+        summary = parts['summary']
         job.context.update(parts)
         started = job.started is not None
         self._log_solve(job, summary)
@@ -743,6 +737,8 @@ class PlannerNode(Node):
         with self._lock:
             if started:
                 self._status[robot]['last_summary'] = summary
+        if self._closing:
+            return  # shutting down: the context (and with it rosout) may be gone
         preempted = summary.error_code == ErrorCode.CANCELLED and job.source == 'topic'
         if summary.success:
             self.get_logger().info(f'{job.solve_id} for {robot}: {summary.message} '
@@ -754,6 +750,22 @@ class PlannerNode(Node):
             self.get_logger().warning(f'{job.solve_id} for {robot} failed: '
                                       f'{error.code.name}: {error.message}')
             self._record_error(robot, job.solve_id, error, publish=False)
+
+    def _result_messages(self, job, outcome, stamp):
+        """Return the messages of an outcome: summary and, for a plan, its results."""
+        if not isinstance(outcome, PlanResult):
+            return {'summary': convert.summary_msg(outcome, solve_id=job.solve_id,
+                                                   robot=job.request.robot, stamp=stamp)}
+        model = self._models[job.request.robot]
+        parts = {'summary': convert.summary_msg(outcome, stamp=stamp)}
+        if len(outcome.times):
+            parts['joint_trajectory'] = convert.result_to_joint_trajectory(outcome, stamp)
+            parts['link_poses'] = convert.result_to_link_trajectory(
+                outcome, model.root_frame, stamp, model=model)
+            parts['markers'] = convert.result_to_markers(
+                outcome, model, model.root_frame, stamp,
+                max_knots=int(self._config['markers.max_knots']))
+        return parts
 
     def _on_worker_state(self, worker):
         self._publish_status(worker.robot)
@@ -830,6 +842,14 @@ class PlannerNode(Node):
 
 def _ignore(_future):
     """Do nothing (a done callback that wakes the executor)."""
+
+
+def _resolve(future, outcome):
+    """Complete a service's future from the worker's thread, even during shutdown."""
+    try:
+        future.set_result(outcome)
+    except Exception:  # noqa: B902 - the executor may already be shut down
+        pass
 
 
 def main(args=None):

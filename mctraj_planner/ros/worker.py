@@ -31,6 +31,7 @@ import collections
 import dataclasses
 import importlib
 import itertools
+import logging
 import multiprocessing
 from multiprocessing import connection
 import os
@@ -43,6 +44,8 @@ from typing import Any, Callable, Optional
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+
+LOG = logging.getLogger(__name__)
 
 DEFAULT_PLANNER = 'mctraj_planner.core.solve:Planner'
 SOURCES = ('topic', 'service', 'cli')
@@ -433,21 +436,27 @@ class RobotWorker:
         except OSError:
             pass
 
+    def _call(self, callback, *args):
+        """Run a caller's callback; a failure is logged, never ends the supervisor."""
+        if callback is None:
+            return
+        try:
+            callback(*args)
+        except Exception as exc:  # noqa: B902 - the supervisor must outlive callback bugs
+            LOG.error('worker %s: %s failed: %s: %s', self.robot,
+                      getattr(callback, '__name__', 'callback'), type(exc).__name__, exc)
+
     def _notify_state(self):
-        if self._on_state is not None:
-            self._on_state(self)
+        self._call(self._on_state, self)
 
     def _finish(self, job, outcome, current=True):
         if current:
             with self._lock:
                 if self._current is job:
                     self._current = None
-        try:
-            self._on_finished(job, outcome)
-        finally:
-            if job.done is not None:
-                job.done(outcome)
-            self._notify_state()
+        self._call(self._on_finished, job, outcome)
+        self._call(job.done, outcome)
+        self._notify_state()
 
     def _dispatch(self):
         """Start the next job or preempt a topic goal; returns seconds until a goal is due."""
@@ -488,8 +497,7 @@ class RobotWorker:
                 self._conn.send(('solve', self._current_job_id, job.request))
             except (OSError, ValueError):
                 pass  # the sentinel reports the dead child next
-        if self._on_started is not None:
-            self._on_started(started)
+        self._call(self._on_started, started)
         self._notify_state()
         return 0.0
 
@@ -528,8 +536,7 @@ class RobotWorker:
         if job is None:
             return
         if kind == 'iteration':
-            if self._on_iteration is not None:
-                self._on_iteration(job, message[2])
+            self._call(self._on_iteration, job, message[2])
         elif kind == 'result':
             result = message[2]
             if job.cancel_reason and getattr(result, 'code', None) == ErrorCode.CANCELLED:

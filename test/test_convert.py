@@ -18,20 +18,9 @@ from mctraj_planner.core.types import SolveStats
 from mctraj_planner.core.types import Validation
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+from mctraj_planner.ros import convert
 import numpy as np
 import pytest
-
-convert = pytest.importorskip('mctraj_planner.ros.convert')
-
-
-@pytest.fixture(scope='module')
-def acrobot():
-    return mechanism.load_robot('acrobot')
-
-
-@pytest.fixture(scope='module')
-def arm():
-    return mechanism.load_robot('arm')
 
 
 def fake_result(model, n_knots=7, duration=1.0, seed=0):

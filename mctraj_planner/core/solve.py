@@ -519,17 +519,28 @@ def _check_reach(model, goal, orientation, theta0):
 
 
 def goal_configuration(model, goal, orientation, theta0):
-    """Inverse kinematics from the start and a few seeded restarts; (theta, residual)."""
-    best = inverse_kinematics(model, goal, theta0, orientation)
+    """
+    Solve inverse kinematics for the goal; returns ``(theta, residual)``.
+
+    Starts from the request's start, then the configured start and the zero
+    configuration, then seeded random restarts (damped least squares stalls
+    in local minima, more often with an orientation goal); the first seed
+    that reaches the goal wins, else the closest.
+    """
+    lo = np.where(np.isfinite(model.lower), model.lower, -np.pi)
+    hi = np.where(np.isfinite(model.upper), model.upper, np.pi)
     rng = np.random.default_rng(IK_SEED)
-    for _ in range(IK_RESTARTS):
+    restarts = IK_RESTARTS * (2 if orientation is not None else 1)
+    seeds = [np.asarray(theta0, dtype=float), np.asarray(model.start_positions, dtype=float),
+             np.clip(np.zeros(model.nj), lo, hi)]
+    seeds += [rng.uniform(lo, hi) for _ in range(restarts)]
+    best = None
+    for seed in seeds:
+        cand = inverse_kinematics(model, goal, seed, orientation)
+        if best is None or cand[1] < best[1]:
+            best = cand
         if best[1] <= IK_REACH_TOL:
             break
-        lo = np.where(np.isfinite(model.lower), model.lower, -np.pi)
-        hi = np.where(np.isfinite(model.upper), model.upper, np.pi)
-        cand = inverse_kinematics(model, goal, rng.uniform(lo, hi), orientation)
-        if cand[1] < best[1]:
-            best = cand
     return best
 
 

@@ -910,6 +910,7 @@ def iteration_msg(info, solve_id, robot, stamp=None):
     msg.regularization_size = float(info.regularization_size)
     msg.alpha_du = float(info.alpha_du)
     msg.alpha_pr = float(info.alpha_pr)
+    msg.restoration = bool(info.restoration)
     msg.ls_trials = max(0, int(info.ls_trials))
     msg.elapsed = float(info.elapsed)
     return msg

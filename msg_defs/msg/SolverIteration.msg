@@ -43,3 +43,7 @@ uint32 ls_trials
 
 # Wall-clock time since the solve started, in seconds.
 float64 elapsed
+
+# True inside Ipopt's feasibility restoration phase (alg_mod 1); the iteration
+# that leaves it is reported twice, once with true and once with false.
+bool restoration

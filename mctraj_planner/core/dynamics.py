@@ -530,9 +530,3 @@ def del_residual(model, x, u, lam, h):
 def unit_norm(q):
     """Unit-norm constraint ``q^T q - 1``; (...,)."""
     return np.sum(q * q, axis=-1) - 1.0
-
-
-def end_effector(model, x):
-    """End-effector position ``r + A(q) p_ee`` of the ee body; (..., 3)."""
-    xb = x[..., model.ee_body, :]
-    return xb[..., :3] + quat.rotate(xb[..., 3:], model.ee_offset)

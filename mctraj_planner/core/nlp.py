@@ -42,6 +42,7 @@ into the unique nonzeros with one ``bincount``.
 import dataclasses
 
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import T
 import numpy as np
@@ -413,7 +414,7 @@ class TrajectoryProblem:
 
     def _ee_error(self, x):
         """End-effector error of the free knots; (N-2, 3)."""
-        return dynamics.end_effector(self.model, x[2:]) - self.goal_position
+        return mechanism.end_effector_position(self.model, x[2:]) - self.goal_position
 
     def objective(self, z):
         """Objective value (a float)."""
@@ -488,7 +489,7 @@ class TrajectoryProblem:
             mdl, st['xp'][2:], st['xc'][2:]).ravel()
         c[self.row_norm.ravel()] = dynamics.unit_norm(x[2:, :, 3:]).ravel()
         c[self.row_step.ravel()] = self._step_value(x).ravel()
-        c[self.row_goal[:3]] = dynamics.end_effector(mdl, x[-1]) - self.goal_position
+        c[self.row_goal[:3]] = mechanism.end_effector_position(mdl, x[-1]) - self.goal_position
         if self.orientation_goal:
             c[self.row_goal[3:]] = quat.mul(quat.conj(self.goal_orientation),
                                             x[-1, mdl.ee_body, 3:])[1:]

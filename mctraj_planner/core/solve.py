@@ -38,13 +38,12 @@ import threading
 import time
 
 import cyipopt
-from mctraj_planner.core import dynamics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import simulate
 from mctraj_planner.core.baseline import inverse_kinematics
-from mctraj_planner.core.types import PlanResult, SolveStats, Validation
+from mctraj_planner.core.types import IterationInfo, PlanResult, SolveStats, Validation
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 import yaml
@@ -157,7 +156,6 @@ class _IpoptAdapter:
 
     def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
                      regularization_size, alpha_du, alpha_pr, ls_trials):
-        from mctraj_planner.core.types import IterationInfo
         self.iterations = int(iter_count)
         if regularization_size > 0:
             self.regularised += 1
@@ -662,7 +660,3 @@ def plan(request, on_iteration=None, cancel=None):
     if _DEFAULT is None:
         _DEFAULT = Planner()
     return _DEFAULT.plan(request, on_iteration=on_iteration, cancel=cancel)
-
-
-__all__ = ['INITIAL_GUESSES', 'Planner', 'load_solver_options', 'plan', 'validate_plan',
-           'goal_configuration', 'dynamics']

@@ -45,6 +45,10 @@ _L_BASIS = np.stack([_lr_direct(e, 1.0) for e in np.eye(4)]).reshape(4, 16)
 _R_BASIS = np.stack([_lr_direct(e, -1.0) for e in np.eye(4)]).reshape(4, 16)
 # Structure constants of the Hamilton product: row 4 i + j is e_i (x) e_j.
 _PRODUCT = np.stack([_lr_direct(a, 1.0) @ b for a in np.eye(4) for b in np.eye(4)])
+# A(q) = sum_ij q_i q_j C_ij with C_ij the symmetrised H^T L(e_i) R(e_j)^T H.
+_ROTMAT = np.stack([
+    0.5 * (_lr_direct(a, 1.0) @ _lr_direct(b, -1.0).T + _lr_direct(b, 1.0) @ _lr_direct(a, -1.0).T)
+    [1:, 1:].ravel() for a in np.eye(4) for b in np.eye(4)])
 
 
 def _linear_map(v, basis, n):
@@ -111,15 +115,12 @@ def rotmat(q):
     """
     Rotation matrix ``A(q) = H^T L(q) R(q)^T H``, eq. (5); (..., 3, 3).
 
-    Quadratic in q; equals the usual rotation matrix for unit q.
+    Quadratic in q; equals the usual rotation matrix for unit q. Computed as
+    ``vec(q q^T) @ C`` with the constant coefficients C of that quadratic.
     """
     q = np.asarray(q, dtype=float)
-    s = q[..., 0]
-    v = q[..., 1:]
-    vv = np.einsum('...i,...j->...ij', v, v)
-    sv = skew(v)
-    ss = (s * s - np.sum(v * v, axis=-1))[..., None, None]
-    return ss * np.eye(3) + 2.0 * vv + 2.0 * s[..., None, None] * sv
+    outer = q[..., :, None] * q[..., None, :]
+    return (outer.reshape(-1, 16) @ _ROTMAT).reshape(q.shape[:-1] + (3, 3))
 
 
 def rotate(q, p):

@@ -24,6 +24,7 @@ T = np.diag([1.0, -1.0, -1.0, -1.0])
 T.setflags(write=False)
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 IDENTITY.setflags(write=False)
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
 
 
 def _skew_direct(v):
@@ -94,15 +95,13 @@ def mul(p, q):
     Computed as ``vec(p q^T) @ C`` with the structure constants
     ``C[i, j] = e_i (x) e_j``: one outer product and one matmul per batch.
     """
-    p, q = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(q, dtype=float))
-    outer = p[..., :, None] * q[..., None, :]
-    return (outer.reshape(-1, 16) @ _PRODUCT).reshape(p.shape)
+    outer = np.asarray(p, dtype=float)[..., :, None] * np.asarray(q, dtype=float)[..., None, :]
+    return (outer.reshape(-1, 16) @ _PRODUCT).reshape(outer.shape[:-1])
 
 
 def conj(q):
     """Conjugate ``q* = T q``; shape (..., 4)."""
-    q = np.asarray(q, dtype=float)
-    return np.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
+    return np.asarray(q, dtype=float) * _CONJ
 
 
 def pure(v):

@@ -8,17 +8,10 @@ from mctraj_planner.errors import MctrajError
 import numpy as np
 import pytest
 
-SEED = 1234
 ENERGY_REL_TOL = 1e-6
 IK_TOL = 1e-8
 REST_TOL = 1e-9
 ARM_GOAL_DEG = [0, 45, 90, -70, 90, 45]
-
-
-@pytest.fixture
-def rng():
-    """Seeded generator for this module."""
-    return np.random.default_rng(SEED)
 
 
 def test_rk4_conserves_energy_of_unactuated_acrobot(acrobot):

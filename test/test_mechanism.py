@@ -14,7 +14,6 @@ import numpy as np
 import pinocchio
 import pytest
 
-SEED = 1234
 TIGHT = 1e-12
 PIN_TOL = 1e-9
 RHO = 2700.0
@@ -54,12 +53,6 @@ SLIDER_URDF = """<robot name="slider">
     <inertia ixx="0.002" iyy="0.002" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
 </robot>
 """
-
-
-@pytest.fixture
-def rng():
-    """Seeded generator for this module."""
-    return np.random.default_rng(SEED)
 
 
 @pytest.fixture(scope='module')

@@ -6,18 +6,10 @@ from mctraj_planner.core import numdiff
 from mctraj_planner.core import pose
 from mctraj_planner.core import quaternion as quat
 import numpy as np
-import pytest
 
-SEED = 1234
 SAMPLES = 8
 TIGHT = 1e-12
 FD_TOL = 1e-8
-
-
-@pytest.fixture
-def rng():
-    """Seeded generator for this module."""
-    return np.random.default_rng(SEED)
 
 
 def random_poses(rng, n=SAMPLES):

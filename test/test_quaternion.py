@@ -5,19 +5,11 @@
 from mctraj_planner.core import numdiff
 from mctraj_planner.core import quaternion as quat
 import numpy as np
-import pytest
 from scipy.spatial.transform import Rotation
 
-SEED = 1234
 SAMPLES = 8
 TIGHT = 1e-12
 FD_TOL = 1e-8
-
-
-@pytest.fixture
-def rng():
-    """Seeded generator for this module."""
-    return np.random.default_rng(SEED)
 
 
 def random_unit(rng, n=SAMPLES):

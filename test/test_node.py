@@ -495,6 +495,7 @@ BAD_SERVICE_INPUTS = [
     ('duration-negative', 'arm', {'duration': -1.0}, ErrorCode.INVALID_REQUEST, 'duration'),
     ('duration-long', 'arm', {'duration': 100.0}, ErrorCode.INVALID_REQUEST, 'duration 100'),
     ('timeout-nan', 'arm', {'timeout': math.nan}, ErrorCode.INVALID_REQUEST, 'timeout'),
+    ('timeout-huge', 'arm', {'timeout': 1e300}, ErrorCode.INVALID_REQUEST, '<= 3600'),
     ('start-names', 'arm', {'start': (['joint1', 'jointX'], [0.0, 0.0])},
      ErrorCode.INVALID_REQUEST, 'unknown joint(s) jointX'),
     ('start-sizes', 'arm', {'start': (['joint1', 'joint2'], [0.0])},
@@ -774,6 +775,22 @@ def test_latest_goal_wins_and_service_jobs_keep_their_place():
         assert outcomes.wait(7)
         assert outcomes.items[5] == ('g4', ('cancelled', 'g4'))
         assert outcomes.items[6] == ('g5', ('done', 'g5'))
+    finally:
+        worker.stop()
+
+
+def test_worker_survives_a_huge_timeout():
+    """A timeout beyond what a selector can wait must not end the supervisor."""
+    from mctraj_planner.ros.worker import RobotWorker
+    outcomes = _Outcomes()
+    worker = RobotWorker(mechanism.load_robot('acrobot'), outcomes, planner_spec=StepPlanner)
+    worker.start()
+    try:
+        assert worker.wait_ready(30.0)
+        worker.submit(_job('long', 'service', timeout=1e300))
+        worker.submit(_job('next', 'service'))
+        assert outcomes.wait(2), 'the supervisor died on a huge timeout'
+        assert outcomes.items == [('long', ('done', 'long')), ('next', ('done', 'next'))]
     finally:
         worker.stop()
 

@@ -361,7 +361,7 @@ def joint_state_from_start(start, stamp=None):
 
 
 def check_horizon(duration, knots, timeout, max_duration=math.inf, max_knots=None,
-                  min_knots=3):
+                  min_knots=3, max_timeout=math.inf):
     """
     Check the duration, knots and timeout of a request (0 means the default).
 
@@ -377,6 +377,8 @@ def check_horizon(duration, knots, timeout, max_duration=math.inf, max_knots=Non
         Most accepted knots; no limit if None.
     min_knots : int
         Fewest accepted knots.
+    max_timeout : float
+        Longest accepted timeout, s.
 
     Raises
     ------
@@ -391,8 +393,9 @@ def check_horizon(duration, knots, timeout, max_duration=math.inf, max_knots=Non
         upper = '' if max_knots is None else f' to {max_knots}'
         raise _invalid(f'knots {knots} is out of range (0 = default, or {min_knots}{upper})',
                        field='knots', value=knots)
-    if not math.isfinite(timeout) or timeout < 0.0:
-        raise _invalid(f'timeout {timeout} s must be finite and >= 0 (0 = default)',
+    if not math.isfinite(timeout) or timeout < 0.0 or timeout > max_timeout:
+        upper = '' if math.isinf(max_timeout) else f' and <= {max_timeout:g}'
+        raise _invalid(f'timeout {timeout} s must be finite, >= 0{upper} (0 = default)',
                        field='timeout', value=timeout)
 
 

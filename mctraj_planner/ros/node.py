@@ -72,6 +72,8 @@ HESSIANS = ('exact', 'lbfgs')
 # Knot and horizon limits of a request (the core's own limits).
 MAX_KNOTS = 2001
 MAX_DURATION = 60.0
+# Longest timeout of a request or of the ``timeout`` parameter, s.
+MAX_TIMEOUT = 3600.0
 EXIT_PARAMETERS = 2
 
 
@@ -145,7 +147,7 @@ def check_parameter(name, value):
     str
 
     """
-    positive = {'timeout': 3600.0, 'watchdog_margin': 600.0, 'status_rate': 100.0}
+    positive = {'timeout': MAX_TIMEOUT, 'watchdog_margin': 600.0, 'status_rate': 100.0}
     if name in positive:
         if not math.isfinite(value) or not 0.0 < value <= positive[name]:
             return f'must be > 0 and <= {positive[name]:g}'
@@ -402,8 +404,8 @@ class PlannerNode(Node):
             'real, anything else is text; empty items are ignored.', read_only=True,
             type_=str_array, dynamic=True))
         self.declare_parameter('timeout', 30.0, _descriptor(
-            'Wall-time limit (s) of a solve whose request gives none.', 'In (0, 3600].',
-            floating=(0.0, 3600.0)))
+            'Wall-time limit (s) of a solve whose request gives none.',
+            f'In (0, {MAX_TIMEOUT:g}].', floating=(0.0, MAX_TIMEOUT)))
         self.declare_parameter('watchdog_margin', 5.0, _descriptor(
             'Seconds past its timeout before a stuck solver process is killed and restarted.',
             'In (0, 600].', floating=(0.0, 600.0)))
@@ -610,7 +612,8 @@ class PlannerNode(Node):
     def _fill_request(self, request, model):
         """Complete a request with the node's start state, timeout and solver settings."""
         convert.check_horizon(request.duration, request.knots, request.timeout,
-                              max_duration=MAX_DURATION, max_knots=MAX_KNOTS)
+                              max_duration=MAX_DURATION, max_knots=MAX_KNOTS,
+                              max_timeout=MAX_TIMEOUT)
         if request.start is None:
             request.start = self._joint_state_start(model)
         if request.timeout <= 0.0:

@@ -54,6 +54,9 @@ _RESTART_DELAY_MIN = 0.5
 _RESTART_DELAY_MAX = 10.0
 # A child that must stop gets this long to exit before it is killed.
 _STOP_GRACE = 2.0
+# Longest single wait of the supervisor, s: a longer one (a huge request timeout) would
+# overflow the selector's C timeout; waking up early is harmless, the loop recomputes.
+_MAX_WAIT = 3600.0
 
 
 @dataclasses.dataclass(eq=False)
@@ -611,6 +614,8 @@ class RobotWorker:
                     self._child_died()
 
     def _wait(self, handles, timeout):
+        if timeout is not None:
+            timeout = min(timeout, _MAX_WAIT)
         ready = connection.wait(handles, timeout)
         if self._wake_r in ready:
             try:

@@ -287,3 +287,16 @@ def test_resolve_flags_a_regression(tmp_path, capsys, real_solve):
     code, report, err = run_json(capsys, str(path), '--resolve', '--cost-rtol', '0.1',
                                  '--iter-tol', '50', '--traj-atol', '0.2')
     assert code == 0, report['resolve']
+
+
+def test_resolve_models_take_the_logged_robot_name(tmp_path):
+    """A logged robot is rebuilt under its logged name, not its URDF's <robot name>."""
+    from mctraj_planner.log import replay
+
+    urdf = (Path(__file__).resolve().parent / 'data' / 'chain5.urdf').read_text()
+    path = tmp_path / 'chain.mcap'
+    log = SolveLog.to_file(path)
+    assert log.add_robot('chain', urdf, {})
+    assert log.close()
+    models, notes = replay._logged_models([read_log(path)])
+    assert not notes and list(models) == ['chain'] and models['chain'].name == 'chain'

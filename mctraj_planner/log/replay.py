@@ -281,8 +281,10 @@ def _logged_models(logs):
         for name, record in log.robots.items():
             if not record.urdf:
                 continue
+            # The logged name, not the URDF's <robot name>: requests name the robot so.
+            settings = dict(record.settings_dict(), name=name)
             try:
-                models[name] = MechanismModel.from_urdf(record.urdf, record.settings_dict())
+                models[name] = MechanismModel.from_urdf(record.urdf, settings)
             except MctrajError as exc:
                 notes.append(f'{log.path}: robot {name!r} as logged does not load '
                              f'({exc.message}); the shipped robot is used')

@@ -21,7 +21,6 @@ worker's answer, so the executor keeps spinning meanwhile.
 import functools
 import itertools
 import math
-import os
 import pathlib
 import sys
 import threading
@@ -37,6 +36,7 @@ from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.types import PlanResult
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+from mctraj_planner.log import writer as log_writer
 from mctraj_planner.ros import convert
 from mctraj_planner.ros.worker import Job
 from mctraj_planner.ros.worker import RobotWorker
@@ -97,19 +97,6 @@ class ParameterError(Exception):
         self.value = value
         self.reason = reason
         super().__init__(f'parameter {name!r} = {value!r} is invalid: {reason}')
-
-
-def default_log_directory():
-    """
-    Return ``$ROS_HOME/mctraj_logs``, or ``~/.ros/mctraj_logs`` without ROS_HOME.
-
-    Returns
-    -------
-    pathlib.Path
-
-    """
-    ros_home = os.environ.get('ROS_HOME') or os.path.join(os.path.expanduser('~'), '.ros')
-    return pathlib.Path(ros_home) / 'mctraj_logs'
 
 
 def _descriptor(description, constraints='', read_only=False, floating=None, integer=None,
@@ -545,20 +532,15 @@ class PlannerNode(Node):
 
     def _open_log(self):
         """Open the MCAP solve log (None if disabled); raise ParameterError if unwritable."""
-        directory = self._config['log_directory'] or str(default_log_directory())
+        directory = self._config['log_directory'] or str(log_writer.default_directory())
         self._log_directory = pathlib.Path(directory).expanduser()
         if not self._config['log.enabled']:
             return None
         try:
-            from mctraj_planner.log.writer import SolveLog
-        except ImportError:
-            self.get_logger().warning('the MCAP log writer is not available; solves are not '
-                                      'logged')
-            return None
-        try:
-            log = SolveLog(self._log_directory, max_bytes=self._config['log.max_bytes'],
-                           max_solves=self._config['log.max_solves'],
-                           namespace=self.get_fully_qualified_name())
+            log = log_writer.SolveLog(
+                self._log_directory, max_bytes=self._config['log.max_bytes'],
+                max_solves=self._config['log.max_solves'],
+                namespace=self.get_fully_qualified_name())
             for name, model in self._models.items():
                 log.add_robot(name, model.urdf, mechanism.thaw(model.settings))
         except (OSError, MctrajError) as exc:

@@ -16,6 +16,7 @@ from mctraj_planner import cli
 from mctraj_planner.core import mechanism
 import numpy as np
 import pytest
+from test_node import write_arm21
 import yaml
 
 pytestmark = pytest.mark.ros
@@ -23,15 +24,6 @@ pytestmark = pytest.mark.ros
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NAMESPACE = '/cli_test'
 NODE = f'{NAMESPACE}/mctraj_planner'
-
-
-def arm21(folder):
-    settings = yaml.safe_load((mechanism.config_dir() / 'robots' / 'arm.yaml').read_text())
-    settings['urdf'] = str(mechanism.config_dir() / 'robots' / 'arm.urdf')
-    settings['knots'] = 21
-    path = pathlib.Path(folder) / 'arm21.yaml'
-    path.write_text(yaml.safe_dump(settings))
-    return path
 
 
 @pytest.fixture(scope='module')
@@ -48,7 +40,7 @@ def planner(tmp_path_factory):
     rclpy.init(context=context)
     node = PlannerNode(context=context, namespace=NAMESPACE, parameter_overrides=[
         Parameter('log_directory', value=str(folder / 'logs')),
-        Parameter('robots.arm.settings', value=str(arm21(folder)))])
+        Parameter('robots.arm.settings', value=str(write_arm21(folder)))])
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -139,7 +131,8 @@ def test_goal_without_a_planner_is_an_environment_error(capsys):
 def test_demo_plans_both_robots_and_logs(tmp_path, capsys):
     params = tmp_path / 'demo.yaml'
     params.write_text(yaml.safe_dump({'/demo_test/mctraj_planner': {'ros__parameters': {
-        'robots.arm.settings': str(arm21(tmp_path)), 'log_directory': str(tmp_path / 'logs')}}}))
+        'robots.arm.settings': str(write_arm21(tmp_path)),
+        'log_directory': str(tmp_path / 'logs')}}}))
     code, out, err = run(capsys, 'demo', '--params-file', str(params), '--json',
                          '--ros-args', '-r', '__ns:=/demo_test')
     assert code == 0, err

@@ -101,6 +101,14 @@ def test_call_without_a_planner_is_an_environment_error(capsys):
     assert 'no service /nobody/mctraj_planner/plan' in err
 
 
+@pytest.mark.parametrize('command', ['call', 'goal', 'demo'])
+def test_bad_ros_arguments_are_a_usage_error(capsys, command):
+    argv = [] if command == 'demo' else ['--robot', 'arm', '--wait', '1']
+    code, out, err = run(capsys, command, *argv, '--ros-args', '--no-such-ros-arg')
+    assert code == 2 and out is None
+    assert 'bad ROS arguments' in err and 'Traceback' not in err
+
+
 @pytest.mark.slow
 def test_goal_publishes_and_waits_for_the_plan(planner, capsys):
     code, out, err = run(capsys, 'goal', '--robot', 'arm', '--xyz', '0.3', '0.2', '0.5',

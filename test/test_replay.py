@@ -149,6 +149,9 @@ def test_usage_errors(capsys, log_dir):
     with pytest.raises(SystemExit) as info:
         main(['replay'])
     assert info.value.code == 2
+    capsys.readouterr()
+    assert main(['replay', *files, '--publish', '--ros-args', '--no-such-ros-arg']) == 2
+    assert 'bad ROS arguments' in capsys.readouterr().err
 
 
 # --------------------------------------------------------------------------- --publish

@@ -608,18 +608,19 @@ def publish(solves, args):
     Raises
     ------
     MctrajError
-        ``INTERNAL`` if a logged type is not installed or ROS cannot start.
+        If a logged type is not installed, or ``INVALID_REQUEST`` (field
+        ``ros_args``) for bad ROS arguments.
 
     """
     import rclpy
-    from rclpy.context import Context
     from rclpy.duration import Duration
     from rclpy.executors import ExternalShutdownException
 
+    from mctraj_planner.ros.client import init_context
+
     ros_args = list(getattr(args, 'ros_argv', []) or [])
     ros_args = ros_args[ros_args.index('--ros-args'):] if '--ros-args' in ros_args else []
-    context = Context()
-    rclpy.init(args=['mctraj', *ros_args], context=context)
+    context = init_context(ros_args)
     node = None
     published = 0
     started = time.monotonic()
@@ -722,7 +723,7 @@ def run_replay(args):
     except MctrajError as exc:
         _err(f'error: {exc.message}')
         report['error'] = exc.message
-        exit_code = EXIT_IO
+        exit_code = EXIT_USAGE if exc.fields.get('field') == 'ros_args' else EXIT_IO
     except OSError as exc:
         _err(f'error: {exc}')
         report['error'] = str(exc)

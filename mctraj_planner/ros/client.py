@@ -24,6 +24,7 @@ from mctraj_planner.cli import EXIT_FAILED
 from mctraj_planner.cli import EXIT_OK
 from mctraj_planner.cli import EXIT_USAGE
 from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import MctrajError
 
 # Error code of an answer -> exit code.
 EXIT_CODES = {
@@ -123,7 +124,6 @@ def _goal_position(args):
     if args.goal is not None:
         return [float(v) for v in args.goal]
     from mctraj_planner.core import mechanism
-    from mctraj_planner.errors import MctrajError
     try:
         goal = mechanism.default_goal(mechanism.load_robot(args.robot))
     except MctrajError:
@@ -146,17 +146,46 @@ def _pose_stamped(args, position):
     return msg
 
 
+def init_context(argv):
+    """
+    Return a new rclpy Context initialised with ``argv``.
+
+    Parameters
+    ----------
+    argv : list of str
+        Command-line arguments; rclpy reads those after ``--ros-args``.
+
+    Returns
+    -------
+    rclpy.context.Context
+
+    Raises
+    ------
+    MctrajError
+        ``INVALID_REQUEST`` (field ``ros_args``) if rclpy rejects the ROS
+        arguments.
+
+    """
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    try:
+        rclpy.init(args=['mctraj'] + list(argv), context=context)
+    except RuntimeError as exc:  # rclpy's RCLError, e.g. UnknownROSArgsError
+        raise MctrajError(ErrorCode.INVALID_REQUEST, f'bad ROS arguments: {exc}',
+                          field='ros_args') from exc
+    return context
+
+
 class _Session:
     """An rclpy context with one node and an executor, for one command."""
 
     def __init__(self, args, name):
         import rclpy
-        from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
 
-        self.context = Context()
-        ros_argv = list(getattr(args, 'ros_argv', None) or [])
-        rclpy.init(args=['mctraj'] + ros_argv, context=self.context)
+        self.context = init_context(getattr(args, 'ros_argv', None) or [])
         self.node = rclpy.create_node(f'mctraj_{name}_{os.getpid()}', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -175,6 +204,15 @@ class _Session:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+def _start_session(args, name):
+    """Return a _Session, or None after saying why the ROS arguments are bad."""
+    try:
+        return _Session(args, name)
+    except MctrajError as exc:
+        _say(f'error: {exc.message}')
+        return None
 
 
 def _no_goal(args):
@@ -204,7 +242,9 @@ def run_call(args):
     from mctraj_msgs.srv import PlanTrajectory
     from rclpy.executors import ExternalShutdownException
 
-    session = _Session(args, 'call')
+    session = _start_session(args, 'call')
+    if session is None:
+        return EXIT_USAGE
     try:
         service = f'{args.node.rstrip("/")}/plan'
         client = session.node.create_client(PlanTrajectory, service)
@@ -275,7 +315,9 @@ def run_goal(args):
     from rclpy.qos import ReliabilityPolicy
     from trajectory_msgs.msg import JointTrajectory
 
-    session = _Session(args, 'goal')
+    session = _start_session(args, 'goal')
+    if session is None:
+        return EXIT_USAGE
     try:
         base = args.node.rstrip('/')
         topic = f'{base}/{args.robot}/goal'
@@ -364,7 +406,6 @@ def run_demo(args):
 
     """
     import rclpy
-    from rclpy.context import Context
     from rclpy.executors import ExternalShutdownException
     from rclpy.executors import SingleThreadedExecutor
 
@@ -378,8 +419,7 @@ def run_demo(args):
     node_args = ['--ros-args', '--params-file', params_file]
     if '--ros-args' in ros_argv:
         node_args += ros_argv[ros_argv.index('--ros-args') + 1:]
-    context = Context()
-    rclpy.init(args=['mctraj'], context=context)
+    context = init_context([])
     node = client_node = executor = thread = None
     results = []
     try:
@@ -387,6 +427,9 @@ def run_demo(args):
             node = PlannerNode(context=context, cli_args=node_args)
         except ParameterError as exc:
             _say(f'error: {exc}')
+            return EXIT_USAGE
+        except RuntimeError as exc:  # rclpy's RCLError: unparsable --ros-args
+            _say(f'error: bad ROS arguments: {exc}')
             return EXIT_USAGE
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)

@@ -126,6 +126,7 @@ def test_start_from_joint_state():
     (['a'], [1.0], [math.inf], False, "velocity of joint 'a' is not finite"),
     (['a'], [1.0], [], True, 'does not name joint(s) b'),
     ([], [1.0], [], False, 'no joint names'),
+    ([], [], [1.0], False, '0 positions and 1 velocities but no joint names'),
 ])
 def test_start_rejects_bad_input(names, positions, velocities, select, needle):
     with pytest.raises(MctrajError) as info:

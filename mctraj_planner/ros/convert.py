@@ -295,7 +295,8 @@ def start_from_joint_state(msg, joint_names=None, select=False, field='start'):
     names = list(msg.name)
     if not names:
         if len(msg.position) or len(msg.velocity):
-            raise _invalid(f'{field} has {len(msg.position)} positions but no joint names',
+            raise _invalid(f'{field} has {len(msg.position)} positions and '
+                           f'{len(msg.velocity)} velocities but no joint names',
                            field=f'{field}.name')
         return None
     if len(msg.position) != len(names):

@@ -44,6 +44,7 @@ from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import simulate
 from mctraj_planner.core.baseline import inverse_kinematics
 from mctraj_planner.core.types import IterationInfo, PlanResult, SolveStats, Validation
+from mctraj_planner.core.types import MAX_DURATION, MAX_KNOTS, MAX_TIMEOUT
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 import yaml
@@ -51,8 +52,6 @@ import yaml
 LOG = logging.getLogger(__name__)
 
 INITIAL_GUESSES = ('paper', 'gravity_compensation', 'interpolation', 'warm')
-MAX_KNOTS = 2001
-MAX_DURATION = 60.0
 DEFAULT_TIMEOUT = 60.0
 MAX_VIOLATION = 1e-6
 SIM_CHECK_TOL = 1e-2
@@ -244,9 +243,9 @@ class Planner:
             raise _invalid(f'duration must be in (0, {MAX_DURATION}] s, got {duration}',
                            field='duration', value=duration)
         timeout = float(request.timeout) if request.timeout else DEFAULT_TIMEOUT
-        if not (np.isfinite(timeout) and timeout > 0.0):
-            raise _invalid(f'timeout must be positive, got {timeout}', field='timeout',
-                           value=timeout)
+        if not (np.isfinite(timeout) and 0.0 < timeout <= MAX_TIMEOUT):
+            raise _invalid(f'timeout must be in (0, {MAX_TIMEOUT:g}] s, got {timeout}',
+                           field='timeout', value=timeout)
         goal = np.asarray(request.goal_position, dtype=float)
         if goal.shape != (3,) or not np.all(np.isfinite(goal)):
             raise _invalid(f'goal position must be 3 finite numbers, got {goal.tolist()}',

@@ -13,6 +13,11 @@ from typing import Optional
 from mctraj_planner.errors import ErrorCode
 import numpy as np
 
+# Limits of a PlanRequest, shared by the core's validation and the node's.
+MAX_KNOTS = 2001
+MAX_DURATION = 60.0
+MAX_TIMEOUT = 3600.0
+
 
 @dataclasses.dataclass
 class JointStart:

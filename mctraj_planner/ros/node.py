@@ -32,6 +32,9 @@ from mctraj_msgs.msg import PlannerStatus
 from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.srv import PlanTrajectory
 from mctraj_planner.core import mechanism
+from mctraj_planner.core.types import MAX_DURATION
+from mctraj_planner.core.types import MAX_KNOTS
+from mctraj_planner.core.types import MAX_TIMEOUT
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.types import PlanResult
 from mctraj_planner.errors import ErrorCode
@@ -69,11 +72,6 @@ import yaml
 NODE_NAME = 'mctraj_planner'
 DEFAULT_ROBOTS = ['acrobot', 'arm']
 HESSIANS = ('exact', 'lbfgs')
-# Knot and horizon limits of a request (the core's own limits).
-MAX_KNOTS = 2001
-MAX_DURATION = 60.0
-# Longest timeout of a request or of the ``timeout`` parameter, s.
-MAX_TIMEOUT = 3600.0
 EXIT_PARAMETERS = 2
 
 

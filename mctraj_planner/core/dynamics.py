@@ -478,14 +478,10 @@ def actuation_matrix(model):
 
 
 def incidence(model):
-    """Body-joint incidence ``(S_parent, S_child)``, each (nb, nj) of 0/1."""
-    sp = np.zeros((model.nb, model.nj))
-    sc = np.zeros((model.nb, model.nj))
-    for j in range(model.nj):
-        if model.joint_parent[j] >= 0:
-            sp[model.joint_parent[j], j] = 1.0
-        sc[model.joint_child[j], j] = 1.0
-    return sp, sc
+    """Body-joint incidence ``(S_parent, S_child)``, each (nb, nj) of 0/1 (world dropped)."""
+    bodies = np.arange(model.nb)[:, None]
+    return ((bodies == model.joint_parent).astype(float),
+            (bodies == model.joint_child).astype(float))
 
 
 def body_wrench(model, wp, wc):

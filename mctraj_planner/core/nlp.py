@@ -193,17 +193,12 @@ class TrajectoryProblem:
         self.row_goal = off + np.arange(n_goal)
         self.m = off + n_goal
         self.act = dynamics.actuation_matrix(model)
-        self.s_parent, self.s_child = dynamics.incidence(model)
         self._build_jacobian()
         self._build_hessian()
         self._cache_key = None
         self.x_start = None
 
     # ------------------------------------------------------------------ structure
-
-    def _qcols(self, k_slice, bodies):
-        """Attitude columns of x at knots k_slice for body indices; (K, 4)."""
-        return self.idx_x[k_slice][:, bodies, 3:].reshape(-1, 4)
 
     def _parent_idx(self, knots):
         """Pose columns of each joint's parent (-1 for the world); (len, nj, 7)."""

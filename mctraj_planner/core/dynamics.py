@@ -468,12 +468,14 @@ def actuation_matrix(model):
     the axis and leaves it unchanged: the wrench is then exact at every
     feasible point and linear in u.
     """
+    # Computed in the constraint callback: no loop over joints.
+    act = np.asarray(model.actuated)
+    axis = model.joint_axis[act]
+    sp, sc = incidence(model)
+    child = sc[:, act][:, None, :] * axis.T[None]
+    parent = sp[:, act][:, None, :] * quat.rotate(model.joint_q0[act], axis).T[None]
     b = np.zeros((model.nb, 6, model.nu))
-    for i, j in enumerate(model.actuated):
-        axis = model.joint_axis[j]
-        b[model.joint_child[j], 3:, i] += axis
-        if model.joint_parent[j] >= 0:
-            b[model.joint_parent[j], 3:, i] -= quat.rotate(model.joint_q0[j], axis)
+    b[:, 3:, :] = child - parent
     return b
 
 

@@ -125,6 +125,7 @@ def solve_records(model, seed=0, solve_id=None, iterations=12):
     """
     from builtin_interfaces.msg import Time
     from mctraj_planner.ros import convert
+    from mctraj_planner.ros import markers
 
     solve_id = solve_id or f'solve-{seed:04d}'
     request = sample_request(model, solve_id, seed)
@@ -145,7 +146,7 @@ def solve_records(model, seed=0, solve_id=None, iterations=12):
             result, stamp=Time(sec=base + 1, nanosec=5)),
         'link_poses': convert.result_to_link_trajectory(
             result, model.root_frame, stamp=Time(sec=base + 1, nanosec=5), model=model),
-        'markers': convert.result_to_markers(result, model, model.root_frame,
+        'markers': markers.result_to_markers(result, model, model.root_frame,
                                              stamp=Time(sec=base + 1, nanosec=5)),
         'summary': convert.summary_msg(result, stamp=Time(sec=base + 1, nanosec=7)),
     }

@@ -19,6 +19,7 @@ from mctraj_planner.core.types import Validation
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.ros import convert
+from mctraj_planner.ros import markers
 import numpy as np
 import pytest
 
@@ -241,7 +242,7 @@ def test_link_trajectory_is_knot_major_link_frames(arm):
 def test_markers(arm):
     from visualization_msgs.msg import Marker
     result = fake_result(arm, n_knots=21)
-    msg = convert.result_to_markers(result, arm, 'world', max_knots=5)
+    msg = markers.result_to_markers(result, arm, 'world', max_knots=5)
     assert msg.markers[0].action == Marker.DELETEALL
     assert all(m.header.frame_id == 'world' for m in msg.markers)
     links = [m for m in msg.markers if m.ns == 'arm/links']

@@ -31,9 +31,9 @@ import yaml
 pytestmark = pytest.mark.ros
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-# Every node of this module runs under its own namespace, so that concurrent test runs on the
-# same DDS domain cannot mix in.
-NAMESPACE = '/node_test'
+# Every node of this module runs under a namespace of its own process, so that concurrent test
+# runs on the same DDS domain cannot mix in.
+NAMESPACE = f'/node_test_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
 # A goal of the arm other than its default, reachable by construction.
 ARM_ANGLES_B = np.deg2rad([20.0, 30.0, 80.0, -60.0, 70.0, 30.0])
@@ -299,6 +299,33 @@ def test_robot_from_a_robot_description(ros_context):
         assert f'{NAMESPACE}_chain/mctraj_planner/chain/joint_trajectory' in topics
     finally:
         node.destroy_node()
+
+
+def test_endpoints_offer_the_qos_table(harness):
+    """Every topic of the node is offered (or read) with the QoS of ros/qos.py."""
+    from mctraj_planner.ros import qos
+    from rclpy.qos import DurabilityPolicy
+    from rclpy.qos import ReliabilityPolicy
+
+    expected = {f'{NODE}/{robot}/{name}': 'result' for robot in ('acrobot', 'arm')
+                for name in ('joint_trajectory', 'link_poses', 'markers')}
+    expected.update({f'{NODE}/iterations': 'iterations', f'{NODE}/status': 'status'})
+    node = harness.client
+    for topic, kind in expected.items():
+        infos = [i for i in node.get_publishers_info_by_topic(topic)
+                 if i.node_name == 'mctraj_planner']
+        assert len(infos) == 1, topic
+        offered, table = infos[0].qos_profile, qos.QOS[kind]
+        assert offered.reliability == ReliabilityPolicy[table['reliability'].upper()], topic
+        assert offered.durability == DurabilityPolicy[table['durability'].upper()], topic
+    for topic, kind in ((f'{NODE}/arm/goal', 'goal'), (f'{NAMESPACE}/joint_states',
+                                                       'joint_states')):
+        infos = [i for i in node.get_subscriptions_info_by_topic(topic)
+                 if i.node_name == 'mctraj_planner']
+        assert len(infos) == 1, topic
+        table = qos.QOS[kind]
+        assert infos[0].qos_profile.reliability == ReliabilityPolicy[
+            table['reliability'].upper()], topic
 
 
 def test_runtime_parameters_are_validated(harness):

@@ -58,6 +58,7 @@ from mctraj_planner.errors import MctrajError
 from mctraj_planner.log.reader import message_class
 from mctraj_planner.log.reader import read_log
 from mctraj_planner.log.writer import TOPIC_QOS
+from mctraj_planner.ros import qos
 import numpy as np
 
 EXIT_OK = 0
@@ -539,22 +540,6 @@ def _save(fig, path):
 # --------------------------------------------------------------------------- --publish
 
 
-def _qos(kind):
-    from rclpy.qos import DurabilityPolicy
-    from rclpy.qos import HistoryPolicy
-    from rclpy.qos import QoSProfile
-    from rclpy.qos import ReliabilityPolicy
-
-    profile = TOPIC_QOS.get(kind, TOPIC_QOS['request'])
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=int(profile['depth']),
-        reliability=(ReliabilityPolicy.RELIABLE if profile['reliability'] == 'reliable'
-                     else ReliabilityPolicy.BEST_EFFORT),
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL
-                    if profile['durability'] == 'transient_local'
-                    else DurabilityPolicy.VOLATILE))
-
-
 def schedule(solves, rate):
     """
     Return (seconds after start, LoggedMessage) of every message, for ``--publish``.
@@ -632,7 +617,7 @@ def publish(solves, args):
             if message.topic not in publishers:
                 kinds[message.topic] = message.kind
                 publishers[message.topic] = node.create_publisher(
-                    message_class(message.type_name), message.topic, _qos(message.kind))
+                    message_class(message.type_name), message.topic, qos.profile(message.kind))
         deadline = time.monotonic() + DISCOVERY_WAIT
         while (time.monotonic() < deadline
                and not all(pub.get_subscription_count() for pub in publishers.values())):

@@ -101,6 +101,7 @@ from mcap.writer import Writer
 import mctraj_planner
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+from mctraj_planner.ros import qos
 import numpy as np
 import yaml
 
@@ -129,21 +130,9 @@ KIND_TYPES = {
 RESULT_KINDS = ('joint_trajectory', 'link_poses', 'markers')
 ROBOT_KINDS = RESULT_KINDS
 
-# The QoS the node offers per kind (STYLE.md 2.12): results reliable and
-# transient-local with depth 1, progress best effort. Recorded as the
+# The QoS the node offers per kind (the one table, ros/qos.py). Recorded as the
 # channels' offered_qos_profiles and used by ``mctraj replay --publish``.
-_RESULT_QOS = {'history': 'keep_last', 'depth': 1, 'reliability': 'reliable',
-               'durability': 'transient_local'}
-TOPIC_QOS = {
-    'request': {'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
-                'durability': 'volatile'},
-    'iterations': {'history': 'keep_last', 'depth': 50, 'reliability': 'best_effort',
-                   'durability': 'volatile'},
-    'joint_trajectory': _RESULT_QOS,
-    'link_poses': _RESULT_QOS,
-    'markers': _RESULT_QOS,
-    'summary': _RESULT_QOS,
-}
+TOPIC_QOS = {kind: qos.policies(kind) for kind in KIND_TYPES}
 
 _DELIMITER = '=' * 80 + '\n'
 # Field types of a .msg text, as rosbag2 matches them ("pkg/Type" in "pkg/Type[] name").
@@ -818,6 +807,7 @@ class SolveLog:
 
         """
         from mctraj_planner.ros import convert
+        from mctraj_planner.ros import markers
 
         frame = model.root_frame if model is not None else ''
         stamp = convert.stamp_from_seconds() if stamp is None else stamp
@@ -828,13 +818,13 @@ class SolveLog:
             summary = convert.summary_msg(outcome, solve_id=request.solve_id,
                                           robot=request.robot, stamp=stamp)
             return self.end_solve(summary=summary) and ok
-        markers = None
+        marker_array = None
         if model is not None:
-            markers = convert.result_to_markers(outcome, model, frame, stamp=stamp)
+            marker_array = markers.result_to_markers(outcome, model, frame, stamp=stamp)
         return self.end_solve(
             convert.result_to_joint_trajectory(outcome, stamp=stamp),
             convert.result_to_link_trajectory(outcome, frame, stamp=stamp, model=model),
-            markers, convert.summary_msg(outcome, stamp=stamp)) and ok
+            marker_array, convert.summary_msg(outcome, stamp=stamp)) and ok
 
     def close(self):
         """

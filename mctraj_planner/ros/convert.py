@@ -35,16 +35,11 @@ from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 import numpy as np
 from sensor_msgs.msg import JointState
-from std_msgs.msg import ColorRGBA
 from trajectory_msgs.msg import JointTrajectory
 from trajectory_msgs.msg import JointTrajectoryPoint
-from visualization_msgs.msg import Marker
-from visualization_msgs.msg import MarkerArray
 
 # A quaternion shorter than this is no rotation (``zero quaternion``).
 MIN_QUATERNION_NORM = 1e-6
-# Knots drawn as link skeletons in the marker array (the path uses all knots).
-DEFAULT_MARKER_KNOTS = 11
 SOURCES = ('topic', 'service', 'cli')
 
 _INT_TEXT = re.compile(r'[+-]?\d+\Z')
@@ -715,111 +710,6 @@ def result_to_link_trajectory(result, frame_id, stamp=None, model=None):
     poses = link_frame_poses(result, model)
     msg.poses = [pose_to_msg(x) for x in poses.reshape(-1, 7)]
     return msg
-
-
-def _skeleton_segments(model):
-    """(start, end) point indices into [link origins (nb), ee point] per drawn segment."""
-    segments = []
-    for b in range(model.nb):
-        children = [int(model.joint_child[j]) for j in range(model.nj)
-                    if model.joint_parent[j] == b]
-        segments.extend((b, c) for c in children)
-        if b == model.ee_body:
-            segments.append((b, model.nb))
-        elif not children:
-            segments.append((b, model.nb + 1 + b))
-    return segments
-
-
-def _points(array):
-    return [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in array]
-
-
-def result_to_markers(result, model, frame_id, stamp=None, max_knots=DEFAULT_MARKER_KNOTS):
-    """
-    Return a ``visualization_msgs/MarkerArray`` of a plan for RViz or Foxglove.
-
-    A ``DELETEALL`` first (so an older plan disappears), then per drawn knot
-    (at most ``max_knots``, evenly spaced, first and last included) one
-    ``LINE_LIST`` (namespace ``<robot>/links``, id = knot index) from each
-    link-frame origin to its children's and to the end effector, fading from
-    blue to orange, and a ``SPHERE_LIST`` of the joints; last the end-effector
-    path of all knots as a ``LINE_STRIP`` (``<robot>/ee_path``).
-
-    Parameters
-    ----------
-    result : PlanResult
-        A finished plan.
-    model : MechanismModel
-        The robot planned for.
-    frame_id : str
-        The planning frame.
-    stamp : builtin_interfaces.msg.Time, optional
-        Header stamp of every marker; now if None.
-    max_knots : int
-        Most knots drawn as skeletons.
-
-    Returns
-    -------
-    visualization_msgs.msg.MarkerArray
-
-    """
-    stamp = stamp_from_seconds() if stamp is None else stamp
-    array = MarkerArray()
-    clear = Marker()
-    clear.header.stamp = stamp
-    clear.header.frame_id = frame_id
-    clear.action = Marker.DELETEALL
-    array.markers.append(clear)
-    n_knots = len(result.times)
-    if not n_knots:
-        return array
-    poses = np.asarray(result.link_poses, dtype=float)
-    origins = link_frame_poses(result, model)[..., :3]
-    ee = np.asarray(result.ee_positions, dtype=float)
-    tips = origins + 2.0 * (poses[..., :3] - origins)
-    anchors = np.concatenate([origins, ee[:, None, :], tips], axis=1)
-    segments = np.array(_skeleton_segments(model), dtype=int).reshape(-1, 2)
-    knots = np.unique(np.linspace(0, n_knots - 1, max(2, min(max_knots, n_knots)))
-                      .round().astype(int))
-    for i, k in enumerate(knots):
-        s = i / max(1, len(knots) - 1)
-        color = ColorRGBA(r=0.1 + 0.9 * s, g=0.4 + 0.1 * s, b=1.0 - 0.9 * s, a=0.35 + 0.65 * s)
-        links = Marker()
-        links.header.stamp = stamp
-        links.header.frame_id = frame_id
-        links.ns = f'{result.robot}/links'
-        links.id = int(k)
-        links.type = Marker.LINE_LIST
-        links.action = Marker.ADD
-        links.pose.orientation.w = 1.0
-        links.scale.x = 0.02
-        links.color = color
-        links.points = _points(anchors[k][segments.reshape(-1)])
-        joints = Marker()
-        joints.header = links.header
-        joints.ns = f'{result.robot}/joints'
-        joints.id = int(k)
-        joints.type = Marker.SPHERE_LIST
-        joints.action = Marker.ADD
-        joints.pose.orientation.w = 1.0
-        joints.scale.x = joints.scale.y = joints.scale.z = 0.04
-        joints.color = color
-        joints.points = _points(origins[k])
-        array.markers.extend([links, joints])
-    path = Marker()
-    path.header.stamp = stamp
-    path.header.frame_id = frame_id
-    path.ns = f'{result.robot}/ee_path'
-    path.id = 0
-    path.type = Marker.LINE_STRIP
-    path.action = Marker.ADD
-    path.pose.orientation.w = 1.0
-    path.scale.x = 0.01
-    path.color = ColorRGBA(r=0.1, g=0.9, b=0.2, a=1.0)
-    path.points = _points(ee)
-    array.markers.append(path)
-    return array
 
 
 def _finite_or_nan(value):

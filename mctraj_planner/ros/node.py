@@ -41,6 +41,8 @@ from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.log import writer as log_writer
 from mctraj_planner.ros import convert
+from mctraj_planner.ros import markers
+from mctraj_planner.ros import qos
 from mctraj_planner.ros.worker import Job
 from mctraj_planner.ros.worker import RobotWorker
 from rcl_interfaces.msg import FloatingPointRange
@@ -57,11 +59,7 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy
-from rclpy.qos import qos_profile_sensor_data
 from rclpy.qos import QoSPolicyKind
-from rclpy.qos import QoSProfile
-from rclpy.qos import ReliabilityPolicy
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
@@ -246,8 +244,7 @@ class PlannerNode(Node):
         self._log_lock = threading.Lock()
         self._status = {name: {'last_error': '', 'last_summary': None} for name in self._models}
 
-        result_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        result_qos = qos.profile('result')
         overridable = QoSOverridingOptions(policy_kinds=(
             QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH, QoSPolicyKind.RELIABILITY,
             QoSPolicyKind.DURABILITY))
@@ -267,20 +264,19 @@ class PlannerNode(Node):
                     qos_overriding_options=overridable),
             }
         self._iteration_pub = self.create_publisher(
-            SolverIteration, '~/iterations',
-            QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT),
+            SolverIteration, '~/iterations', qos.profile('iterations'),
             qos_overriding_options=overridable)
         self._status_pub = self.create_publisher(
-            PlannerStatus, '~/status', QoSProfile(depth=10),
+            PlannerStatus, '~/status', qos.profile('status'),
             qos_overriding_options=overridable)
         self._goal_subs = {
             name: self.create_subscription(
                 PoseStamped, f'~/{name}/goal', functools.partial(self._on_goal, name),
-                QoSProfile(depth=10), callback_group=self._input_group)
+                qos.profile('goal'), callback_group=self._input_group)
             for name in self._models}
         self._joint_state_sub = self.create_subscription(
             JointState, self._config['joint_states_topic'], self._on_joint_state,
-            qos_profile_sensor_data, callback_group=self._input_group)
+            qos.profile('joint_states'), callback_group=self._input_group)
         self._plan_srv = self.create_service(
             PlanTrajectory, '~/plan', self._on_plan, callback_group=self._service_group)
         self._status_timer = self.create_timer(
@@ -745,7 +741,7 @@ class PlannerNode(Node):
             parts['joint_trajectory'] = convert.result_to_joint_trajectory(outcome, stamp)
             parts['link_poses'] = convert.result_to_link_trajectory(
                 outcome, model.root_frame, stamp, model=model)
-            parts['markers'] = convert.result_to_markers(
+            parts['markers'] = markers.result_to_markers(
                 outcome, model, model.root_frame, stamp,
                 max_knots=int(self._config['markers.max_knots']))
         return parts

@@ -271,8 +271,8 @@ def test_yaml_holds_the_declared_defaults(ros_context):
 def test_invalid_parameters_refuse_to_start(ros_context, name, value, needle):
     from rclpy.parameter import Parameter
 
-    from mctraj_planner.ros.node import ParameterError
     from mctraj_planner.ros.node import PlannerNode
+    from mctraj_planner.ros.parameters import ParameterError
 
     with pytest.raises(ParameterError) as info:
         PlannerNode(context=ros_context, namespace=f'{NAMESPACE}_bad',
@@ -326,6 +326,53 @@ def test_endpoints_offer_the_qos_table(harness):
         table = qos.QOS[kind]
         assert infos[0].qos_profile.reliability == ReliabilityPolicy[
             table['reliability'].upper()], topic
+
+
+def test_integers_are_taken_for_real_parameters(ros_context, harness):
+    """``-p timeout:=5`` (an integer) is 5.0, at start-up and at run time."""
+    from rclpy.parameter import Parameter
+
+    from mctraj_planner.ros.node import PlannerNode
+
+    node = PlannerNode(context=ros_context, namespace=f'{NAMESPACE}_integers',
+                       parameter_overrides=[Parameter('log.enabled', value=False),
+                                            Parameter('robots', value=['acrobot']),
+                                            Parameter('timeout', value=5),
+                                            Parameter('max_goal_rate', value=0)])
+    try:
+        assert node.get_parameter('timeout').value == 5.0
+        assert node.get_parameter('timeout').type_ == Parameter.Type.DOUBLE
+        assert node.workers['acrobot'].default_timeout == 5.0
+        assert node.workers['acrobot'].min_goal_interval == 0.0
+    finally:
+        node.destroy_node()
+    result = harness.node.set_parameters([Parameter('timeout', value=7)])[0]
+    try:
+        assert result.successful, result.reason
+        assert harness.node.get_parameter('timeout').value == 7.0
+        assert harness.node.workers['arm'].default_timeout == 7.0
+    finally:
+        harness.node.set_parameters([Parameter('timeout', value=30.0)])
+
+
+def test_parameter_table_gives_descriptors_and_checks():
+    from mctraj_planner.core.types import MAX_TIMEOUT
+    from mctraj_planner.ros import parameters
+
+    timeout = parameters.spec_for('timeout')
+    descriptor = timeout.descriptor()
+    assert descriptor.floating_point_range[0].to_value == MAX_TIMEOUT
+    assert descriptor.additional_constraints == f'Must be in (0, {MAX_TIMEOUT:g}].'
+    assert parameters.check('timeout', 0.0) == f'must be in (0, {MAX_TIMEOUT:g}]'
+    assert parameters.check('timeout', 5) == ''
+    assert parameters.check('timeout', True).startswith('must be a double')
+    assert parameters.check('default_knots', 0) == ''
+    assert parameters.check('default_knots', 2) == 'must be 0 or in [3, 2001]'
+    assert parameters.check('robots.arm.urdf', 3).startswith('must be a string')
+    assert parameters.spec_for('robots.arm.settings').read_only
+    assert parameters.check('no.such.parameter', object()) == ''
+    names = [spec.name for spec in parameters.SPECS]
+    assert len(names) == len(set(names))
 
 
 def test_runtime_parameters_are_validated(harness):
@@ -646,6 +693,8 @@ def _planner_node():
     ('timeout:=-1.0', "parameter 'timeout' = -1.0 is invalid"),
     ('robots:=[arm, arm]', 'names a robot twice'),
     ('robots.arm.robot_description:=<!-- a: b\n -->\n<robot/>', 'bad ROS arguments'),
+    ('robots:=[]', "parameter 'robots' = [] is invalid: must list one or more robot names"),
+    ('queue_depth:=1.5', "parameter 'queue_depth' = 1.5 is invalid: must be an integer"),
 ])
 def test_node_process_refuses_bad_parameters(argument, needle):
     run = subprocess.run(_planner_node() + ['--ros-args', '-p', argument, '-r',
@@ -653,6 +702,8 @@ def test_node_process_refuses_bad_parameters(argument, needle):
                          capture_output=True, text=True, timeout=60, env=_env())
     assert run.returncode == 2, run.stderr
     assert needle in run.stderr
+    assert 'Traceback' not in run.stderr, run.stderr
+    assert run.stderr.count('cannot start') == 1, run.stderr
 
 
 @pytest.mark.slow

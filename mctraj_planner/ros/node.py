@@ -20,7 +20,6 @@ worker's answer, so the executor keeps spinning meanwhile.
 
 import functools
 import itertools
-import math
 import pathlib
 import sys
 import threading
@@ -42,20 +41,15 @@ from mctraj_planner.errors import MctrajError
 from mctraj_planner.log import writer as log_writer
 from mctraj_planner.ros import convert
 from mctraj_planner.ros import markers
+from mctraj_planner.ros import parameters
 from mctraj_planner.ros import qos
+from mctraj_planner.ros.parameters import ParameterError
 from mctraj_planner.ros.worker import Job
 from mctraj_planner.ros.worker import RobotWorker
-from rcl_interfaces.msg import FloatingPointRange
-from rcl_interfaces.msg import IntegerRange
-from rcl_interfaces.msg import ParameterDescriptor
-from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.exceptions import InvalidParameterTypeException
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -68,149 +62,7 @@ from visualization_msgs.msg import MarkerArray
 import yaml
 
 NODE_NAME = 'mctraj_planner'
-DEFAULT_ROBOTS = ['acrobot', 'arm']
-HESSIANS = ('exact', 'lbfgs')
 EXIT_PARAMETERS = 2
-
-
-class ParameterError(Exception):
-    """
-    A parameter value the node cannot start with.
-
-    Parameters
-    ----------
-    name : str
-        The parameter.
-    value : object
-        Its value.
-    reason : str
-        What is wrong with it.
-
-    """
-
-    def __init__(self, name, value, reason):
-        self.name = name
-        self.value = value
-        self.reason = reason
-        super().__init__(f'parameter {name!r} = {value!r} is invalid: {reason}')
-
-
-def _descriptor(description, constraints='', read_only=False, floating=None, integer=None,
-                type_=None, dynamic=False):
-    descriptor = ParameterDescriptor(description=description,
-                                     additional_constraints=constraints, read_only=read_only,
-                                     dynamic_typing=dynamic)
-    if floating is not None:
-        descriptor.floating_point_range = [FloatingPointRange(
-            from_value=float(floating[0]), to_value=float(floating[1]), step=0.0)]
-    if integer is not None:
-        descriptor.integer_range = [IntegerRange(
-            from_value=int(integer[0]), to_value=int(integer[1]), step=1)]
-    if type_ is not None:
-        descriptor.type = type_
-    return descriptor
-
-
-def check_parameter(name, value):
-    """
-    Return why ``value`` is not valid for parameter ``name``, or ''.
-
-    Ranges are in the descriptors as well; this check also covers the values
-    ranges cannot express. Unknown names pass.
-
-    Parameters
-    ----------
-    name : str
-        Parameter name.
-    value : object
-        Proposed value.
-
-    Returns
-    -------
-    str
-
-    """
-    positive = {'timeout': MAX_TIMEOUT, 'watchdog_margin': 600.0, 'status_rate': 100.0}
-    if name in positive:
-        if not math.isfinite(value) or not 0.0 < value <= positive[name]:
-            return f'must be > 0 and <= {positive[name]:g}'
-    elif name == 'default_duration':
-        if not math.isfinite(value) or not 0.0 <= value <= MAX_DURATION:
-            return f'must be 0 (the robot default) or in (0, {MAX_DURATION:g}] s'
-    elif name == 'default_knots':
-        if value != 0 and not 3 <= value <= MAX_KNOTS:
-            return f'must be 0 (the robot default) or in [3, {MAX_KNOTS}]'
-    elif name == 'queue_depth':
-        if not 0 <= value <= 100:
-            return 'must be in [0, 100]'
-    elif name == 'max_goal_rate':
-        if not math.isfinite(value) or not 0.0 <= value <= 1000.0:
-            return 'must be in [0, 1000] Hz (0: no limit)'
-    elif name == 'markers.max_knots':
-        if not 2 <= value <= 1000:
-            return 'must be in [2, 1000]'
-    elif name == 'solver.hessian':
-        if value not in HESSIANS:
-            return f'must be one of: {", ".join(HESSIANS)}'
-    elif name == 'solver.options':
-        if value is None:
-            return ''  # `options: []` in a params file: no options
-        if not isinstance(value, (list, tuple)) or any(not isinstance(v, str) for v in value):
-            return 'must be a list of NAME=VALUE strings'
-        try:
-            convert.parse_options([v for v in value if v.strip()], field=name)
-        except MctrajError as exc:
-            return exc.message
-    elif name in ('log.max_bytes', 'log.max_solves'):
-        if value < 0:
-            return 'must be >= 0 (0: no limit)'
-    elif name == 'joint_states_topic':
-        if not value:
-            return 'must name a topic'
-    elif name == 'robots':
-        if not value or any(not isinstance(n, str) or not n.isidentifier() for n in value):
-            return 'must list one or more robot names (letters, digits, underscores)'
-        if len(set(value)) != len(value):
-            return 'names a robot twice'
-    return ''
-
-
-def check_ipopt_options(options):
-    """
-    Return why Ipopt rejects one of ``options``, or ''.
-
-    Parameters
-    ----------
-    options : dict
-        Option name -> value (int, float or str, as :func:`convert.option_value` gives).
-
-    Returns
-    -------
-    str
-
-    """
-    import cyipopt
-
-    class _Probe:
-
-        def objective(self, z):
-            return float(z @ z)
-
-        def gradient(self, z):
-            return 2.0 * z
-
-    probe = cyipopt.Problem(n=1, m=0, problem_obj=_Probe(), lb=[-1.0], ub=[1.0])
-    try:
-        for name, value in options.items():
-            try:
-                probe.add_option(name, value)
-            except (TypeError, ValueError):
-                kind = type(value).__name__
-                return (f'Ipopt rejects {name}={value!r} ({kind}): unknown option, bad value or '
-                        'wrong type (a real number needs a point or an exponent, e.g. 1.0)')
-    finally:
-        probe.close()
-    return ''
 
 
 class PlannerNode(Node):
@@ -237,8 +89,7 @@ class PlannerNode(Node):
         self._counter = itertools.count(1)
         self._run_id = time.strftime('%Y%m%dT%H%M%S')
         self._joint_state = None
-        self._declare_parameters()
-        self._config = self._read_parameters()
+        self._config = self._declare_parameters()
         self._models = self._load_robots()
         self._log, self._log_error = self._open_log(), ''
         self._log_lock = threading.Lock()
@@ -282,6 +133,7 @@ class PlannerNode(Node):
         self._status_timer = self.create_timer(
             1.0 / self._config['status_rate'], self._publish_all_status,
             callback_group=self._input_group)
+        self.add_pre_set_parameters_callback(parameters.coerce_parameters)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
@@ -318,133 +170,13 @@ class PlannerNode(Node):
 
     # ----------------------------------------------------------------------- parameters
 
-    def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
-        """
-        Declare a parameter like rclpy, raising ParameterError for a bad override.
-
-        Parameters
-        ----------
-        name : str
-            Parameter name.
-        value : object
-            Default value.
-        descriptor : rcl_interfaces.msg.ParameterDescriptor
-            Its description, constraints and ranges.
-        ignore_override : bool
-            As for :meth:`rclpy.node.Node.declare_parameter`.
-
-        Returns
-        -------
-        rclpy.parameter.Parameter
-
-        """
-        try:
-            return super().declare_parameter(name, value, descriptor, ignore_override)
-        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
-            override = self._parameter_overrides.get(name)
-            given = override.value if override is not None else value
-            constraint = descriptor.additional_constraints if descriptor else ''
-            raise ParameterError(name, given, f'{constraint or "out of range"} ({exc})')
-
     def _declare_parameters(self):
-        """Declare every parameter (defaults as in config/planner.yaml)."""
-        str_array = ParameterType.PARAMETER_STRING_ARRAY
-        self.declare_parameter('robots', list(DEFAULT_ROBOTS), _descriptor(
-            'Robots to plan for; each gets ~/<robot>/goal and the outputs.',
-            'One or more names. Shipped: acrobot, arm; any other needs robots.<name>.urdf '
-            'or robots.<name>.robot_description.', read_only=True, type_=str_array))
-        robots = self.get_parameter('robots').value
-        reason = check_parameter('robots', robots)
-        if reason:
-            raise ParameterError('robots', list(robots or ()), reason)
-        for name in robots:
-            self.declare_parameter(f'robots.{name}.urdf', '', _descriptor(
-                f'URDF file of robot {name}; empty: the shipped one.',
-                'A readable URDF path; not together with robot_description.', read_only=True))
-            self.declare_parameter(f'robots.{name}.robot_description', '', _descriptor(
-                f'URDF XML of robot {name}, an alternative to robots.{name}.urdf.',
-                'URDF XML text, or empty.', read_only=True))
-            self.declare_parameter(f'robots.{name}.settings', '', _descriptor(
-                f'Planning-settings YAML of robot {name} (schema: config/robots/*.yaml); '
-                'empty: the shipped settings (with the shipped URDF) or the defaults.',
-                'A readable YAML path, or empty.', read_only=True))
-        self.declare_parameter('default_duration', 0.0, _descriptor(
-            "Horizon (s) of requests that give none; 0: each robot's setting.",
-            f'0 or in (0, {MAX_DURATION:g}].', read_only=True, floating=(0.0, MAX_DURATION)))
-        self.declare_parameter('default_knots', 0, _descriptor(
-            "Knots of requests that give none (sets the NLP size); 0: each robot's setting.",
-            f'0 or in [3, {MAX_KNOTS}].', read_only=True, integer=(0, MAX_KNOTS)))
-        self.declare_parameter('solver.hessian', 'exact', _descriptor(
-            'Hessian of the Lagrangian: exact (analytic) or lbfgs (Ipopt limited-memory).',
-            f'Must be one of: {", ".join(HESSIANS)}.', read_only=True))
-        # An empty list declares as a byte array; dynamic typing lets a string list replace
-        # it (check_parameter insists on strings).
-        self.declare_parameter('solver.options', [], _descriptor(
-            "Ipopt option overrides as NAME=VALUE, over the robot's option set.",
-            'A list of NAME=VALUE strings; digits are integers, a point or exponent makes a '
-            'real, anything else is text; empty items are ignored.', read_only=True,
-            type_=str_array, dynamic=True))
-        self.declare_parameter('timeout', 30.0, _descriptor(
-            'Wall-time limit (s) of a solve whose request gives none.',
-            f'In (0, {MAX_TIMEOUT:g}].', floating=(0.0, MAX_TIMEOUT)))
-        self.declare_parameter('watchdog_margin', 5.0, _descriptor(
-            'Seconds past its timeout before a stuck solver process is killed and restarted.',
-            'In (0, 600].', floating=(0.0, 600.0)))
-        self.declare_parameter('queue_depth', 2, _descriptor(
-            'Service requests per robot that may wait behind the running solve; more are '
-            'answered ERROR_BUSY.', 'In [0, 100].', integer=(0, 100)))
-        self.declare_parameter('max_goal_rate', 5.0, _descriptor(
-            'Most topic goals per second and robot that start a solve; goals in between are '
-            'coalesced (the latest wins).', 'In [0, 1000]; 0: no limit.',
-            floating=(0.0, 1000.0)))
-        self.declare_parameter('constrain_goal_orientation', False, _descriptor(
-            'Impose the orientation of topic goals too (service requests say per call).'))
-        self.declare_parameter('joint_states_topic', 'joint_states', _descriptor(
-            'sensor_msgs/JointState topic whose latest message is the start state of requests '
-            'that give none (used only if it names every joint of the robot).',
-            'A topic name.', read_only=True))
-        self.declare_parameter('status_rate', 2.0, _descriptor(
-            'Rate (Hz) of ~/status besides every change.', 'In (0, 100].', read_only=True,
-            floating=(0.0, 100.0)))
-        self.declare_parameter('markers.max_knots', 11, _descriptor(
-            'Knots drawn as link skeletons in ~/<robot>/markers.', 'In [2, 1000].',
-            integer=(2, 1000)))
-        self.declare_parameter('log.enabled', True, _descriptor(
-            'Write every solve to MCAP files in log_directory.', read_only=True))
-        self.declare_parameter('log_directory', '', _descriptor(
-            'Folder of the MCAP solve logs; empty: $ROS_HOME/mctraj_logs (~/.ros/mctraj_logs).',
-            'A writable folder (created if missing).', read_only=True))
-        self.declare_parameter('log.max_bytes', 64 * 2 ** 20, _descriptor(
-            'Size (bytes) at which the log writer starts a new MCAP file; 0: no limit.',
-            '>= 0.', read_only=True, integer=(0, 2 ** 62)))
-        self.declare_parameter('log.max_solves', 500, _descriptor(
-            'Solves per MCAP file before a new one starts; 0: no limit.', '>= 0.',
-            read_only=True, integer=(0, 2 ** 31)))
-
-    def _read_parameters(self):
-        """Return the validated parameter values; raise ParameterError."""
-        config = {}
-        for name in ('robots', 'default_duration', 'default_knots', 'solver.hessian',
-                     'solver.options', 'timeout', 'watchdog_margin', 'queue_depth',
-                     'max_goal_rate', 'constrain_goal_orientation', 'joint_states_topic',
-                     'status_rate', 'markers.max_knots', 'log.enabled', 'log_directory',
-                     'log.max_bytes', 'log.max_solves'):
-            try:
-                value = self.get_parameter(name).value
-            except ParameterUninitializedException:
-                raise ParameterError(name, [], 'has no value (an empty YAML list has no type '
-                                     'in a params file; leave the parameter out instead)')
-            reason = check_parameter(name, value)
-            if reason:
-                raise ParameterError(name, value, reason)
-            config[name] = value
-        config['robots'] = list(config['robots'])
-        config['solver.options'] = [v for v in config['solver.options'] or () if v.strip()]
-        options = convert.parse_options(config['solver.options'])
-        reason = check_ipopt_options(options)
-        if reason:
-            raise ParameterError('solver.options', list(config['solver.options']), reason)
-        config['options'] = options
+        """Declare every parameter of the table; return their checked values."""
+        config = parameters.declare(self, parameters.SPECS)
+        for name in config['robots']:
+            config.update(parameters.declare(self, parameters.robot_specs(name)))
+        config['solver.options'] = parameters.option_items(config['solver.options'])
+        config['options'] = convert.parse_options(config['solver.options'])
         return config
 
     def _load_robots(self):
@@ -457,9 +189,9 @@ class PlannerNode(Node):
         models = {}
         for name in self._config['robots']:
             prefix = f'robots.{name}'
-            urdf = self.get_parameter(f'{prefix}.urdf').value
-            description = self.get_parameter(f'{prefix}.robot_description').value
-            settings_path = self.get_parameter(f'{prefix}.settings').value
+            urdf = self._config[f'{prefix}.urdf']
+            description = self._config[f'{prefix}.robot_description']
+            settings_path = self._config[f'{prefix}.settings']
             if urdf and description:
                 raise ParameterError(f'{prefix}.robot_description', '<URDF XML>',
                                      f'set only one of {prefix}.urdf and '
@@ -500,16 +232,16 @@ class PlannerNode(Node):
         settings.update(overrides)
         return mechanism.MechanismModel.from_urdf(urdf, settings)
 
-    def _on_set_parameters(self, parameters):
-        for parameter in parameters:
-            reason = check_parameter(parameter.name, parameter.value)
+    def _on_set_parameters(self, changes):
+        for parameter in changes:
+            reason = parameters.check(parameter.name, parameter.value)
             if reason:
                 return SetParametersResult(successful=False,
                                            reason=f'{parameter.name}: {reason}')
         return SetParametersResult(successful=True)
 
-    def _on_parameters_set(self, parameters):
-        for parameter in parameters:
+    def _on_parameters_set(self, changes):
+        for parameter in changes:
             if parameter.name in self._config:
                 self._config[parameter.name] = parameter.value
         for worker in getattr(self, 'workers', {}).values():

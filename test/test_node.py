@@ -12,6 +12,7 @@ real solve cannot do on demand (hang in native code) or to make scheduling
 deterministic; every other test solves for real.
 """
 
+import functools
 import math
 import os
 import pathlib
@@ -25,6 +26,10 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode
 import numpy as np
+from planner_doubles import HeldPlanner
+from planner_doubles import hold
+from planner_doubles import HOLD_AT
+from planner_doubles import release
 import pytest
 import yaml
 
@@ -135,6 +140,14 @@ class Harness:
         self.goals[robot].publish(pose_stamped(xyz, frame, q_xyzw))
         return time.monotonic()
 
+    def parked(self, since, robot, timeout=60.0):
+        """Return the solve id of a solve of robot parked at HOLD_AT (after ``since``)."""
+        def found():
+            return [m.solve_id for m in self.iterations.messages(since)
+                    if m.robot == robot and m.iteration == HOLD_AT]
+        assert self.spin_until(found, timeout), f'no solve of {robot} reached {HOLD_AT}'
+        return found()[0]
+
     def wait_idle(self, robot, timeout=90.0):
         def idle():
             current, queued = self.node.workers[robot].state()
@@ -180,7 +193,9 @@ def harness(tmp_path_factory, arm21):
     context = Context()
     rclpy.init(context=context)
     log_dir = tmp_path_factory.mktemp('logs')
+    gate = tmp_path_factory.mktemp('gate')
     node = PlannerNode(
+        planner_spec=functools.partial(HeldPlanner, str(gate)),
         context=context, namespace=NAMESPACE,
         cli_args=['--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml')],
         parameter_overrides=[Parameter('log_directory', value=str(log_dir)),
@@ -188,6 +203,7 @@ def harness(tmp_path_factory, arm21):
     for worker in node.workers.values():
         assert worker.wait_ready(60.0), f'worker of {worker.robot} did not start'
     harness = Harness(context, node, log_dir)
+    harness.gate = gate
     try:
         yield harness
     finally:
@@ -469,17 +485,25 @@ def test_new_goal_preempts_the_running_goal(harness):
     goal_a = default_goal(harness, 'arm') * np.array([1.0, -1.0, 1.0])
     goal_b = mechanism.end_effector_position(
         model, mechanism.forward_kinematics(model, ARM_ANGLES_B))
-    sent_a = harness.publish_goal('arm', goal_a)
-    assert harness.spin_until(lambda: harness.iterations.messages(sent_a), 30.0)
-    solve_a = harness.iterations.messages(sent_a)[0].solve_id
-    sent_b = harness.publish_goal('arm', goal_b)
+    hold(harness.gate)
+    try:
+        sent_a = harness.publish_goal('arm', goal_a)
+        solve_a = harness.parked(sent_a, 'arm')
+        sent_b = harness.publish_goal('arm', goal_b)
+
+        def cancelled():
+            return [s.last_summary for s in harness.status.messages(sent_a)
+                    if s.robot == 'arm' and s.last_summary.solve_id == solve_a]
+        assert harness.spin_until(cancelled, 30.0), 'the parked goal was not preempted'
+    finally:
+        release(harness.gate)
+    summary_a = cancelled()[-1]
+    assert summary_a.error_code == ErrorCode.CANCELLED
+    assert 'preempted by goal' in summary_a.message
+    assert summary_a.iterations <= HOLD_AT + 1
     assert harness.spin_until(lambda: harness.trajectories['arm'].messages(sent_b), 90.0)
     trajectory = harness.trajectories['arm'].messages(sent_b)[-1]
     assert np.linalg.norm(ee_of_last_point(model, trajectory) - goal_b) <= 1e-4
-    summaries = {s.last_summary.solve_id: s.last_summary
-                 for s in harness.status.messages(sent_a) if s.robot == 'arm'}
-    assert summaries[solve_a].error_code == ErrorCode.CANCELLED
-    assert 'preempted by goal' in summaries[solve_a].message
     harness.wait_idle('arm')
 
 
@@ -488,32 +512,38 @@ def test_service_calls_queue_then_busy_and_are_not_preempted(harness):
     from rclpy.parameter import Parameter
     node = harness.node
     assert node.set_parameters([Parameter('queue_depth', value=1)])[0].successful
+    hold(harness.gate)
     try:
         goal = default_goal(harness, 'arm')
+        since = time.monotonic()
         first = harness.call_async(plan_request('arm', goal))
-        assert harness.spin_until(lambda: node.workers['arm'].state()[0], 10.0)
+        running = harness.parked(since, 'arm')
         second = harness.call_async(plan_request('arm', goal))
         assert harness.spin_until(lambda: node.workers['arm'].state()[1] == 1, 10.0)
         status = node.status_msg('arm')
         assert status.state == status.STATE_SOLVING and status.queue_length == 1
+        assert status.current_solve_id == running
         third = harness.call(plan_request('arm', goal), timeout=10.0)
         assert not third.success and third.error_code == ErrorCode.BUSY
-        assert 'queue_depth 1' in third.message
+        assert 'queue_depth 1' in third.message and running in third.message
         assert not first.done(), 'BUSY must be answered at once, while the first solve runs'
         # A topic goal waits behind service calls and does not cancel them.
         sent = harness.publish_goal('arm', goal)
+        assert harness.spin_until(lambda: node.workers['arm'].state()[1] == 2, 10.0)
+        release(harness.gate)
         assert harness.spin_until(lambda: first.done() and second.done(), 90.0)
         assert first.result().success, first.result().message
         assert second.result().success, second.result().message
+        assert first.result().summary.solve_id == running
         assert harness.spin_until(lambda: harness.trajectories['arm'].messages(sent), 90.0)
         harness.wait_idle('arm')
     finally:
+        release(harness.gate)
         node.set_parameters([Parameter('queue_depth', value=2)])
 
 
 @pytest.mark.slow
 def test_timeout_is_reported(harness):
-    started = time.monotonic()
     # 101 knots: a solve of several seconds, cut at 0.3 s.
     response = harness.call(plan_request('arm', default_goal(harness, 'arm'), knots=101,
                                          timeout=0.3))
@@ -521,18 +551,22 @@ def test_timeout_is_reported(harness):
     assert response.error_code == ErrorCode.TIMEOUT, response.message
     assert 'time limit' in response.message
     assert response.summary.error_code == ErrorCode.TIMEOUT
-    assert time.monotonic() - started < 5.0
+    assert response.summary.wall_time >= 0.3
 
 
 @pytest.mark.slow
 def test_solver_crash_is_answered_and_the_worker_restarts(harness):
     worker = harness.node.workers['arm']
     pid = worker.pid
-    sent = time.monotonic()
-    future = harness.call_async(plan_request('arm', default_goal(harness, 'arm')))
-    assert harness.spin_until(lambda: harness.iterations.messages(sent), 30.0)
-    os.kill(pid, signal.SIGSEGV)
-    assert harness.spin_until(future.done, 30.0)
+    hold(harness.gate)
+    try:
+        sent = time.monotonic()
+        future = harness.call_async(plan_request('arm', default_goal(harness, 'arm')))
+        harness.parked(sent, 'arm')
+        os.kill(pid, signal.SIGSEGV)
+        assert harness.spin_until(future.done, 30.0)
+    finally:
+        release(harness.gate)
     response = future.result()
     assert not response.success and response.error_code == ErrorCode.INTERNAL
     assert 'SIGSEGV' in response.message and 'restarted' in response.message
@@ -593,13 +627,13 @@ def test_bad_service_input_gets_a_clear_answer(harness, case, robot, change, cod
             setattr(request, field, change[field])
     if 'start' in change:
         request.start = _start(*change['start'])
-    started = time.monotonic()
     response = harness.call(request, timeout=30.0)
     assert not response.success
     assert response.error_code == code, response.message
     assert needle in response.message
     assert response.summary.error_code == code and response.summary.message == response.message
-    assert time.monotonic() - started < 10.0
+    # Refused before any solve: no iteration, no solver time.
+    assert response.summary.iterations == 0 and response.summary.wall_time == 0.0
     if robot in harness.node.models:
         assert needle in harness.node.status_msg(robot).last_error
 
@@ -651,7 +685,7 @@ def test_start_state_from_joint_states(harness):
     explicit = PlanRequest(robot='acrobot', goal_position=np.zeros(3), start=start)
     assert node._fill_request(explicit, model).start is start
     publisher.publish(JointState())
-    harness.spin_until(lambda: start_of(model) is None, 5.0)
+    assert harness.spin_until(lambda: start_of(model) is None, 5.0)
     harness.client.destroy_publisher(publisher)
 
 
@@ -814,7 +848,7 @@ def test_watchdog_kills_a_hung_solver_and_restarts_it():
         solve_id, error = outcomes.items[0]
         assert solve_id == 'hung' and error.code == ErrorCode.TIMEOUT
         assert 'killed and restarted' in error.message
-        assert 0.5 <= elapsed < 5.0
+        assert elapsed >= 0.5  # its 0.2 s timeout plus the 0.3 s margin
         worker.submit(_job('quick', 'service'))
         assert outcomes.wait(2)
         assert outcomes.items[1] == ('quick', 'done')

@@ -44,6 +44,7 @@ from mctraj_planner.ros import markers
 from mctraj_planner.ros import parameters
 from mctraj_planner.ros import qos
 from mctraj_planner.ros.parameters import ParameterError
+from mctraj_planner.ros.worker import DEFAULT_PLANNER
 from mctraj_planner.ros.worker import Job
 from mctraj_planner.ros.worker import RobotWorker
 from rcl_interfaces.msg import SetParametersResult
@@ -71,6 +72,9 @@ class PlannerNode(Node):
 
     Parameters
     ----------
+    planner_spec : str or callable
+        The planner each worker process builds (``'module:Class'`` or a
+        picklable callable); the core's Planner by default.
     **kwargs
         Passed to :class:`rclpy.node.Node` (``context``, ``parameter_overrides``,
         ``cli_args``, ``namespace``, ...).
@@ -82,7 +86,7 @@ class PlannerNode(Node):
 
     """
 
-    def __init__(self, **kwargs):
+    def __init__(self, planner_spec=DEFAULT_PLANNER, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self._lock = threading.Lock()
         self._closing = False
@@ -145,7 +149,8 @@ class PlannerNode(Node):
                 queue_depth=self._config['queue_depth'],
                 default_timeout=self._config['timeout'],
                 watchdog_margin=self._config['watchdog_margin'],
-                min_goal_interval=self._goal_interval(self._config['max_goal_rate']))
+                min_goal_interval=self._goal_interval(self._config['max_goal_rate']),
+                planner_spec=planner_spec)
             worker.start()
             self.workers[name] = worker
         robots = ', '.join(f'{n} ({m.nj} joints, frame {m.root_frame!r})'

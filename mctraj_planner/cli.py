@@ -57,7 +57,11 @@ def build_parser():
     _add_goal_args(p)
     p.add_argument('--gravity', type=float, default=None,
                    help='gravity magnitude along -z in m/s^2 (0 turns it off)')
-    p.add_argument('--hessian', choices=('exact', 'lbfgs'), default='exact')
+    p.add_argument('--hessian', choices=('exact', 'lbfgs'), default=None,
+                   help='exact (default for maximal coordinates) or lbfgs (the only one, and '
+                   'the default, for minimal coordinates)')
+    p.add_argument('--coordinates', choices=('maximal', 'minimal'), default='maximal',
+                   help='formulation: link poses (default) or joint angles (the baseline)')
     p.add_argument('--initial-guess', default='auto',
                    help='auto, paper, gravity_compensation or interpolation')
     p.add_argument('--option', action='append', default=[], metavar='NAME=VALUE',

@@ -222,3 +222,17 @@ def test_bench_json(capsys):
           f'factorizations/iteration, cyipopt copies {entry["time_cyipopt_copies_s"]:.3f} s, '
           f'linear solver {entry.get("time_linear_solver_s", float("nan")):.3f} s')
     assert 'arm: OK' in err, err
+
+
+def test_plan_minimal_coordinates(capsys, acrobot_goal):
+    """``--coordinates minimal`` plans the baseline formulation (limited memory by default)."""
+    code, out, err = run(capsys, 'plan', '--robot', 'acrobot', *SHORT, *acrobot_goal,
+                         '--coordinates', 'minimal', '--json')
+    assert code == 0, f'exit {code}; stderr: {err}'
+    obj = one_json_object(out)
+    assert obj['success'] is True and obj['nnz_hess'] == 0, obj
+    # Joint angles and rates at knots 1..N-1, one torque per interval.
+    assert obj['n_variables'] == 20 * (2 * 2 + 1), obj
+    code, out, err = run(capsys, 'plan', '--robot', 'acrobot', *SHORT, *acrobot_goal,
+                         '--coordinates', 'minimal', '--hessian', 'exact', '--json')
+    assert code == 2 and 'lbfgs' in one_json_object(out)['message'], (code, out, err)

@@ -129,8 +129,9 @@ def _request_from_args(args, planner):
     return model, PlanRequest(
         robot=model.name, goal_position=np.array(goal, dtype=float),
         goal_orientation=None if args.orientation is None else np.array(args.orientation),
-        duration=args.duration, knots=args.knots, timeout=args.timeout, hessian=args.hessian,
-        initial_guess=args.initial_guess, gravity=args.gravity,
+        duration=args.duration, knots=args.knots, timeout=args.timeout,
+        hessian=args.hessian or ('lbfgs' if args.coordinates == 'minimal' else 'exact'),
+        coordinates=args.coordinates, initial_guess=args.initial_guess, gravity=args.gravity,
         options=parse_options(args.option), solve_id=f'cli-{time.time_ns()}')
 
 

@@ -39,6 +39,7 @@ import time
 
 import cyipopt
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import minimal
 from mctraj_planner.core import nlp
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import simulate
@@ -271,6 +272,13 @@ class Planner:
         if request.hessian not in ('exact', 'lbfgs'):
             raise _invalid(f'hessian must be exact or lbfgs, got {request.hessian!r}',
                            field='hessian')
+        if request.coordinates not in minimal.COORDINATES:
+            raise _invalid(f'coordinates must be maximal or minimal, got {request.coordinates!r}',
+                           field='coordinates')
+        if request.coordinates == 'minimal' and request.hessian != 'lbfgs':
+            raise _invalid('the minimal-coordinate formulation has no exact Hessian (pinocchio '
+                           'binds no second-order dynamics derivatives): use hessian lbfgs',
+                           field='hessian')
         _check_reach(model, goal, orientation, theta0)
         h = duration / (knots - 1)
         x_start = mechanism.forward_kinematics(model, np.stack([theta0, theta0 + h * dtheta0]))
@@ -319,14 +327,22 @@ class Planner:
 
     # ------------------------------------------------------------------ solving
 
-    def problem(self, model, knots, h, orientation_goal):
-        """Return the cached :class:`nlp.TrajectoryProblem` of a robot and shape."""
-        key = (model.name, tuple(model.gravity), knots, round(h, 12), orientation_goal)
+    def problem(self, model, knots, h, orientation_goal, coordinates='maximal'):
+        """
+        Return the cached problem of a robot, shape and formulation.
+
+        :class:`nlp.TrajectoryProblem` for maximal coordinates,
+        :class:`minimal.MinimalProblem` for minimal ones; both offer the same
+        interface to the rest of the solve.
+        """
+        key = (model.name, tuple(model.gravity), knots, round(h, 12), orientation_goal,
+               coordinates)
         with self._lock:
             if key not in self._problems:
                 weights = nlp.CostWeights(**dict(model.settings['cost']))
-                self._problems[key] = nlp.TrajectoryProblem(model, knots, h, weights,
-                                                            orientation_goal)
+                kind = minimal.MinimalProblem if coordinates == 'minimal' else (
+                    nlp.TrajectoryProblem)
+                self._problems[key] = kind(model, knots, h, weights, orientation_goal)
             return self._problems[key], key
 
     def plan(self, request, on_iteration=None, cancel=None):
@@ -357,7 +373,8 @@ class Planner:
         prep = self._prepare(request)
         model = prep.model
         t_build = time.perf_counter()
-        problem, key = self.problem(model, prep.knots, prep.h, prep.orientation is not None)
+        problem, key = self.problem(model, prep.knots, prep.h, prep.orientation is not None,
+                                    request.coordinates)
         t_build = time.perf_counter() - t_build
         t_guess = time.perf_counter()
         x0, u0, lam0, q_ref, warm = _initial_guess(prep, problem, request, self._guesses)
@@ -412,7 +429,8 @@ class Planner:
                               np.max(np.maximum(lb - z, 0.0)), np.max(np.maximum(z - ub, 0.0))))
         angles = mechanism.joint_angles(model, x)
         ee = mechanism.end_effector_position(model, x)
-        validation = validate_plan(model, prep, x, u, angles, violation)
+        validation = validate_plan(model, prep, x, u, angles, violation,
+                                   getattr(problem, 'simulate', simulate.simulate))
         stats = SolveStats(
             iterations=adapter.iterations, n_variables=problem.n, n_constraints=problem.m,
             nnz_jac=problem.jac.nnz, nnz_hess=problem.hess.nnz if adapter.exact_hessian else 0,
@@ -613,13 +631,20 @@ def _initial_guess(prep, problem, request, sim_cache):
 
 
 def problem_key(problem):
-    """Return the cache key of a problem (robot, gravity, knots, h, orientation goal)."""
+    """Return the cache key of a problem (robot, gravity, knots, h, orientation goal, kind)."""
     return (problem.model.name, tuple(problem.model.gravity), problem.knots,
-            round(problem.h, 12), problem.orientation_goal)
+            round(problem.h, 12), problem.orientation_goal,
+            getattr(problem, 'coordinates', 'maximal'))
 
 
-def validate_plan(model, prep, x, u, angles, violation):
-    """Run the checks of issue 4 item 7; returns a :class:`Validation`."""
+def validate_plan(model, prep, x, u, angles, violation, simulator=simulate.simulate):
+    """
+    Run the checks of issue 4 item 7; returns a :class:`Validation`.
+
+    ``simulator(model, x0, x1, u, h) -> (poses, ...)`` is the forward simulation
+    of the formulation's own integrator: the variational integrator for maximal
+    coordinates, ``MinimalProblem.simulate`` (implicit midpoint) for minimal ones.
+    """
     failures = []
     ee_error = float(np.linalg.norm(mechanism.end_effector_position(model, x[-1]) - prep.goal))
     if not ee_error <= prep.tolerance:
@@ -638,7 +663,7 @@ def validate_plan(model, prep, x, u, angles, violation):
         failures.append(f'a joint moves {step:.3f} rad between two knots (limit {max_step} rad)')
     k = max(3, int(np.ceil(SIM_CHECK_FRACTION * (prep.knots - 1))) + 1)
     try:
-        xs, _ = simulate.simulate(model, x[0], x[1], u[:k - 1], prep.h)
+        xs, _ = simulator(model, x[0], x[1], u[:k - 1], prep.h)
         sim_error = float(np.max(np.abs(mechanism.joint_angles(model, xs) - angles[:k])))
     except MctrajError as exc:
         sim_error = float('inf')

@@ -63,6 +63,9 @@ class PlanRequest:
         Wall-time limit of the solve in seconds; 0 means the default.
     hessian : str
         ``'exact'`` (default) or ``'lbfgs'`` (Ipopt's quasi-Newton, as the paper).
+    coordinates : str
+        ``'maximal'`` (default, :mod:`.nlp`) or ``'minimal'`` (joint angles,
+        :mod:`.minimal`, the paper's baseline; limited-memory Hessian only).
     initial_guess : str
         ``'auto'`` or a name from :data:`mctraj_planner.core.solve.INITIAL_GUESSES`.
     gravity : float or None
@@ -85,6 +88,7 @@ class PlanRequest:
     knots: int = 0
     timeout: float = 0.0
     hessian: str = 'exact'
+    coordinates: str = 'maximal'
     initial_guess: str = 'auto'
     gravity: Optional[float] = None
     options: dict = dataclasses.field(default_factory=dict)

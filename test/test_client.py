@@ -3,12 +3,15 @@
 """
 ``mctraj goal``, ``mctraj call`` and ``mctraj demo`` against a real planner node.
 
-The planner runs in this process under the namespace ``/cli_test`` (so that it
-cannot be confused with another planner on the test domain), spun in a
-thread; each command makes its own rclpy context and talks to it over DDS.
+The planner runs in this process under the namespace ``/cli_test_<pid>`` (so
+that it cannot be confused with another planner on the test domain, from a
+concurrent run included), spun in a thread; each command makes its own rclpy
+context and talks to it over DDS. Every ``--json`` object is checked for the
+documented summary keys (:data:`test_cli.SUMMARY_KEYS`).
 """
 
 import json
+import os
 import pathlib
 import threading
 
@@ -16,13 +19,16 @@ from mctraj_planner import cli
 from mctraj_planner.core import mechanism
 import numpy as np
 import pytest
+from test_cli import check_summary_keys
 from test_node import write_arm21
 import yaml
 
 pytestmark = pytest.mark.ros
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-NAMESPACE = '/cli_test'
+NAMESPACE = f'/cli_test_{os.getpid()}'
+DEMO_NAMESPACE = f'/demo_test_{os.getpid()}'
+DEMO_BAD_NAMESPACE = f'/demo_bad_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
 
 
@@ -67,7 +73,9 @@ def run(capsys, *argv):
 def test_call_plans_and_prints_one_json_object(planner, capsys):
     code, out, err = run(capsys, 'call', '--robot', 'arm', '--json', '--node', NODE)
     assert code == 0, err
-    assert out['success'] and out['error'] == 'OK' and out['points'] == 21
+    check_summary_keys(out)
+    assert out['success'] and out['status'] == 'ok' and out['error_code'] == 0
+    assert out['knots'] == 21
     assert out['ee_error'] <= 1e-4 and out['iterations'] > 0
     model = planner.models['arm']
     angles = np.array([out['final_positions'][name] for name in model.joint_names])
@@ -76,16 +84,17 @@ def test_call_plans_and_prints_one_json_object(planner, capsys):
     assert 'arm: OK in' in err
 
 
-@pytest.mark.parametrize('argv, code, error', [
-    (['--xyz', 'nan', '0', '0.5'], 2, 'INVALID_REQUEST'),
-    (['--xyz', '3', '0', '0.5'], 2, 'UNREACHABLE'),
-    (['--xyz', '0.3', '0.2', '0.5', '--frame', 'base_link'], 2, 'INVALID_REQUEST'),
-    (['--knots', '2'], 2, 'INVALID_REQUEST'),
+@pytest.mark.parametrize('argv, code, status', [
+    (['--xyz', 'nan', '0', '0.5'], 2, 'invalid_request'),
+    (['--xyz', '3', '0', '0.5'], 2, 'unreachable'),
+    (['--xyz', '0.3', '0.2', '0.5', '--frame', 'base_link'], 2, 'invalid_request'),
+    (['--knots', '2'], 2, 'invalid_request'),
 ])
-def test_call_reports_bad_input(planner, capsys, argv, code, error):
+def test_call_reports_bad_input(planner, capsys, argv, code, status):
     got, out, err = run(capsys, 'call', '--robot', 'arm', '--json', '--node', NODE, *argv)
     assert got == code, err
-    assert out['success'] is False and out['error'] == error
+    check_summary_keys(out)
+    assert out['success'] is False and out['status'] == status
 
 
 def test_call_unknown_robot_without_goal_is_a_usage_error(capsys):
@@ -115,7 +124,8 @@ def test_goal_publishes_and_waits_for_the_plan(planner, capsys):
                          '--json', '--node', NODE)
     model = planner.models['arm']
     assert code == 0, err
-    assert out['success'] and out['points'] == 21
+    check_summary_keys(out)
+    assert out['success'] and out['knots'] == 21
     angles = np.array([out['final_positions'][name] for name in model.joint_names])
     ee = mechanism.end_effector_position(model, mechanism.forward_kinematics(model, angles))
     assert np.linalg.norm(ee - [0.3, 0.2, 0.5]) <= 1e-4
@@ -125,7 +135,8 @@ def test_goal_refused_is_reported(planner, capsys):
     code, out, err = run(capsys, 'goal', '--robot', 'arm', '--xyz', '0.3', '0.2', '0.5',
                          '--frame', 'tool0', '--json', '--node', NODE)
     assert code == 2, err
-    assert out['error'] == 'INVALID_REQUEST' and "'tool0'" in out['message']
+    check_summary_keys(out)
+    assert out['status'] == 'invalid_request' and "'tool0'" in out['message']
     assert 'goal refused' in err
 
 
@@ -138,13 +149,15 @@ def test_goal_without_a_planner_is_an_environment_error(capsys):
 @pytest.mark.slow
 def test_demo_plans_both_robots_and_logs(tmp_path, capsys):
     params = tmp_path / 'demo.yaml'
-    params.write_text(yaml.safe_dump({'/demo_test/mctraj_planner': {'ros__parameters': {
-        'robots.arm.settings': str(write_arm21(tmp_path)),
-        'log_directory': str(tmp_path / 'logs')}}}))
+    params.write_text(yaml.safe_dump({f'{DEMO_NAMESPACE}/mctraj_planner': {
+        'ros__parameters': {'robots.arm.settings': str(write_arm21(tmp_path)),
+                            'log_directory': str(tmp_path / 'logs')}}}))
     code, out, err = run(capsys, 'demo', '--params-file', str(params), '--json',
-                         '--ros-args', '-r', '__ns:=/demo_test')
+                         '--ros-args', '-r', f'__ns:={DEMO_NAMESPACE}')
     assert code == 0, err
     assert out['success']
+    for solve in out['solves']:
+        check_summary_keys(solve)
     assert [(s['robot'], s['task'], s['success']) for s in out['solves']] == [
         ('acrobot', 'swing-up', True), ('arm', 'reach', True)]
     assert all(s['ee_error'] <= 1e-4 for s in out['solves'])
@@ -155,8 +168,8 @@ def test_demo_plans_both_robots_and_logs(tmp_path, capsys):
 
 def test_demo_with_a_bad_parameter_is_a_usage_error(tmp_path, capsys):
     params = tmp_path / 'bad.yaml'
-    params.write_text(yaml.safe_dump({'/demo_bad/mctraj_planner': {'ros__parameters': {
-        'timeout': -1.0}}}))
+    params.write_text(yaml.safe_dump({f'{DEMO_BAD_NAMESPACE}/mctraj_planner': {
+        'ros__parameters': {'timeout': -1.0}}}))
     code, _, err = run(capsys, 'demo', '--params-file', str(params), '--ros-args', '-r',
-                       '__ns:=/demo_bad')
+                       f'__ns:={DEMO_BAD_NAMESPACE}')
     assert code == 2 and "parameter 'timeout' = -1.0 is invalid" in err

@@ -19,7 +19,10 @@ import mctraj_planner.core
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TIMEOUT = 120.0
-EXTRA_MODULES = ('mctraj_planner.errors', 'mctraj_planner.cli')
+EXTRA_MODULES = ('mctraj_planner.errors', 'mctraj_planner.cli', 'mctraj_planner.cli.output',
+                 'mctraj_planner.cli.arguments',
+                 *(f'mctraj_planner.cli.{verb}' for verb in
+                   ('plan', 'bench', 'goal', 'call', 'demo', 'replay')))
 
 # Runs in the child: import each named module, then list the rclpy modules loaded so far.
 PROBE = """

@@ -22,6 +22,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.log.reader import read_log
 import numpy as np
 import pytest
+from test_cli import check_summary_keys
 
 DATA = pathlib.Path(__file__).parent / 'data'
 CHAIN5 = DATA / 'chain5.urdf'
@@ -77,6 +78,7 @@ def one_json_object(out):
 
 
 def check_success(obj, robot):
+    check_summary_keys(obj)
     missing = [k for k in REQUIRED_KEYS if k not in obj]
     assert not missing, f'JSON lacks {missing}: {obj}'
     assert obj['robot'] == robot and obj['status'] == 'ok' and obj['success'] is True, obj
@@ -138,6 +140,7 @@ def test_usage_errors_exit_2(name, capsys):
     code, out, err = run(capsys, *argv, '--json')
     assert code == 2, f'{name} --json: exit {code}; stderr: {err}'
     obj = one_json_object(out)
+    check_summary_keys(obj)
     assert obj['success'] is False and obj['status'] == status, f'{name}: {obj}'
     assert phrase in obj['message'], f'{name}: message {obj["message"]!r}'
 

@@ -1,0 +1,161 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+Benchmarks of the paper's problems, with Ipopt's own timing split.
+
+``mctraj bench`` prints what :func:`run_problem` measures; nothing here prints.
+"""
+
+import dataclasses
+import pathlib
+import re
+import statistics
+import tempfile
+from typing import List, Optional, Tuple
+
+from mctraj_planner.core import mechanism
+from mctraj_planner.core.solve import Planner
+from mctraj_planner.core.types import PlanRequest
+from mctraj_planner.core.types import PlanResult
+
+# The paper's problems: name -> (robot, gravity override).
+BENCH_PROBLEMS = {'acrobot': ('acrobot', None), 'arm': ('arm', None), 'arm_nograv': ('arm', 0.0)}
+
+_FACTORIZATIONS = re.compile(r'Number of trial factorizations performed:\s+(\d+)')
+_TIMER = re.compile(
+    r'^\s*(\S[^.:]*?)\.*:\s+[-\d.e+]+\s+\(sys:\s+[-\d.e+]+\s+wall:\s+([-\d.e+]+)\)')
+
+
+@dataclasses.dataclass
+class BenchRun:
+    """
+    The solves of one benchmark problem.
+
+    Attributes
+    ----------
+    problem : str
+        Key of :data:`BENCH_PROBLEMS`.
+    results : list of PlanResult
+        The timed solves, in order (the first builds the problem).
+    split : dict
+        What :func:`instrumented_split` measured on one more solve.
+
+    """
+
+    problem: str
+    results: List[PlanResult]
+    split: dict
+
+
+def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResult, dict]:
+    """
+    Solve once with Ipopt's timing statistics and factorization counts.
+
+    Parameters
+    ----------
+    planner : Planner
+        Knows the request's robot.
+    request : PlanRequest
+        Its ``options`` get Ipopt's output-file settings added.
+
+    Returns
+    -------
+    result : PlanResult
+    split : dict
+        The wall time Ipopt spent in function evaluations (our callbacks plus
+        cyipopt's value copies), in the linear solver, the rest, and the
+        number of factorizations (from Ipopt's detailed output, which this
+        solve writes to a temporary file).
+
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        out = pathlib.Path(tmp) / 'ipopt.out'
+        request.options = {**request.options, 'output_file': str(out), 'file_print_level': 6,
+                           'print_timing_statistics': 'yes'}
+        result = planner.plan(request)
+        text = out.read_text(errors='replace')
+    timers = {}
+    for line in text.splitlines():
+        m = _TIMER.match(line)
+        if m:
+            timers[m.group(1).strip()] = float(m.group(2))
+    factorizations = sum(int(n) for n in _FACTORIZATIONS.findall(text))
+    evals = timers.get('Function Evaluations', float('nan'))
+    # MUMPS runs inside the augmented-system solves (its factorization timer stays 0).
+    linear = timers.get('StdAugSystemSolverMultiSolve', float('nan'))
+    return result, {
+        'factorizations': factorizations,
+        'factorizations_per_iteration': factorizations / max(result.stats.iterations, 1),
+        'time_function_evaluations_s': evals,
+        'time_cyipopt_copies_s': evals - result.stats.time_callbacks,
+        'time_linear_solver_s': linear,
+        'time_ipopt_other_s': timers.get('OverallAlgorithm', float('nan')) - evals - linear,
+    }
+
+
+def run_problem(problem: str, repeat: int = 3, hessian: str = 'exact',
+                planner: Optional[Planner] = None) -> BenchRun:
+    """
+    Solve a paper problem ``repeat`` times, then once instrumented.
+
+    Parameters
+    ----------
+    problem : str
+        Key of :data:`BENCH_PROBLEMS`.
+    repeat : int
+        Timed solves (at least one).
+    hessian : str
+        ``exact`` or ``lbfgs``.
+    planner : Planner, optional
+        A fresh one if None (so that the first solve builds the problem).
+
+    Returns
+    -------
+    BenchRun
+
+    """
+    robot, gravity = BENCH_PROBLEMS[problem]
+    planner = Planner() if planner is None else planner
+    model = planner.robot(robot)
+
+    def request():
+        return PlanRequest(robot=robot, goal_position=mechanism.default_goal(model),
+                           gravity=gravity, hessian=hessian, solve_id=f'bench-{problem}')
+
+    results = [planner.plan(request()) for _ in range(max(1, repeat))]
+    _, split = instrumented_split(planner, request())
+    return BenchRun(problem=problem, results=results, split=split)
+
+
+def figures(run: BenchRun) -> dict:
+    """
+    Return the figures of a benchmark run: medians over its timed solves and the split.
+
+    Parameters
+    ----------
+    run : BenchRun
+        What :func:`run_problem` measured.
+
+    Returns
+    -------
+    dict
+        ``problem``, ``repeat``, ``median_wall_time_s``, ``min_wall_time_s``,
+        ``all_success``, ``iterations_all``, ``median_time_callbacks_s``,
+        ``median_time_ipopt_s``, ``first_build_s``, ``repeat_build_s`` (nan
+        for one solve) and the keys of :func:`instrumented_split`.
+
+    """
+    results = run.results
+    walls = [r.stats.wall_time for r in results]
+    return {
+        'problem': run.problem, 'repeat': len(results),
+        'median_wall_time_s': statistics.median(walls),
+        'min_wall_time_s': min(walls), 'all_success': all(r.success for r in results),
+        'iterations_all': [r.stats.iterations for r in results],
+        'median_time_callbacks_s': statistics.median(r.stats.time_callbacks for r in results),
+        'median_time_ipopt_s': statistics.median(r.stats.time_ipopt for r in results),
+        'first_build_s': results[0].stats.time_build,
+        'repeat_build_s': statistics.median(r.stats.time_build for r in results[1:])
+        if len(results) > 1 else float('nan'),
+        **run.split,
+    }

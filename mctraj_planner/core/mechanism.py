@@ -65,6 +65,10 @@ listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
 ``initial_guess`` (mapping)
     ``method`` (str; default ``'gravity_compensation'``) and ``torque_slope``
     (float, N m/s, for ``method: paper``; default 5.0).
+``terminal`` (str)
+    ``'rest'`` (default): the goal is reached at rest, every link's pose equal
+    at the last two knots; ``'free'``: the final velocity is free (the paper's
+    problems). A request may choose either.
 ``locked_joints`` (mapping joint -> value)
     Joints frozen at a value (``pinocchio.buildReducedModel``); the only way to
     accept prismatic, floating, planar or spherical joints. The value is a
@@ -99,7 +103,10 @@ MIN_KNOTS = 3
 
 SETTINGS_KEYS = ('name', 'urdf', 'ee_link', 'ee_offset', 'actuated_joints', 'start', 'gravity',
                  'duration', 'knots', 'goal', 'goal_angles_deg', 'goal_tolerance',
-                 'max_joint_step', 'cost', 'solver', 'initial_guess', 'locked_joints')
+                 'max_joint_step', 'cost', 'solver', 'initial_guess', 'locked_joints',
+                 'terminal')
+TERMINAL_MODES = ('rest', 'free')
+DEFAULT_TERMINAL = 'rest'
 COST_KEYS = tuple(DEFAULT_COST)
 INITIAL_GUESS_KEYS = tuple(DEFAULT_INITIAL_GUESS)
 
@@ -422,6 +429,7 @@ def default_settings(urdf_model):
         'solver': DEFAULT_SOLVER,
         'initial_guess': dict(DEFAULT_INITIAL_GUESS),
         'locked_joints': {},
+        'terminal': DEFAULT_TERMINAL,
     }
 
 
@@ -469,6 +477,8 @@ class MechanismModel:
         URDF effort limits; a limit that is 0 or absent becomes inf.
     lower, upper : ndarray, shape (nj,)
         Position limits; -inf/inf for continuous joints.
+    velocity_limit : ndarray, shape (nj,)
+        URDF velocity limits, rad/s; a limit that is 0 or absent becomes inf.
     ee_body : int
     ee_offset : ndarray, shape (3,)
         End-effector point in the ee body's (centre-of-mass) frame.
@@ -504,6 +514,7 @@ class MechanismModel:
     effort_limit: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    velocity_limit: np.ndarray
     ee_body: int
     ee_offset: np.ndarray
     gravity: np.ndarray
@@ -615,6 +626,12 @@ class MechanismModel:
                 lower[j] = pin_model.lowerPositionLimit[joint.idx_q]
                 upper[j] = pin_model.upperPositionLimit[joint.idx_q]
         perp = _perpendiculars(axis)
+        velocity = np.array([pin_model.velocityLimit[pin_model.joints[jid].idx_v]
+                             for jid in range(1, nj + 1)], dtype=float)
+        velocity[~(velocity > 0.0)] = np.inf
+        if full['terminal'] not in TERMINAL_MODES:
+            raise _invalid(f'settings terminal must be one of {", ".join(TERMINAL_MODES)}, got '
+                           f'{full["terminal"]!r}', field='terminal', value=full['terminal'])
 
         actuated_names = tuple(full['actuated_joints'])
         for name in actuated_names:
@@ -680,6 +697,7 @@ class MechanismModel:
             joint_continuous=_read_only(continuous, bool),
             actuated=_read_only(actuated, int), actuated_names=actuated_names,
             effort_limit=_read_only(effort), lower=_read_only(lower), upper=_read_only(upper),
+            velocity_limit=_read_only(velocity),
             ee_body=int(ee_body), ee_offset=_read_only(ee_offset), gravity=_read_only(gravity),
             start_positions=_read_only(start), pin_model=pin_model)
 

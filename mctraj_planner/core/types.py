@@ -71,6 +71,11 @@ class PlanRequest:
     gravity : float or None
         Override of the gravity magnitude (m/s^2, along -z); None keeps the
         robot's setting.
+    terminal : str
+        ``'rest'`` (the goal reached at rest), ``'free'`` (final velocity
+        free, the paper's problems), or ``''`` for the robot's setting.
+    max_velocity_scaling : float
+        Factor in (0, 1] on the URDF velocity limits; 0 means 1.
     options : dict
         Ipopt option overrides, name -> value.
     warm_start : PlanResult or None
@@ -91,6 +96,8 @@ class PlanRequest:
     coordinates: str = 'maximal'
     initial_guess: str = 'auto'
     gravity: Optional[float] = None
+    terminal: str = ''
+    max_velocity_scaling: float = 0.0
     options: dict = dataclasses.field(default_factory=dict)
     warm_start: Optional['PlanResult'] = None
     solve_id: str = ''
@@ -130,7 +137,10 @@ class SolveStats:
     kinematics, forward simulation), ``time_callbacks`` inside our Ipopt
     callbacks, ``time_ipopt`` the rest of the solve (Ipopt, MUMPS and
     cyipopt's copies). ``regularised_iterations`` counts the iterations whose
-    KKT matrix needed an inertia correction.
+    KKT matrix needed an inertia correction. ``fidelity`` is the RMS gap
+    between the planned torques and those pinocchio's RNEA needs for the
+    planned joint trajectory, relative to the RMS planned torque
+    (:mod:`mctraj_planner.core.fidelity`; nan when not computed).
     """
 
     iterations: int = 0
@@ -149,6 +159,7 @@ class SolveStats:
     solver_status: int = 0
     solver_status_text: str = ''
     regularised_iterations: int = 0
+    fidelity: float = float('nan')
     options: dict = dataclasses.field(default_factory=dict)
 
 
@@ -170,6 +181,12 @@ class Validation:
     sim_error : float
         Largest joint-angle gap between the plan and a forward simulation of
         its torques over the first quarter of the horizon, radians.
+    position_excess, velocity_excess, effort_excess : float
+        Largest amount by which a joint leaves its URDF position limit (rad),
+        its (scaled) velocity limit (rad/s, per knot interval) or its effort
+        limit (N m); 0 within the limits.
+    final_speed : float
+        Largest joint rate over the last knot interval, rad/s (0 at rest).
     failures : list of str
         One line per failed check.
 
@@ -180,6 +197,10 @@ class Validation:
     max_violation: float = float('nan')
     max_joint_step: float = float('nan')
     sim_error: float = float('nan')
+    position_excess: float = float('nan')
+    velocity_excess: float = float('nan')
+    effort_excess: float = float('nan')
+    final_speed: float = float('nan')
     failures: list = dataclasses.field(default_factory=list)
 
 
@@ -204,7 +225,12 @@ class PlanResult:
         frame at every knot, planning frame.
     joint_names : tuple of str
         Revolute joints in model order.
-    joint_positions, joint_velocities : ndarray, shape (N, nj)
+    joint_positions, joint_velocities, joint_accelerations : ndarray, shape (N, nj)
+        Angles tracked through their winding from the start angles, and the
+        knot rates and accelerations of the discrete trajectory
+        (:func:`mctraj_planner.core.joint_limits.knot_derivatives`).
+    terminal : str
+        ``'rest'`` or ``'free'``, as planned.
     actuated_joint_names : tuple of str
     torques : ndarray, shape (N-1, nu)
         Torque of each actuated joint, held on [t_k, t_{k+1}].
@@ -238,3 +264,5 @@ class PlanResult:
     stats: SolveStats
     validation: Validation
     solution: dict = dataclasses.field(default_factory=dict)
+    joint_accelerations: Optional[np.ndarray] = None
+    terminal: str = 'free'

@@ -23,6 +23,11 @@ float64 duration
 uint32 knots
 float64 timeout
 
+# "rest", "free" or "" (the robot's setting), and the velocity-limit factor
+# in (0, 1] (0 = 1): as in PlanTrajectory.srv.
+string terminal
+float64 max_velocity_scaling
+
 # "exact" or "lbfgs".
 string hessian
 

@@ -55,6 +55,15 @@ float64 max_violation
 # Distance between the end effector's final position and the goal, in metres.
 float64 ee_error
 
+# How the goal was reached: "rest" or "free".
+string terminal
+
+# Fidelity figure: RMS gap between the planned joint torques and those that
+# continuous rigid-body dynamics (pinocchio's RNEA on the planned joint
+# trajectory) need, over the interior knots, relative to the RMS planned
+# torque; falls as h^2 with more knots. NaN when no plan was produced.
+float64 fidelity
+
 # Problem size: number of decision variables, of constraints, and of
 # structural nonzeros in the constraint Jacobian and in the lower triangle
 # of the Lagrangian Hessian.

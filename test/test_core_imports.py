@@ -1,7 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
 """
-The core never loads ROS (STYLE.md section 2.2).
+The core never loads ROS (layer 0 of README "Architecture"; test_layers reads the imports).
 
 Every module of ``mctraj_planner.core``, plus ``mctraj_planner.errors`` and
 ``mctraj_planner.cli``, is imported one after the other in a fresh

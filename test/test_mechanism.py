@@ -22,7 +22,7 @@ CHAIN5_SETTINGS = {'ee_link': 'tool', 'ee_offset': [0.0, 0.02, 0.05]}
 
 ACROBOT_LINKS = [(0.03, 0.5), (0.03, 0.5)]
 ARM_LINKS = [(0.15, 0.50), (0.10, 0.25), (0.10, 0.25), (0.10, 0.25), (0.10, 0.25), (0.10, 0.10)]
-# REFERENCE.md Problem B: (point in parent COM frame, point in child COM frame, axis).
+# The paper's problem B: (point in parent COM frame, point in child COM frame, axis).
 ARM_JOINTS = [
     ((0, 0, 0), (0, 0, -0.25), (0, 0, 1)),
     ((0, 0.15, 0.25), (0, -0.10, -0.125), (0, 1, 0)),

@@ -39,7 +39,9 @@ MAX_STEP = 0.4
 GOAL_TOL = 1e-4
 CONSTR_VIOL_TOL = 1e-6
 
-# REFERENCE.md, Tables I/II and "Problem sizes check out as".
+# The published NLP at the paper's knots (Tables I/II): acrobot 101*14 poses + 100*(1 + 10)
+# torques and forces = 2514 variables, 99*12 DEL + 100*10 joint + 100*2 norm + 3 goal = 2391
+# constraints; arm 51*42 + 50*(6 + 30) = 3942 variables, 3567 constraints.
 PAPER_SIZES = {'acrobot': (2514, 2391), 'arm': (3942, 3567)}
 
 
@@ -54,7 +56,7 @@ def chain5():
 
 def paper_sizes(model, knots):
     """
-    Variables and constraints of the published NLP (REFERENCE.md, notes 14-15).
+    Variables and constraints of the published NLP, as the paper counts them.
 
     Poses at every knot, torques and 5 forces per joint at k = 1..N-1; DEL at
     the interior knots, joint and unit-norm rows at k = 2..N, a 3-row goal.
@@ -155,7 +157,7 @@ def test_problem_sizes_at_default_knots(robot, acrobot, arm):
     """
     Sizes of the paper's problems at their default knots, against the documented formula.
 
-    Against the paper (REFERENCE.md note 14): knots 0 and 1 are the start
+    Against the paper: knots 0 and 1 are the start
     state, so their poses (2 nb 7) are parameters, not variables; the forces of
     the last interval (5 nj), which nothing used, are gone; the joint and
     unit-norm rows of the fixed knot 1 (5 nj + nb), constant there, are gone;
@@ -169,7 +171,7 @@ def test_problem_sizes_at_default_knots(robot, acrobot, arm):
     n_paper, m_paper = paper_sizes(model, knots)
     assert (n_paper, m_paper) == PAPER_SIZES[robot], (
         f'{robot}: the published formulation counts {n_paper} variables, {m_paper} '
-        f'constraints; REFERENCE.md says {PAPER_SIZES[robot]}')
+        f'constraints; the paper says {PAPER_SIZES[robot]}')
     n_doc, m_doc = our_sizes(model, knots)
     nb, nj = model.nb, model.nj
     print(f'{robot}: N={knots}, n={problem.n} (paper {n_paper}), m={problem.m} '

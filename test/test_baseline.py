@@ -4,6 +4,7 @@
 
 from mctraj_planner.core import baseline
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import quaternion
 from mctraj_planner.errors import MctrajError
 import numpy as np
 import pytest
@@ -26,14 +27,45 @@ def test_rk4_conserves_energy_of_unactuated_acrobot(acrobot):
     assert swing > 1.0, f'the released acrobot must swing, range {swing}'
 
 
-def test_energy_matches_hand_formula(acrobot, rng):
-    theta, dtheta = rng.normal(size=2), rng.normal(size=2)
-    poses = mechanism.forward_kinematics(acrobot, theta)
-    potential = -np.sum(acrobot.mass * (poses[:, :3] @ acrobot.gravity))
-    rest = baseline.energy_minimal(acrobot, theta, np.zeros(2))
-    assert abs(rest - potential) < 1e-12, f'potential {rest} != sum m g z {potential}'
-    moving = baseline.energy_minimal(acrobot, theta[None], dtheta[None])
-    assert moving.shape == (1,) and moving[0] > rest, 'kinetic energy must be positive'
+KINETIC_FD_STEP = 1e-6
+KINETIC_RTOL = 1e-7
+
+
+def kinetic_from_link_velocities(model, theta, dtheta):
+    """
+    Kinetic energy from the links' own motion, without pinocchio's energy.
+
+    Each body's centre-of-mass velocity and body-frame angular velocity
+    (``omega = 2 vec(q* (x) qdot)``) come from central differences of the
+    forward kinematics along ``dtheta``; the energy is
+    ``sum_b m_b |c_b'|^2 / 2 + omega_b^T J_b omega_b / 2``.
+    """
+    eps = KINETIC_FD_STEP
+    plus = mechanism.forward_kinematics(model, theta + eps * dtheta)
+    minus = mechanism.forward_kinematics(model, theta - eps * dtheta)
+    here = mechanism.forward_kinematics(model, theta)
+    velocity = (plus[:, :3] - minus[:, :3]) / (2 * eps)
+    qdot = (plus[:, 3:] - minus[:, 3:]) / (2 * eps)
+    omega = 2.0 * quaternion.mul(quaternion.conj(here[:, 3:]), qdot)[:, 1:]
+    return 0.5 * (np.sum(model.mass * np.sum(velocity ** 2, axis=1))
+                  + np.einsum('bi,bij,bj->', omega, model.inertia, omega))
+
+
+@pytest.mark.parametrize('name', ['acrobot', 'arm'])
+def test_energy_matches_hand_formula(name, acrobot, arm, rng):
+    model = {'acrobot': acrobot, 'arm': arm}[name]
+    for _ in range(3):
+        theta, dtheta = rng.normal(size=model.nj), rng.normal(size=model.nj)
+        poses = mechanism.forward_kinematics(model, theta)
+        potential = -np.sum(model.mass * (poses[:, :3] @ model.gravity))
+        rest = baseline.energy_minimal(model, theta, np.zeros(model.nj))
+        assert abs(rest - potential) < 1e-12, f'potential {rest} != sum m g z {potential}'
+        moving = baseline.energy_minimal(model, theta[None], dtheta[None])
+        kinetic = kinetic_from_link_velocities(model, theta, dtheta)
+        assert moving.shape == (1,) and kinetic > 0.0
+        assert abs((moving[0] - rest) - kinetic) <= KINETIC_RTOL * kinetic, (
+            f'{name}: kinetic energy {moving[0] - rest:.12g} (pinocchio) != {kinetic:.12g} '
+            '(link velocities)')
 
 
 def test_static_torques_hold_the_arm(arm):

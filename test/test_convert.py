@@ -10,6 +10,7 @@ kinematics, so every field of a PlanResult is consistent with the robot.
 import math
 
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import quaternion
 from mctraj_planner.core.types import IterationInfo
 from mctraj_planner.core.types import JointStart
 from mctraj_planner.core.types import PlanRequest
@@ -233,8 +234,10 @@ def test_link_trajectory_is_knot_major_link_frames(arm):
             np.testing.assert_allclose(
                 [pose.position.x, pose.position.y, pose.position.z], placement.translation,
                 atol=1e-12)
+            # The attitude against pinocchio's link rotation (sign-free, not the input).
             q = convert.quaternion_from_msg(pose.orientation)
-            np.testing.assert_allclose(abs(np.dot(q, result.link_poses[k, i, 3:])), 1.0)
+            assert abs(np.linalg.norm(q) - 1.0) <= 1e-12
+            np.testing.assert_allclose(quaternion.rotmat(q), placement.rotation, atol=1e-12)
     body = convert.result_to_link_trajectory(result, 'world')
     assert body.poses[5].position.x == result.link_poses[0, 5, 0]
 

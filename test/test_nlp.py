@@ -135,7 +135,7 @@ def case(request, acrobot, arm, chain5):
     asym = float(np.max(np.abs(hess_fd - hess_fd.T)))
     data = {
         'name': request.param, 'problem': problem, 'z': z,
-        'grad': problem.gradient(z), 'grad_fd': numdiff.approx_jacobian(problem.objective, z),
+        'grad': problem.gradient(z), 'grad_fd': numdiff.approx_jacobian(problem.objective, z)[0],
         'jac': dense(jrows, jcols, problem.jacobian(z), (problem.m, problem.n)),
         'jac_fd': numdiff.approx_jacobian(problem.constraints, z),
         'hess': dense(hrows, hcols, problem.hessian(z, lagrange, obj_factor),

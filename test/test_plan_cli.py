@@ -115,7 +115,10 @@ def test_plan_lbfgs_reports_no_hessian(capsys, acrobot_goal):
     obj = one_json_object(out)
     print(f'lbfgs: exit {code}, {obj["status"]}, {obj["iterations"]} iterations')
     assert obj['nnz_hess'] == 0, f'nnz_hess {obj["nnz_hess"]} under lbfgs'
-    assert code == (0 if obj['success'] else 1), f'exit {code} for success {obj["success"]}'
+    assert code == 0, f'exit {code}; stderr: {err}'
+    check_summary_keys(obj)
+    assert obj['success'] is True and obj['status'] == 'ok', obj
+    assert obj['ee_error'] <= GOAL_TOL and obj['max_violation'] <= MAX_VIOLATION, obj
 
 
 USAGE_ERRORS = {

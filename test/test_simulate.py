@@ -17,6 +17,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import simulate
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
+import pinocchio
 import pytest
 from scipy.interpolate import CubicHermiteSpline
 
@@ -49,6 +50,7 @@ HOLD_STEPS = 50
 HOLD_TOL = 1e-8
 STATIC_TORQUE_TOL = 1e-8
 NEWTON_RESIDUAL_TOL = 1e-12
+SMALL_STEP_ACCEL_RTOL = 1e-4
 
 
 @pytest.fixture(scope='module')
@@ -196,11 +198,29 @@ def test_zero_step_size_is_rejected(robots):
 
 
 def test_newton_tolerance_scales_with_the_residual(robots, rng):
+    """
+    At a small step (momentum rows scaled by m |r| / h) Newton converges, to the true motion.
+
+    The oracle is pinocchio's ABA at the middle knot: the joint angles' second
+    difference over the step is the acceleration of the continuous dynamics
+    to O(h^2) (measured: 2e-6 of the largest acceleration at h = 5e-4).
+    """
     arm = robots['arm']
+    arm.pin_model.gravity = pinocchio.Motion(np.asarray(arm.gravity), np.zeros(3))
+    data = arm.pin_model.createData()
     h = 5e-4
     for _ in range(3):
         theta = rng.uniform(-1.0, 1.0, arm.nj)
         rates = rng.normal(size=arm.nj)
         x0 = mechanism.forward_kinematics(arm, theta)
         x1 = mechanism.forward_kinematics(arm, theta + h * rates)
-        simulate.step(arm, x0, x1, np.zeros(arm.nu), np.zeros(arm.nu), h)
+        x2, lam = simulate.step(arm, x0, x1, np.zeros(arm.nu), np.zeros(arm.nu), h)
+        assert np.abs(np.linalg.norm(x2[:, 3:], axis=1) - 1.0).max() < UNIT_NORM_TOL
+        theta1 = theta + h * rates
+        theta2 = mechanism.joint_angles(arm, x2, reference=theta1)
+        acceleration = (theta2 - 2.0 * theta1 + theta) / h ** 2
+        expected = pinocchio.aba(arm.pin_model, data, mechanism.to_pinocchio_q(arm, theta1),
+                                 (theta2 - theta) / (2.0 * h), np.zeros(arm.nj))
+        gap = np.abs(acceleration - expected).max()
+        assert gap <= SMALL_STEP_ACCEL_RTOL * np.abs(expected).max(), (
+            f'step acceleration {acceleration} != ABA {expected} (gap {gap:.2e})')

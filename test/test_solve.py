@@ -11,6 +11,7 @@ position after a small joint motion from the hanging start.
 
 import math
 import threading
+import time
 
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
@@ -33,7 +34,9 @@ SHORT_DURATION = 1.0
 # (measured: 22 iterations exact, 51 limited-memory).
 SHORT_MOTION = (0.6, -0.4)
 CANCEL_AFTER = 3
+# The timeout test holds its solve at this iteration until the time limit has passed.
 TIMEOUT = 0.2
+HOLD_AT = 2
 # Tampering that validation must catch.
 TORQUE_OFFSET = 1.0  # N m on every planned torque
 FLIP_ANGLE = 2.0  # rad added to joint 2 at one knot
@@ -158,11 +161,24 @@ def test_short_problem_result_shapes(short_result, short_goal, acrobot):
     assert np.all(np.abs(r.torques) <= acrobot.effort_limit + 1e-6), (
         f'max |torque| {np.max(np.abs(r.torques)):.4g}, limit {acrobot.effort_limit}')
     s = r.stats
-    assert s.wall_time >= s.time_build + s.time_callbacks + s.time_ipopt - 1e-6 > 0.0
     print(f'short acrobot: {s.iterations} iterations, wall {s.wall_time:.3f} s, cost {s.cost:.6g}')
 
 
-def test_lbfgs_option_runs(planner, short_goal, monkeypatch):
+def test_reported_times_cover_the_measured_phases(planner, short_goal):
+    """The phases (each measured by its own clock) fit in the wall time, which fits in ours."""
+    started = time.perf_counter()
+    result = planner.plan(short_request(short_goal))
+    elapsed = time.perf_counter() - started
+    s = result.stats
+    assert result.success, describe(result)
+    assert min(s.time_build, s.time_guess, s.time_callbacks, s.time_ipopt) >= 0.0, s
+    assert s.time_callbacks > 0.0 and s.time_ipopt > 0.0, s
+    assert s.time_build + s.time_guess + s.time_callbacks <= s.wall_time <= elapsed, (
+        f'build {s.time_build}, guess {s.time_guess}, callbacks {s.time_callbacks}, wall '
+        f'{s.wall_time}, measured around plan() {elapsed}')
+
+
+def test_lbfgs_solves_the_short_problem(planner, short_goal, monkeypatch):
     calls = []
     exact_hessian = nlp.TrajectoryProblem.hessian
 
@@ -175,7 +191,8 @@ def test_lbfgs_option_runs(planner, short_goal, monkeypatch):
     s = result.stats
     print(f'lbfgs short acrobot: {describe(result)}, wall {s.wall_time:.3f} s, '
           f'cost {s.cost:.6g}, success {result.success}')
-    assert isinstance(result, PlanResult)
+    assert isinstance(result, PlanResult) and result.success, describe(result)
+    assert s.ee_error <= GOAL_TOL and s.max_violation <= CONSTR_VIOL_TOL, describe(result)
     assert s.options['hessian_approximation'] == 'limited-memory', s.options
     assert not calls, f'the exact Hessian was evaluated {len(calls)} times under lbfgs'
     assert s.nnz_hess == 0, f'lbfgs reports nnz_hess = {s.nnz_hess}'
@@ -258,12 +275,26 @@ def test_cancel_from_another_thread(planner, short_goal):
     assert result.stats.iterations <= CANCEL_AFTER + 1, describe(result)
 
 
-def test_timeout_ends_the_solve(planner, acrobot):
-    result = planner.plan(paper_request(planner, 'acrobot_swing_up', timeout=TIMEOUT))
+def test_timeout_ends_the_solve(planner, short_goal):
+    """The solve is held at iteration 2 until its time limit has passed, then must stop there."""
+    held = []
+
+    def on_iteration(info):
+        if info.iteration == HOLD_AT and not held:
+            held.append(info.elapsed)
+            # info.elapsed counts from after the plan call began: past TIMEOUT by this
+            # clock, the solve's own deadline has passed too.
+            until = time.perf_counter() + TIMEOUT - info.elapsed
+            while time.perf_counter() <= until:
+                threading.Event().wait(until - time.perf_counter())
+
+    result = planner.plan(short_request(short_goal, timeout=TIMEOUT), on_iteration=on_iteration)
     print(f'timeout {TIMEOUT} s: {describe(result)}, wall {result.stats.wall_time:.3f} s '
-          f'(build {result.stats.time_build:.3f} s)')
+          f'(held at iteration {HOLD_AT} from {held} s)')
+    assert held, f'the solve never reached iteration {HOLD_AT}: {describe(result)}'
     assert result.code == ErrorCode.TIMEOUT and not result.success, describe(result)
-    assert str(TIMEOUT) in result.message or 'time limit' in result.message, result.message
+    assert result.stats.iterations == HOLD_AT, describe(result)
+    assert f'time limit of {TIMEOUT:g} s' in result.message, result.message
 
 
 def test_repeat_solve_reuses_the_structure(short_goal, acrobot, monkeypatch):

@@ -87,17 +87,36 @@ def approx_tangent_jacobian(fun, poses, rel_step=None):
 
 
 def derivative_error(analytic, numeric):
-    """Return scipy's ``check_derivative`` metric: max of relative/absolute error."""
+    """
+    Return scipy's ``check_derivative`` metric: max of relative/absolute error.
+
+    Raises
+    ------
+    ValueError
+        If the two arrays differ in shape (broadcasting would compare the
+        wrong entries) or hold no entry at all (nothing would be compared).
+
+    """
     analytic = np.asarray(analytic, dtype=float)
     numeric = np.asarray(numeric, dtype=float)
+    if analytic.shape != numeric.shape:
+        raise ValueError(f'derivative shapes differ: analytic {analytic.shape}, '
+                         f'numeric {numeric.shape}')
+    if not numeric.size:
+        raise ValueError(f'empty derivatives of shape {numeric.shape}: nothing to compare')
     err = np.abs(analytic - numeric)
     big = np.abs(numeric) > 1.0
     err[big] /= np.abs(numeric[big])
-    return float(err.max()) if err.size else 0.0
+    return float(err.max())
 
 
 def assert_derivative(what, analytic, numeric, threshold=1e-6):
-    """Raise :class:`NumDiffError` if the error metric exceeds ``threshold``."""
+    """
+    Raise :class:`NumDiffError` if the error metric exceeds ``threshold``.
+
+    Shapes must match exactly (``ValueError`` otherwise, from
+    :func:`derivative_error`); returns the error.
+    """
     error = derivative_error(analytic, numeric)
     if not error <= threshold:
         raise NumDiffError(what, error, threshold)

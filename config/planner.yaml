@@ -22,9 +22,9 @@ mctraj_planner:
     solver:
       # exact (analytic Hessian) or lbfgs (Ipopt's limited-memory quasi-Newton) (read-only).
       hessian: exact
-      # Ipopt options over the robot's option set, NAME=VALUE (read-only). A value of digits
-      # is an integer, one with a point or exponent a real, anything else text, e.g.
-      # [max_iter=500, tol=1.0e-7, mu_strategy=adaptive]. Checked against Ipopt at start-up.
+      # Ipopt options over the robot's option set, NAME=VALUE (read-only), e.g.
+      # [max_iter=500, tol=1.0e-7, mu_strategy=adaptive]. Checked against Ipopt's own option
+      # list at start-up and typed by it (tol=1 is the real 1.0; max_iter=2.5 is refused).
       # Default: none. (A params file cannot hold an empty list, `[]` has no type: leave the
       # parameter out, or write [''], whose empty item is ignored.)
       options: ['']

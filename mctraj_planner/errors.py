@@ -7,6 +7,9 @@ Solver outcomes are results (:class:`mctraj_planner.core.types.PlanResult`);
 misuse and bad input raise :class:`MctrajError`. The numeric values equal the
 ``ERROR_*`` constants of ``mctraj_msgs/srv/PlanTrajectory`` so that the node
 copies them without a table.
+
+:func:`invalid` is the one factory of ``INVALID_REQUEST`` errors, and
+:func:`clip_text` shortens user text echoed in a message.
 """
 
 import enum
@@ -47,3 +50,45 @@ class MctrajError(Exception):
         self.message = str(message)
         self.fields = dict(fields)
         super().__init__(f'{self.code.name.lower()}: {self.message}')
+
+
+def clip_text(text, limit=200):
+    """
+    Return ``str(text)``, cut to at most ``limit`` characters for echoing in a message.
+
+    Parameters
+    ----------
+    text : object
+        User input to quote (a value, a NAME=VALUE item, a file name, ...).
+    limit : int
+        Longest result, >= 4; a longer text keeps its first ``limit - 3``
+        characters followed by ``...``.
+
+    Returns
+    -------
+    str
+
+    """
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    return text[:max(limit - 3, 1)] + '...'
+
+
+def invalid(message, **fields):
+    """
+    Return (not raise) the ``INVALID_REQUEST`` error of bad input.
+
+    Parameters
+    ----------
+    message : str
+        Names the offending field and value, e.g. ``'knots 2 is out of range: ...'``.
+    **fields
+        Structured context, e.g. ``field='knots', value=2``.
+
+    Returns
+    -------
+    MctrajError
+
+    """
+    return MctrajError(ErrorCode.INVALID_REQUEST, message, **fields)

@@ -138,26 +138,6 @@ def test_start_rejects_bad_input(names, positions, velocities, select, needle):
     assert needle in info.value.message
 
 
-@pytest.mark.parametrize('duration, knots, timeout, field', [
-    (-1.0, 0, 0.0, 'duration'), (math.nan, 0, 0.0, 'duration'), (100.0, 0, 0.0, 'duration'),
-    (0.0, 2, 0.0, 'knots'), (0.0, 5000, 0.0, 'knots'), (0.0, 0, math.inf, 'timeout'),
-    (0.0, 0, -1.0, 'timeout'),
-])
-def test_check_horizon(duration, knots, timeout, field):
-    convert.check_horizon(1.0, 21, 5.0, max_duration=10.0, max_knots=1001)
-    with pytest.raises(MctrajError) as info:
-        convert.check_horizon(duration, knots, timeout, max_duration=10.0, max_knots=1001)
-    assert info.value.fields['field'] == field
-
-
-def test_parse_options():
-    options = convert.parse_options(['max_iter=200', 'tol = 1e-8', 'mu_strategy=adaptive'])
-    assert options == {'max_iter': 200, 'tol': 1e-8, 'mu_strategy': 'adaptive'}
-    assert isinstance(options['max_iter'], int) and isinstance(options['tol'], float)
-    with pytest.raises(MctrajError, match='NAME=VALUE'):
-        convert.parse_options(['tol'])
-
-
 def test_request_round_trip():
     request = PlanRequest(
         robot='arm', goal_position=np.array([0.3, 0.2, 0.5]),

@@ -275,7 +275,7 @@ def test_yaml_holds_the_declared_defaults(ros_context):
     ('timeout', -1.0, 'timeout'),
     ('queue_depth', -3, 'queue_depth'),
     ('solver.hessian', 'newton', 'must be one of: exact, lbfgs'),
-    ('solver.options', ['tol=1'], 'a real number needs a point'),
+    ('solver.options', ['tol=fast'], 'tol takes a real number'),
     ('solver.options', ['no_such_option=3'], 'Ipopt rejects no_such_option'),
     ('solver.options', ['tol'], 'NAME=VALUE'),
     ('default_knots', 2, 'default_knots'),

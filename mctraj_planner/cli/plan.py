@@ -14,6 +14,7 @@ from typing import List, Optional
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_goal_arguments
+from mctraj_planner.core import ipopt_options
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 
@@ -41,28 +42,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--mcap', metavar='FILE',
                         help='also write the solve log to this MCAP file')
     parser.add_argument('--verbose', action='store_true', help='print every Ipopt iteration')
-
-
-def _option_value(text):
-    # Ipopt tells integer from real options: '3' is an int, '3.0' or '1e-8' a real.
-    for cast in (int, float):
-        try:
-            return cast(text)
-        except ValueError:
-            pass
-    return text
-
-
-def parse_options(pairs: List[str]) -> dict:
-    """``['tol=1e-8', 'mu_strategy=monotone']`` -> ``{'tol': 1e-08, ...}``."""
-    options = {}
-    for pair in pairs:
-        name, sep, value = pair.partition('=')
-        if not sep or not name:
-            raise MctrajError(ErrorCode.INVALID_REQUEST,
-                              f'Ipopt option {pair!r} is not NAME=VALUE', option=pair)
-        options[name.strip()] = _option_value(value.strip())
-    return options
 
 
 def load_model(planner, robot: Optional[str], urdf: Optional[str], ee_link: Optional[str],
@@ -114,7 +93,8 @@ def _request(args, planner):
         duration=args.duration, knots=args.knots, timeout=args.timeout,
         hessian=args.hessian or ('lbfgs' if args.coordinates == 'minimal' else 'exact'),
         coordinates=args.coordinates, initial_guess=args.initial_guess, gravity=args.gravity,
-        options=parse_options(args.option), solve_id=f'cli-{time.time_ns()}')
+        options=ipopt_options.parse(args.option, field='--option'),
+        solve_id=f'cli-{time.time_ns()}')
 
 
 def human(result) -> str:

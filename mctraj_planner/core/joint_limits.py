@@ -36,16 +36,12 @@ from mctraj_planner.core import dynamics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import T
-from mctraj_planner.errors import ErrorCode, MctrajError
+from mctraj_planner.errors import invalid
 import numpy as np
 
 WINDING_STEP = 0.5 * np.pi
 TERMINAL_MODES = mechanism.TERMINAL_MODES
 DEFAULT_TERMINAL = mechanism.DEFAULT_TERMINAL
-
-
-def _invalid(message, **fields):
-    return MctrajError(ErrorCode.INVALID_REQUEST, message, **fields)
 
 
 def joint_frame_attitude(model, qp, qc):
@@ -230,8 +226,8 @@ def position_bounds(model):
 def check_terminal(terminal):
     """Return a valid terminal mode or raise ``MctrajError(INVALID_REQUEST)`` naming it."""
     if terminal not in TERMINAL_MODES:
-        raise _invalid(f'terminal must be one of {", ".join(TERMINAL_MODES)}, got {terminal!r}',
-                       field='terminal', value=terminal)
+        raise invalid(f'terminal must be one of {", ".join(TERMINAL_MODES)}, got {terminal!r}',
+                      field='terminal', value=terminal)
     return terminal
 
 
@@ -242,8 +238,8 @@ def check_velocity_scaling(scaling):
     except (TypeError, ValueError):
         value = float('nan')
     if isinstance(scaling, bool) or not 0.0 < value <= 1.0:
-        raise _invalid(f'max_velocity_scaling must be in (0, 1], got {scaling!r}',
-                       field='max_velocity_scaling', value=scaling)
+        raise invalid(f'max_velocity_scaling must be in (0, 1], got {scaling!r}',
+                      field='max_velocity_scaling', value=scaling)
     return value
 
 
@@ -270,15 +266,15 @@ def check_start(model, theta0, dtheta0):
     lower, upper = position_bounds(model)
     for j, name in enumerate(model.joint_names):
         if not lower[j] <= theta0[j] <= upper[j]:
-            raise _invalid(f'start position {theta0[j]:.6g} rad of joint {name!r} is outside its '
-                           f'limits [{lower[j]:.6g}, {upper[j]:.6g}]', field='start.position',
-                           joint=name, value=float(theta0[j]),
-                           limits=[float(lower[j]), float(upper[j])])
+            raise invalid(f'start position {theta0[j]:.6g} rad of joint {name!r} is outside its '
+                          f'limits [{lower[j]:.6g}, {upper[j]:.6g}]', field='start.position',
+                          joint=name, value=float(theta0[j]),
+                          limits=[float(lower[j]), float(upper[j])])
         vmax = float(model.velocity_limit[j])
         if not abs(dtheta0[j]) <= vmax:
-            raise _invalid(f'start velocity {dtheta0[j]:.6g} rad/s of joint {name!r} is outside '
-                           f'its limits [{-vmax:.6g}, {vmax:.6g}]', field='start.velocity',
-                           joint=name, value=float(dtheta0[j]), limits=[-vmax, vmax])
+            raise invalid(f'start velocity {dtheta0[j]:.6g} rad/s of joint {name!r} is outside '
+                          f'its limits [{-vmax:.6g}, {vmax:.6g}]', field='start.velocity',
+                          joint=name, value=float(dtheta0[j]), limits=[-vmax, vmax])
 
 
 # --------------------------------------------------------------------------- trajectories

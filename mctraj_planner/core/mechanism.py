@@ -84,22 +84,21 @@ import xml.etree.ElementTree as ElementTree
 
 from mctraj_planner.core import pose as pose_ops
 from mctraj_planner.core import quaternion
-from mctraj_planner.errors import ErrorCode, MctrajError
+from mctraj_planner.core.types import DEFAULT_DURATION, DEFAULT_KNOTS, MAX_DURATION
+from mctraj_planner.core.types import MAX_KNOTS, MIN_KNOTS
+from mctraj_planner.errors import ErrorCode, invalid, MctrajError
 import numpy as np
 import pinocchio
 import yaml
 
 PACKAGE_NAME = 'mctraj_planner'
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
-DEFAULT_DURATION = 2.0
-DEFAULT_KNOTS = 51
 DEFAULT_GOAL_TOLERANCE = 1e-4
 DEFAULT_MAX_JOINT_STEP = 0.5
 DEFAULT_COST = {'ee': 1.0, 'velocity_linear': 0.0, 'velocity_angular': 0.0,
                 'control': 0.1, 'attitude': 0.0}
 DEFAULT_SOLVER = 'default'
 DEFAULT_INITIAL_GUESS = {'method': 'gravity_compensation', 'torque_slope': 5.0}
-MIN_KNOTS = 3
 
 SETTINGS_KEYS = ('name', 'urdf', 'ee_link', 'ee_offset', 'actuated_joints', 'start', 'gravity',
                  'duration', 'knots', 'goal', 'goal_angles_deg', 'goal_tolerance',
@@ -116,10 +115,6 @@ _REVOLUTE_MODELS = frozenset(
 _CONTINUOUS_MODELS = frozenset(
     ['JointModelRUBX', 'JointModelRUBY', 'JointModelRUBZ',
      'JointModelRevoluteUnboundedUnaligned'])
-
-
-def _invalid(message, **fields):
-    return MctrajError(ErrorCode.INVALID_REQUEST, message, **fields)
 
 
 def _read_only(array, dtype=float):
@@ -178,7 +173,7 @@ def _urdf_text(urdf):
         try:
             return path.read_text()
         except OSError as exc:
-            raise _invalid(f'cannot read URDF file {str(path)!r}: {exc}', path=str(path))
+            raise invalid(f'cannot read URDF file {str(path)!r}: {exc}', path=str(path))
     return str(urdf)
 
 
@@ -187,9 +182,9 @@ def _urdf_tree(text):
     try:
         root = ElementTree.fromstring(text)
     except ElementTree.ParseError as exc:
-        raise _invalid(f'the URDF is not valid XML: {exc}')
+        raise invalid(f'the URDF is not valid XML: {exc}')
     if root.tag != 'robot':
-        raise _invalid(f'the URDF root element is <{root.tag}>, expected <robot>')
+        raise invalid(f'the URDF root element is <{root.tag}>, expected <robot>')
     links = [link.get('name') for link in root.findall('link')]
     joint_types = {}
     children = set()
@@ -198,12 +193,12 @@ def _urdf_tree(text):
         child = joint.find('child')
         if child is not None:
             if child.get('link') in children:
-                raise _invalid(f'link {child.get("link")!r} has two parent joints '
-                               '(the URDF is not a tree)', link=child.get('link'))
+                raise invalid(f'link {child.get("link")!r} has two parent joints '
+                              '(the URDF is not a tree)', link=child.get('link'))
             children.add(child.get('link'))
     roots = [name for name in links if name not in children]
     if len(roots) != 1:
-        raise _invalid(f'the URDF must have exactly one root link, found {roots}', roots=roots)
+        raise invalid(f'the URDF must have exactly one root link, found {roots}', roots=roots)
     return root.get('name', ''), roots[0], joint_types
 
 
@@ -211,7 +206,7 @@ def _build_pinocchio(text):
     try:
         return pinocchio.buildModelFromXML(text)
     except (ValueError, RuntimeError) as exc:
-        raise _invalid(f'pinocchio cannot parse the URDF: {exc}')
+        raise invalid(f'pinocchio cannot parse the URDF: {exc}')
 
 
 def _joint_kind(pin_model, jid):
@@ -231,7 +226,7 @@ def _child_link(pin_model, jid):
         if (frame.type == pinocchio.FrameType.BODY and frame.parentJoint == jid
                 and frame.parentFrame == joint_frame):
             return frame.name
-    raise _invalid(f'joint {pin_model.names[jid]!r} has no child link in pinocchio')
+    raise invalid(f'joint {pin_model.names[jid]!r} has no child link in pinocchio')
 
 
 def _lock_joints(pin_model, locked):
@@ -243,14 +238,14 @@ def _lock_joints(pin_model, locked):
     for name, value in locked.items():
         jid = pin_model.getJointId(name) if pin_model.existJointName(name) else 0
         if jid <= 0 or jid >= pin_model.njoints:
-            raise _invalid(f'locked joint {name!r} is not a joint of the URDF', joint=name)
+            raise invalid(f'locked joint {name!r} is not a joint of the URDF', joint=name)
         joint = pin_model.joints[jid]
         values = np.atleast_1d(np.asarray(value, dtype=float))
         if values.size == 1 and joint.nq == 2 and _joint_kind(pin_model, jid) == 'continuous':
             values = np.array([math.cos(values[0]), math.sin(values[0])])
         if values.size != joint.nq or not np.all(np.isfinite(values)):
-            raise _invalid(f'locked joint {name!r} needs {joint.nq} finite value(s), '
-                           f'got {value!r}', joint=name, value=value)
+            raise invalid(f'locked joint {name!r} needs {joint.nq} finite value(s), '
+                          f'got {value!r}', joint=name, value=value)
         q_ref[joint.idx_q:joint.idx_q + joint.nq] = values
         ids.append(jid)
     return pinocchio.buildReducedModel(pin_model, ids, q_ref)
@@ -350,8 +345,8 @@ def pinocchio_link_poses(model, theta, data=None):
 def _vector(settings, key, size):
     value = np.asarray(settings[key], dtype=float)
     if value.shape != (size,) or not np.all(np.isfinite(value)):
-        raise _invalid(f'settings[{key!r}] must be {size} finite numbers, got {settings[key]!r}',
-                       field=key, value=settings[key])
+        raise invalid(f'settings[{key!r}] must be {size} finite numbers, got {settings[key]!r}',
+                      field=key, value=settings[key])
     return value
 
 
@@ -359,8 +354,8 @@ def _positive(settings, key):
     value = settings[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 \
             or not math.isfinite(value):
-        raise _invalid(f'settings[{key!r}] must be a positive number, got {value!r}',
-                       field=key, value=value)
+        raise invalid(f'settings[{key!r}] must be a positive number, got {value!r}',
+                      field=key, value=value)
     return float(value)
 
 
@@ -368,11 +363,11 @@ def _check_keys(mapping, allowed, where):
     if mapping is None:
         return {}
     if not isinstance(mapping, (dict, types.MappingProxyType)):
-        raise _invalid(f'{where} must be a mapping, got {mapping!r}', field=where)
+        raise invalid(f'{where} must be a mapping, got {mapping!r}', field=where)
     for key in mapping:
         if key not in allowed:
-            raise _invalid(f'unknown key {key!r} in {where} (allowed: {", ".join(allowed)})',
-                           field=where, key=key)
+            raise invalid(f'unknown key {key!r} in {where} (allowed: {", ".join(allowed)})',
+                          field=where, key=key)
     return dict(mapping)
 
 
@@ -576,7 +571,7 @@ class MechanismModel:
         for jid in range(1, pin_model.njoints):
             if _joint_kind(pin_model, jid) is None:
                 jname = pin_model.names[jid]
-                raise _invalid(
+                raise invalid(
                     f'joint {jname!r} is of type {joint_types.get(jname, "?")!r} '
                     f'({pin_model.joints[jid].shortname()}); only revolute and continuous '
                     f'joints are supported, or lock it with settings locked_joints: '
@@ -589,7 +584,7 @@ class MechanismModel:
     def _assemble(cls, text, root_frame, robot_name, pin_model, full):
         nj = pin_model.njoints - 1
         if nj == 0:
-            raise _invalid('the URDF has no revolute or continuous joint')
+            raise invalid('the URDF has no revolute or continuous joint')
         joint_names = tuple(pin_model.names[jid] for jid in range(1, nj + 1))
         index = {name: j for j, name in enumerate(joint_names)}
         inertias = [pin_model.inertias[jid] for jid in range(1, nj + 1)]
@@ -599,9 +594,9 @@ class MechanismModel:
         rot_inertia = np.array([inertia.inertia for inertia in inertias])
         for b, link in enumerate(link_names):
             if not mass[b] > 0 or np.linalg.eigvalsh(rot_inertia[b]).min() <= 0:
-                raise _invalid(f'link {link!r} (with its fixed children) has mass {mass[b]} and '
-                               'a singular inertia; every moving body needs mass and inertia',
-                               link=link)
+                raise invalid(f'link {link!r} (with its fixed children) has mass {mass[b]} and '
+                              'a singular inertia; every moving body needs mass and inertia',
+                              link=link)
 
         parent = np.array([pin_model.parents[jid] - 1 for jid in range(1, nj + 1)], dtype=int)
         p1 = np.empty((nj, 3))
@@ -630,16 +625,16 @@ class MechanismModel:
                              for jid in range(1, nj + 1)], dtype=float)
         velocity[~(velocity > 0.0)] = np.inf
         if full['terminal'] not in TERMINAL_MODES:
-            raise _invalid(f'settings terminal must be one of {", ".join(TERMINAL_MODES)}, got '
-                           f'{full["terminal"]!r}', field='terminal', value=full['terminal'])
+            raise invalid(f'settings terminal must be one of {", ".join(TERMINAL_MODES)}, got '
+                          f'{full["terminal"]!r}', field='terminal', value=full['terminal'])
 
         actuated_names = tuple(full['actuated_joints'])
         for name in actuated_names:
             if name not in index:
-                raise _invalid(f'actuated joint {name!r} is not a revolute/continuous joint of '
-                               f'the URDF (joints: {", ".join(joint_names)})', joint=name)
+                raise invalid(f'actuated joint {name!r} is not a revolute/continuous joint of '
+                              f'the URDF (joints: {", ".join(joint_names)})', joint=name)
         if len(set(actuated_names)) != len(actuated_names):
-            raise _invalid(f'actuated_joints repeats a joint: {list(actuated_names)}')
+            raise invalid(f'actuated_joints repeats a joint: {list(actuated_names)}')
         actuated = np.array([index[name] for name in actuated_names], dtype=int)
         effort = np.array([pin_model.upperEffortLimit[pin_model.joints[int(j) + 1].idx_v]
                            for j in actuated], dtype=float)
@@ -648,20 +643,20 @@ class MechanismModel:
         start = np.zeros(nj)
         for name, value in (full['start'] or {}).items():
             if name not in index:
-                raise _invalid(f'start names unknown joint {name!r}', joint=name)
+                raise invalid(f'start names unknown joint {name!r}', joint=name)
             start[index[name]] = float(value)
             if not lower[index[name]] <= start[index[name]] <= upper[index[name]]:
-                raise _invalid(f'start angle {value} of joint {name!r} is outside its limits '
-                               f'[{lower[index[name]]}, {upper[index[name]]}]', joint=name)
+                raise invalid(f'start angle {value} of joint {name!r} is outside its limits '
+                              f'[{lower[index[name]]}, {upper[index[name]]}]', joint=name)
 
         ee_link = full['ee_link']
         if not pin_model.existFrame(ee_link, pinocchio.FrameType.BODY):
-            raise _invalid(f'ee_link {ee_link!r} is not a link of the URDF', field='ee_link',
-                           value=ee_link)
+            raise invalid(f'ee_link {ee_link!r} is not a link of the URDF', field='ee_link',
+                          value=ee_link)
         frame = pin_model.frames[pin_model.getFrameId(ee_link, pinocchio.FrameType.BODY)]
         if frame.parentJoint == 0:
-            raise _invalid(f'ee_link {ee_link!r} does not move (it is fixed to the root)',
-                           field='ee_link', value=ee_link)
+            raise invalid(f'ee_link {ee_link!r} does not move (it is fixed to the root)',
+                          field='ee_link', value=ee_link)
         ee_body = frame.parentJoint - 1
         ee_offset = frame.placement.act(_vector(full, 'ee_offset', 3)) - levers[ee_body]
 
@@ -669,10 +664,14 @@ class MechanismModel:
         pin_model.gravity = pinocchio.Motion(gravity, np.zeros(3))
         for key in ('duration', 'goal_tolerance', 'max_joint_step'):
             full[key] = _positive(full, key)
+        if full['duration'] > MAX_DURATION:
+            raise invalid(f'settings duration must be > 0 and <= {MAX_DURATION:g} s, got '
+                          f'{full["duration"]!r}', field='duration', value=full['duration'])
         knots = full['knots']
-        if isinstance(knots, bool) or not isinstance(knots, int) or knots < MIN_KNOTS:
-            raise _invalid(f'settings knots must be an integer >= {MIN_KNOTS}, got {knots!r}',
-                           field='knots', value=knots)
+        if (isinstance(knots, bool) or not isinstance(knots, int)
+                or not MIN_KNOTS <= knots <= MAX_KNOTS):
+            raise invalid(f'settings knots must be an integer >= {MIN_KNOTS} and <= {MAX_KNOTS}, '
+                          f'got {knots!r}', field='knots', value=knots)
         if full.get('goal') is not None:
             full['goal'] = _vector(full, 'goal', 3).tolist()
         if full.get('goal_angles_deg') is not None:
@@ -680,10 +679,10 @@ class MechanismModel:
         for key, weight in full['cost'].items():
             if isinstance(weight, bool) or not isinstance(weight, (int, float)) \
                     or not weight >= 0 or not math.isfinite(weight):
-                raise _invalid(f'cost weight {key!r} must be a number >= 0, got {weight!r}',
-                               field=f'cost.{key}', value=weight)
+                raise invalid(f'cost weight {key!r} must be a number >= 0, got {weight!r}',
+                              field=f'cost.{key}', value=weight)
         if not isinstance(full['solver'], str):
-            raise _invalid(f'settings solver must be a name, got {full["solver"]!r}')
+            raise invalid(f'settings solver must be a name, got {full["solver"]!r}')
         name = full.get('name') or robot_name
 
         return cls(
@@ -787,12 +786,12 @@ def load_robot(name_or_path, overrides=None):
     try:
         settings = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
-        raise _invalid(f'cannot parse {str(path)!r}: {exc}', path=str(path))
+        raise invalid(f'cannot parse {str(path)!r}: {exc}', path=str(path))
     if not isinstance(settings, dict):
-        raise _invalid(f'{str(path)!r} must hold a mapping of settings', path=str(path))
+        raise invalid(f'{str(path)!r} must hold a mapping of settings', path=str(path))
     settings = _merge(settings, overrides)
     if 'urdf' not in settings:
-        raise _invalid(f'{str(path)!r} does not name its urdf', path=str(path))
+        raise invalid(f'{str(path)!r} does not name its urdf', path=str(path))
     urdf_path = (path.parent / settings['urdf']).resolve()
     settings['urdf'] = str(urdf_path)
     return MechanismModel.from_urdf(urdf_path, settings)
@@ -921,7 +920,7 @@ def joint_velocities(model, angles, h):
     """
     angles = np.asarray(angles, dtype=float)
     if angles.ndim != 2 or angles.shape[1] != model.nj or angles.shape[0] < 2:
-        raise _invalid(f'angles must be shaped (N >= 2, {model.nj}), got {angles.shape}')
+        raise invalid(f'angles must be shaped (N >= 2, {model.nj}), got {angles.shape}')
     return np.gradient(angles, h, axis=0)
 
 

@@ -38,22 +38,22 @@ import threading
 import time
 
 import cyipopt
+from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import minimal
 from mctraj_planner.core import nlp
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import simulate
+from mctraj_planner.core import types
 from mctraj_planner.core.baseline import inverse_kinematics
 from mctraj_planner.core.types import IterationInfo, PlanResult, SolveStats, Validation
-from mctraj_planner.core.types import MAX_DURATION, MAX_KNOTS, MAX_TIMEOUT
-from mctraj_planner.errors import ErrorCode, MctrajError
+from mctraj_planner.errors import clip_text, ErrorCode, invalid, MctrajError
 import numpy as np
 import yaml
 
 LOG = logging.getLogger(__name__)
 
 INITIAL_GUESSES = ('paper', 'gravity_compensation', 'interpolation', 'warm')
-DEFAULT_TIMEOUT = 60.0
 MAX_VIOLATION = 1e-6
 SIM_CHECK_TOL = 1e-2
 SIM_CHECK_FRACTION = 0.25
@@ -74,15 +74,19 @@ IPOPT_STATUS = {
 
 
 def load_solver_options(name):
-    """Ipopt options of a named set: ``config/solver/default.yaml`` merged with ``<name>.yaml``."""
+    """
+    Ipopt options of a named set: ``config/solver/default.yaml`` merged with ``<name>.yaml``.
+
+    Each file is checked and typed by :func:`ipopt_options.check`.
+    """
     folder = mechanism.config_dir() / 'solver'
     options = {}
     for stem in ('default', name):
         path = folder / f'{stem}.yaml'
         if stem != 'default' and not path.is_file():
-            raise MctrajError(ErrorCode.INVALID_REQUEST,
-                              f'unknown solver option set {name!r} (no {path})', solver=name)
-        options.update(yaml.safe_load(path.read_text()) or {})
+            raise invalid(f'unknown solver option set {clip_text(name)!r} (no {path})',
+                          solver=name)
+        options.update(ipopt_options.check(yaml.safe_load(path.read_text()), field=str(path)))
     return options
 
 
@@ -232,58 +236,40 @@ class Planner:
         if request.gravity is not None:
             g = float(request.gravity)
             if not np.isfinite(g):
-                raise _invalid('gravity must be finite', field='gravity', value=g)
+                raise invalid('gravity must be finite', field='gravity', value=g)
             model = self._with_gravity(model, g)
         settings = model.settings
-        knots = int(request.knots) if request.knots else int(settings['knots'])
-        if not 3 <= knots <= MAX_KNOTS:
-            raise _invalid(f'knots must be in [3, {MAX_KNOTS}], got {knots}', field='knots',
-                           value=knots)
-        duration = float(request.duration) if request.duration else float(settings['duration'])
-        if not (np.isfinite(duration) and 0.0 < duration <= MAX_DURATION):
-            raise _invalid(f'duration must be in (0, {MAX_DURATION}] s, got {duration}',
-                           field='duration', value=duration)
-        timeout = float(request.timeout) if request.timeout else DEFAULT_TIMEOUT
-        if not (np.isfinite(timeout) and 0.0 < timeout <= MAX_TIMEOUT):
-            raise _invalid(f'timeout must be in (0, {MAX_TIMEOUT:g}] s, got {timeout}',
-                           field='timeout', value=timeout)
-        goal = np.asarray(request.goal_position, dtype=float)
-        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
-            raise _invalid(f'goal position must be 3 finite numbers, got {goal.tolist()}',
-                           field='goal.position')
-        orientation = None
-        if request.goal_orientation is not None:
-            orientation = np.asarray(request.goal_orientation, dtype=float)
-            norm = np.linalg.norm(orientation) if orientation.shape == (4,) else 0.0
-            if not (np.all(np.isfinite(orientation)) and norm > 1e-9):
-                raise _invalid('goal orientation must be a finite, non-zero quaternion',
-                               field='goal.orientation')
-            orientation = orientation / norm
+        duration, knots, timeout = types.check_horizon(request.duration, request.knots,
+                                                       request.timeout)
+        knots = knots or int(settings['knots'])
+        duration = duration or float(settings['duration'])
+        timeout = timeout or types.DEFAULT_TIMEOUT
+        goal, orientation = types.check_goal(request.goal_position, request.goal_orientation)
         theta0, dtheta0 = self._start(model, request.start)
         guess = request.initial_guess
         if guess == 'auto':
             guess = 'warm' if request.warm_start is not None else (
                 settings['initial_guess']['method'])
         if guess not in INITIAL_GUESSES:
-            raise _invalid(f'unknown initial guess {guess!r} (one of auto, '
-                           f'{", ".join(INITIAL_GUESSES)})', field='initial_guess')
+            raise invalid(f'unknown initial guess {clip_text(guess)!r} (one of auto, '
+                          f'{", ".join(INITIAL_GUESSES)})', field='initial_guess')
         if guess == 'warm' and request.warm_start is None:
-            raise _invalid('initial guess "warm" needs a previous result', field='warm_start')
+            raise invalid('initial guess "warm" needs a previous result', field='warm_start')
         if request.hessian not in ('exact', 'lbfgs'):
-            raise _invalid(f'hessian must be exact or lbfgs, got {request.hessian!r}',
-                           field='hessian')
+            raise invalid(f'hessian must be exact or lbfgs, got {clip_text(request.hessian)!r}',
+                          field='hessian')
         if request.coordinates not in minimal.COORDINATES:
-            raise _invalid(f'coordinates must be maximal or minimal, got {request.coordinates!r}',
-                           field='coordinates')
+            raise invalid(f'coordinates must be maximal or minimal, got '
+                          f'{clip_text(request.coordinates)!r}', field='coordinates')
         if request.coordinates == 'minimal' and request.hessian != 'lbfgs':
-            raise _invalid('the minimal-coordinate formulation has no exact Hessian (pinocchio '
-                           'binds no second-order dynamics derivatives): use hessian lbfgs',
-                           field='hessian')
+            raise invalid('the minimal-coordinate formulation has no exact Hessian (pinocchio '
+                          'binds no second-order dynamics derivatives): use hessian lbfgs',
+                          field='hessian')
         _check_reach(model, goal, orientation, theta0)
         h = duration / (knots - 1)
         x_start = mechanism.forward_kinematics(model, np.stack([theta0, theta0 + h * dtheta0]))
         options = load_solver_options(settings['solver'])
-        options.update(request.options)
+        options.update(ipopt_options.check(request.options))
         return _Prepared(model, knots, h, theta0, dtheta0, x_start, goal, orientation,
                          float(settings['goal_tolerance']), timeout, options, guess)
 
@@ -299,30 +285,13 @@ class Planner:
     def _start(model, start):
         theta0 = np.array(model.start_positions, dtype=float)
         dtheta0 = np.zeros(model.nj)
-        if start is None or len(start.names) == 0:
+        start = types.check_start(start, model.joint_names)
+        if start is None:
             return theta0, dtheta0
-        names = list(start.names)
-        positions = np.asarray(start.positions, dtype=float).ravel()
-        if positions.size != len(names):
-            raise _invalid(f'start has {len(names)} names but {positions.size} positions',
-                           field='start')
-        velocities = (None if start.velocities is None or len(start.velocities) == 0
-                      else np.asarray(start.velocities, dtype=float).ravel())
-        if velocities is not None and velocities.size != len(names):
-            raise _invalid(f'start has {len(names)} names but {velocities.size} velocities',
-                           field='start')
-        unknown = [n for n in names if n not in model.joint_names]
-        if unknown or len(set(names)) != len(names):
-            raise _invalid(f'start names unknown or repeated joints {unknown or names} '
-                           f'(joints: {", ".join(model.joint_names)})', field='start.name')
-        if not np.all(np.isfinite(positions)) or (
-                velocities is not None and not np.all(np.isfinite(velocities))):
-            raise _invalid('start state must be finite', field='start')
-        for i, name in enumerate(names):
-            j = model.joint_names.index(name)
-            theta0[j] = positions[i]
-            if velocities is not None:
-                dtheta0[j] = velocities[i]
+        index = [model.joint_names.index(name) for name in start.names]
+        theta0[index] = start.positions
+        if start.velocities is not None:
+            dtheta0[index] = start.velocities
         return theta0, dtheta0
 
     # ------------------------------------------------------------------ solving
@@ -393,8 +362,7 @@ class Planner:
         t_ipopt_setup = time.perf_counter()
         ipopt = cyipopt.Problem(n=problem.n, m=problem.m, problem_obj=adapter,
                                 lb=lb, ub=ub, cl=cl, cu=cu)
-        for name, value in options.items():
-            _add_option(ipopt, name, value)
+        ipopt_options.apply(ipopt, options)
         # Ipopt applies these only with nlp_scaling_method user-scaling (our default).
         ipopt.set_problem_scaling(1.0, problem.variable_scaling(), None)
         solve_kwargs = {}
@@ -474,32 +442,6 @@ class Planner:
             ee_positions=ee, stats=stats, validation=validation,
             solution={'z': z, 'mult_g': info['mult_g'], 'mult_x_l': info['mult_x_L'],
                       'mult_x_u': info['mult_x_U'], 'shape': key})
-
-
-def _add_option(ipopt, name, value):
-    """Set an Ipopt option; ints are retried as reals, strings as numbers."""
-    candidates = [value]
-    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
-        candidates.append(float(value))
-    if isinstance(value, str):
-        for cast in (int, float):
-            try:
-                candidates.append(cast(value))
-            except ValueError:
-                pass
-    for candidate in candidates:
-        try:
-            ipopt.add_option(str(name), candidate)
-            return
-        except TypeError:
-            continue
-    raise MctrajError(ErrorCode.INVALID_REQUEST,
-                      f'Ipopt rejects option {name}={value!r} (unknown name or bad value)',
-                      option=str(name))
-
-
-def _invalid(message, **fields):
-    return MctrajError(ErrorCode.INVALID_REQUEST, message, **fields)
 
 
 def _reach_bound(model):

@@ -11,11 +11,12 @@ and the batched :func:`_xyzw`/:func:`_wxyz`).
 
 Bad input raises :class:`~mctraj_planner.errors.MctrajError` with
 ``INVALID_REQUEST`` and a message that names the field, e.g.
-``goal.pose.position.x is nan``.
+``goal.pose.position.x is nan``. The checks themselves are the core's
+(:mod:`mctraj_planner.core.types`, :mod:`mctraj_planner.core.ipopt_options`):
+this module translates the message fields and lets their errors through.
 """
 
 import math
-import re
 import time
 
 from builtin_interfaces.msg import Duration
@@ -28,25 +29,20 @@ from mctraj_msgs.msg import LinkTrajectory
 from mctraj_msgs.msg import PlanRequest as PlanRequestMsg
 from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.msg import SolveSummary
+from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import pose as pose_ops
+from mctraj_planner.core import types as core_types
 from mctraj_planner.core.types import JointStart
 from mctraj_planner.core.types import PlanRequest
-from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import clip_text
+from mctraj_planner.errors import invalid
 from mctraj_planner.errors import MctrajError
 import numpy as np
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-# A quaternion shorter than this is no rotation (``zero quaternion``).
-MIN_QUATERNION_NORM = 1e-6
 SOURCES = ('topic', 'service', 'cli')
-
-_INT_TEXT = re.compile(r'[+-]?\d+\Z')
-
-
-def _invalid(message, **fields):
-    return MctrajError(ErrorCode.INVALID_REQUEST, message, **fields)
 
 
 # --------------------------------------------------------------------------- time
@@ -178,13 +174,6 @@ def pose_to_msg(x):
 # --------------------------------------------------------------------------- inputs
 
 
-def _check_finite(values, field):
-    for axis, value in values:
-        if not math.isfinite(value):
-            raise _invalid(f'{field}.{axis} is {value}; every goal value must be finite',
-                           field=f'{field}.{axis}', value=value)
-
-
 def check_frame(frame_id, planning_frame, field='goal.header.frame_id'):
     """
     Accept an empty frame or the planning frame; raise for any other.
@@ -205,9 +194,9 @@ def check_frame(frame_id, planning_frame, field='goal.header.frame_id'):
 
     """
     if frame_id not in ('', planning_frame):
-        raise _invalid(f'{field} is {frame_id!r}, but goals must be given in the planning '
-                       f'frame {planning_frame!r} (or with an empty frame_id); the planner '
-                       'does no TF lookup', field=field, value=frame_id)
+        raise invalid(f'{field} is {clip_text(frame_id)!r}, but goals must be given in the '
+                      f'planning frame {planning_frame!r} (or with an empty frame_id); the '
+                      'planner does no TF lookup', field=field, value=clip_text(frame_id))
 
 
 def goal_from_pose_stamped(pose_stamped, planning_frame, constrain_orientation=False,
@@ -244,17 +233,9 @@ def goal_from_pose_stamped(pose_stamped, planning_frame, constrain_orientation=F
     """
     check_frame(pose_stamped.header.frame_id, planning_frame, f'{field}.header.frame_id')
     p = pose_stamped.pose.position
-    o = pose_stamped.pose.orientation
-    _check_finite((('x', p.x), ('y', p.y), ('z', p.z)), f'{field}.pose.position')
-    _check_finite((('x', o.x), ('y', o.y), ('z', o.z), ('w', o.w)), f'{field}.pose.orientation')
-    q = quaternion_from_msg(o)
-    norm = float(np.linalg.norm(q))
-    if norm < MIN_QUATERNION_NORM:
-        raise _invalid(f'{field}.pose.orientation is the zero quaternion (norm {norm:.3g}); '
-                       'use w: 1.0 for "no rotation"', field=f'{field}.pose.orientation',
-                       value=norm)
-    position = np.array([p.x, p.y, p.z], dtype=float)
-    return position, (q / norm if constrain_orientation else None)
+    position, orientation = core_types.check_goal(
+        [p.x, p.y, p.z], quaternion_from_msg(pose_stamped.pose.orientation), f'{field}.pose')
+    return position, (orientation if constrain_orientation else None)
 
 
 def start_from_joint_state(msg, joint_names=None, select=False, field='start'):
@@ -287,46 +268,19 @@ def start_from_joint_state(msg, joint_names=None, select=False, field='start'):
         names, or a non-finite value.
 
     """
-    names = list(msg.name)
-    if not names:
-        if len(msg.position) or len(msg.velocity):
-            raise _invalid(f'{field} has {len(msg.position)} positions and '
-                           f'{len(msg.velocity)} velocities but no joint names',
-                           field=f'{field}.name')
-        return None
-    if len(msg.position) != len(names):
-        raise _invalid(f'{field} names {len(names)} joints but has {len(msg.position)} '
-                       'positions', field=f'{field}.position')
-    if len(msg.velocity) not in (0, len(names)):
-        raise _invalid(f'{field} names {len(names)} joints but has {len(msg.velocity)} '
-                       'velocities (give none or one per joint)', field=f'{field}.velocity')
-    if len(set(names)) != len(names):
-        raise _invalid(f'{field} repeats a joint name: {names}', field=f'{field}.name')
-    positions = np.array(msg.position, dtype=float)
-    velocities = np.array(msg.velocity, dtype=float) if len(msg.velocity) else None
-    for label, values in (('position', positions), ('velocity', velocities)):
-        if values is not None and not np.all(np.isfinite(values)):
-            bad = names[int(np.flatnonzero(~np.isfinite(values))[0])]
-            raise _invalid(f'{field}.{label} of joint {bad!r} is not finite',
-                           field=f'{field}.{label}', joint=bad)
-    if joint_names is not None:
-        joint_names = list(joint_names)
-        if select:
-            missing = [name for name in joint_names if name not in names]
-            if missing:
-                raise _invalid(f'{field} does not name joint(s) {", ".join(missing)}',
-                               field=f'{field}.name', missing=missing)
-            index = [names.index(name) for name in joint_names]
-            names = joint_names
-            positions = positions[index]
-            velocities = None if velocities is None else velocities[index]
-        else:
-            unknown = [name for name in names if name not in joint_names]
-            if unknown:
-                raise _invalid(f'{field} names unknown joint(s) {", ".join(unknown)} '
-                               f'(the robot has {", ".join(joint_names)})',
-                               field=f'{field}.name', unknown=unknown)
-    return JointStart(names=tuple(names), positions=positions, velocities=velocities)
+    start = core_types.check_start(
+        JointStart(names=tuple(msg.name), positions=np.array(msg.position, dtype=float),
+                   velocities=np.array(msg.velocity, dtype=float)),
+        None if select else joint_names, field)
+    if start is None or not select or joint_names is None:
+        return start
+    missing = [name for name in joint_names if name not in start.names]
+    if missing:
+        raise invalid(f'{field} does not name joint(s) {", ".join(missing)}',
+                      field=f'{field}.name', missing=missing)
+    index = [start.names.index(name) for name in joint_names]
+    return JointStart(names=tuple(joint_names), positions=start.positions[index],
+                      velocities=None if start.velocities is None else start.velocities[index])
 
 
 def joint_state_from_start(start, stamp=None):
@@ -356,98 +310,6 @@ def joint_state_from_start(start, stamp=None):
     return msg
 
 
-def check_horizon(duration, knots, timeout, max_duration=math.inf, max_knots=None,
-                  min_knots=3, max_timeout=math.inf):
-    """
-    Check the duration, knots and timeout of a request (0 means the default).
-
-    Parameters
-    ----------
-    duration, timeout : float
-        Seconds; finite and >= 0.
-    knots : int
-        0, or ``min_knots`` to ``max_knots``.
-    max_duration : float
-        Longest accepted horizon, s.
-    max_knots : int, optional
-        Most accepted knots; no limit if None.
-    min_knots : int
-        Fewest accepted knots.
-    max_timeout : float
-        Longest accepted timeout, s.
-
-    Raises
-    ------
-    MctrajError
-        ``INVALID_REQUEST`` naming the field and its allowed range.
-
-    """
-    if not math.isfinite(duration) or duration < 0.0 or duration > max_duration:
-        raise _invalid(f'duration {duration} s is out of range (0 = default, or up to '
-                       f'{max_duration} s)', field='duration', value=duration)
-    if knots != 0 and (knots < min_knots or (max_knots is not None and knots > max_knots)):
-        upper = '' if max_knots is None else f' to {max_knots}'
-        raise _invalid(f'knots {knots} is out of range (0 = default, or {min_knots}{upper})',
-                       field='knots', value=knots)
-    if not math.isfinite(timeout) or timeout < 0.0 or timeout > max_timeout:
-        upper = '' if math.isinf(max_timeout) else f' and <= {max_timeout:g}'
-        raise _invalid(f'timeout {timeout} s must be finite, >= 0{upper} (0 = default)',
-                       field='timeout', value=timeout)
-
-
-def option_value(text):
-    """
-    Return an Ipopt option value from its text: int, float or str.
-
-    Parameters
-    ----------
-    text : str
-        E.g. ``'200'``, ``'1e-8'`` or ``'yes'``.
-
-    Returns
-    -------
-    int, float or str
-
-    """
-    text = str(text).strip()
-    if _INT_TEXT.match(text):
-        return int(text)
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def parse_options(items, field='solver.options'):
-    """
-    Return ``{name: value}`` from ``NAME=VALUE`` strings.
-
-    Parameters
-    ----------
-    items : sequence of str
-        ``NAME=VALUE`` texts, e.g. ``max_iter=200``.
-    field : str
-        Name of the source, for error messages.
-
-    Returns
-    -------
-    dict
-
-    Raises
-    ------
-    MctrajError
-        ``INVALID_REQUEST`` for an item without ``=`` or a name.
-
-    """
-    options = {}
-    for item in items:
-        name, sep, value = str(item).partition('=')
-        if not sep or not name.strip() or not value.strip():
-            raise _invalid(f'{field} item {item!r} is not NAME=VALUE', field=field, value=item)
-        options[name.strip()] = option_value(value)
-    return options
-
-
 def plan_request_from_service(request, planning_frame, solve_id='', joint_names=None,
                               **fields):
     """
@@ -474,13 +336,14 @@ def plan_request_from_service(request, planning_frame, solve_id='', joint_names=
     ------
     MctrajError
         ``INVALID_REQUEST`` as :func:`goal_from_pose_stamped`,
-        :func:`start_from_joint_state` and :func:`check_horizon` raise it.
+        :func:`start_from_joint_state` and the core's
+        :func:`~mctraj_planner.core.types.check_horizon` raise it.
 
     """
     position, orientation = goal_from_pose_stamped(
         request.goal, planning_frame, request.constrain_orientation)
     start = start_from_joint_state(request.start, joint_names)
-    check_horizon(request.duration, request.knots, request.timeout)
+    core_types.check_horizon(request.duration, request.knots, request.timeout)
     return PlanRequest(robot=request.robot, goal_position=position,
                        goal_orientation=orientation, start=start,
                        duration=float(request.duration), knots=int(request.knots),
@@ -543,7 +406,8 @@ def msg_to_request(msg):
     Return the core request of a logged ``mctraj_msgs/PlanRequest``.
 
     The inverse of :func:`request_to_msg` (option values are parsed back with
-    :func:`option_value`). The goal is not validated again.
+    :func:`~mctraj_planner.core.ipopt_options.parse_value`). The goal is not
+    validated again.
 
     Parameters
     ----------
@@ -562,8 +426,8 @@ def msg_to_request(msg):
 
     """
     if len(msg.option_names) != len(msg.option_values):
-        raise _invalid(f'option_names has {len(msg.option_names)} entries but option_values '
-                       f'{len(msg.option_values)}', field='option_values')
+        raise invalid(f'option_names has {len(msg.option_names)} entries but option_values '
+                      f'{len(msg.option_values)}', field='option_values')
     p = msg.goal.pose.position
     orientation = None
     if msg.constrain_orientation:
@@ -574,7 +438,7 @@ def msg_to_request(msg):
         duration=float(msg.duration), knots=int(msg.knots), timeout=float(msg.timeout),
         hessian=msg.hessian or 'exact', initial_guess=msg.initial_guess or 'auto',
         gravity=float(msg.gravity) if msg.override_gravity else None,
-        options={name: option_value(value)
+        options={name: ipopt_options.parse_value(value)
                  for name, value in zip(msg.option_names, msg.option_values)},
         solve_id=msg.solve_id)
 

@@ -30,10 +30,8 @@ from mctraj_msgs.msg import LinkTrajectory
 from mctraj_msgs.msg import PlannerStatus
 from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.srv import PlanTrajectory
+from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import mechanism
-from mctraj_planner.core.types import MAX_DURATION
-from mctraj_planner.core.types import MAX_KNOTS
-from mctraj_planner.core.types import MAX_TIMEOUT
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.types import PlanResult
 from mctraj_planner.errors import ErrorCode
@@ -181,7 +179,7 @@ class PlannerNode(Node):
         for name in config['robots']:
             config.update(parameters.declare(self, parameters.robot_specs(name)))
         config['solver.options'] = parameters.option_items(config['solver.options'])
-        config['options'] = convert.parse_options(config['solver.options'])
+        config['options'] = ipopt_options.parse(config['solver.options'], field='solver.options')
         return config
 
     def _load_robots(self):
@@ -324,9 +322,6 @@ class PlannerNode(Node):
 
     def _fill_request(self, request, model):
         """Complete a request with the node's start state, timeout and solver settings."""
-        convert.check_horizon(request.duration, request.knots, request.timeout,
-                              max_duration=MAX_DURATION, max_knots=MAX_KNOTS,
-                              max_timeout=MAX_TIMEOUT)
         if request.start is None:
             request.start = self._joint_state_start(model)
         if request.timeout <= 0.0:

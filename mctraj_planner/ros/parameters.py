@@ -21,12 +21,14 @@ import dataclasses
 import math
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
+from mctraj_planner.core import ipopt_options
+from mctraj_planner.core.types import DEFAULT_TIMEOUT
 from mctraj_planner.core.types import MAX_DURATION
 from mctraj_planner.core.types import MAX_KNOTS
 from mctraj_planner.core.types import MAX_TIMEOUT
+from mctraj_planner.core.types import MIN_KNOTS
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
-from mctraj_planner.ros import convert
 
 DEFAULT_ROBOTS = ('acrobot', 'arm')
 HESSIANS = ('exact', 'lbfgs')
@@ -239,10 +241,10 @@ def _check_options(items):
     if any(not isinstance(item, str) for item in items):
         return 'must be a list of NAME=VALUE strings'
     try:
-        options = convert.parse_options(option_items(items), field='solver.options')
+        ipopt_options.parse(option_items(items), field='solver.options')
     except MctrajError as exc:
         return exc.message
-    return check_ipopt_options(options)
+    return ''
 
 
 def _check_topic(name):
@@ -252,44 +254,6 @@ def _check_topic(name):
 def option_items(items):
     """Return the non-empty ``NAME=VALUE`` items of ``solver.options`` (list of str)."""
     return [item for item in items or () if item.strip()]
-
-
-def check_ipopt_options(options):
-    """
-    Return why Ipopt rejects one of ``options``, or ''.
-
-    Parameters
-    ----------
-    options : dict
-        Option name -> value (int, float or str).
-
-    Returns
-    -------
-    str
-
-    """
-    import cyipopt
-
-    class _Probe:
-
-        def objective(self, z):
-            return float(z @ z)
-
-        def gradient(self, z):
-            return 2.0 * z
-
-    probe = cyipopt.Problem(n=1, m=0, problem_obj=_Probe(), lb=[-1.0], ub=[1.0])
-    try:
-        for name, value in options.items():
-            try:
-                probe.add_option(name, value)
-            except (TypeError, ValueError):
-                kind = type(value).__name__
-                return (f'Ipopt rejects {name}={value!r} ({kind}): unknown option, bad value or '
-                        'wrong type (a real number needs a point or an exponent, e.g. 1.0)')
-    finally:
-        probe.close()
-    return ''
 
 
 # --------------------------------------------------------------------------- the table
@@ -305,7 +269,7 @@ SPECS = (
          low=0.0, high=MAX_DURATION, open_low=True, or_zero=True, read_only=True),
     Spec('default_knots', 0,
          "Knots of requests that give none (sets the NLP size); 0: each robot's setting.",
-         low=3, high=MAX_KNOTS, or_zero=True, read_only=True),
+         low=MIN_KNOTS, high=MAX_KNOTS, or_zero=True, read_only=True),
     Spec('solver.hessian', 'exact',
          'Hessian of the Lagrangian: exact (analytic) or lbfgs (Ipopt limited-memory).',
          choices=HESSIANS, read_only=True),
@@ -313,10 +277,10 @@ SPECS = (
     # insists on strings.
     Spec('solver.options', [],
          "Ipopt option overrides as NAME=VALUE, over the robot's option set.",
-         note='A list of NAME=VALUE strings; digits are integers, a point or exponent makes a '
-         'real, anything else is text; empty items are ignored.', read_only=True,
+         note="A list of NAME=VALUE strings, checked against Ipopt's option list and typed by "
+         'it (an integer is fine for a real option); empty items are ignored.', read_only=True,
          check=_check_options, kind='string_array', empty_ok=True),
-    Spec('timeout', 30.0, 'Wall-time limit (s) of a solve whose request gives none.',
+    Spec('timeout', DEFAULT_TIMEOUT, 'Wall-time limit (s) of a solve whose request gives none.',
          low=0.0, high=MAX_TIMEOUT, open_low=True),
     Spec('watchdog_margin', 5.0,
          'Seconds past its timeout before a stuck solver process is killed and restarted.',

@@ -237,6 +237,26 @@ def test_markers(arm):
     assert path[0].points[-1].z == pytest.approx(result.ee_positions[-1, 2])
     # The chain ends in the end-effector point.
     assert links[-1].points[-1].x == pytest.approx(result.ee_positions[20, 0])
+    # R/joints: one SPHERE_LIST per drawn knot at the link frames' origins (pinocchio's).
+    import pinocchio
+    joints = [m for m in msg.markers if m.ns == 'arm/joints']
+    assert [m.id for m in joints] == [0, 5, 10, 15, 20]
+    assert all(m.type == Marker.SPHERE_LIST for m in joints)
+    data = arm.pin_model.createData()
+    for marker in joints:
+        pinocchio.forwardKinematics(arm.pin_model, data, mechanism.to_pinocchio_q(
+            arm, result.joint_positions[marker.id]))
+        want = [data.oMi[i + 1].translation for i in range(len(arm.link_names))]
+        np.testing.assert_allclose([[p.x, p.y, p.z] for p in marker.points], want, atol=1e-12)
+    # Colours: blue at the first drawn knot to orange at the last, the same for a knot's
+    # links and joints, red rising and blue falling in between.
+    colours = [(m.color.r, m.color.g, m.color.b) for m in links]
+    assert colours == [(m.color.r, m.color.g, m.color.b) for m in joints]
+    first, last = colours[0], colours[-1]
+    assert first[2] > first[1] > first[0], f'first knot not blue: {first}'
+    assert last[0] > last[1] > last[2], f'last knot not orange: {last}'
+    reds, blues = [c[0] for c in colours], [c[2] for c in colours]
+    assert reds == sorted(reds) and blues == sorted(blues, reverse=True), colours
 
 
 def test_summary_of_result_and_error(acrobot):

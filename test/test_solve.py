@@ -15,6 +15,7 @@ import time
 
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
+from mctraj_planner.core import quaternion
 from mctraj_planner.core import solve
 from mctraj_planner.core.solve import Planner, validate_plan
 from mctraj_planner.core.types import IterationInfo, JointStart, PlanRequest, PlanResult
@@ -430,3 +431,68 @@ def test_validate_plan_flags_tampered_plans(planner, short_result, short_goal, a
 
     violated = validate_plan(acrobot, prep, x, u, angles, 10 * CONSTR_VIOL_TOL)
     assert not violated.ok and any('violation' in f for f in violated.failures), violated
+
+
+# --------------------------------------------------------------------------- README promises
+
+# The request limits as the README states them ("Answers"): knots 0 or in [3, 2001],
+# duration in [0, 60] s, timeout in [0, 3600] s (0: the default).
+LIMIT_CASES = [('knots', 3, True), ('knots', 2001, True), ('knots', 2002, False),
+               ('duration', 60.0, True), ('duration', 60.000001, False),
+               ('timeout', 3600.0, True), ('timeout', 3600.000001, False),
+               ('timeout', 1e-3, True), ('timeout', -1e-3, False)]
+
+
+@pytest.mark.parametrize('field, value, accepted', LIMIT_CASES,
+                         ids=[f'{f}={v}' for f, v, _ in LIMIT_CASES])
+def test_request_limits_are_the_documented_ones(planner, field, value, accepted):
+    request = PlanRequest(robot='acrobot',
+                          goal_position=mechanism.default_goal(planner.robot('acrobot')),
+                          **{field: value})
+    if accepted:
+        planner.validate(request)
+        return
+    with pytest.raises(MctrajError) as info:
+        planner.validate(request)
+    assert info.value.code == ErrorCode.INVALID_REQUEST and field in info.value.message, (
+        info.value)
+
+
+def test_orientation_goal_from_a_partial_start(planner, arm):
+    """
+    The README's service example, solved: arm, imposed attitude, a start naming two joints.
+
+    Checked outside the solver: pinocchio's forward kinematics of the planned
+    final joint angles gives the end-effector link's rotation, compared with the
+    goal's; the named start joints start where asked, the others at the
+    configured start, all at rest.
+    """
+    import pinocchio
+
+    angles = np.deg2rad(arm.settings['goal_angles_deg'])
+    poses = mechanism.forward_kinematics(arm, angles)
+    goal = mechanism.end_effector_position(arm, poses)
+    attitude = poses[arm.ee_body, 3:]
+    start = _start(['joint1', 'joint5'], [0.2, 0.5])
+    result = planner.plan(PlanRequest(robot='arm', goal_position=goal, goal_orientation=attitude,
+                                      start=start, duration=1.5, knots=31, solve_id='readme'))
+    assert result.success, describe(result)
+    first = dict(zip(result.joint_names, result.joint_positions[0]))
+    expected = dict(zip(arm.joint_names, arm.start_positions))
+    expected.update(joint1=0.2, joint5=0.5)
+    assert first == pytest.approx(expected, abs=1e-9), first
+    np.testing.assert_allclose(result.joint_velocities[0], 0.0, atol=1e-9)
+    data = arm.pin_model.createData()
+    pinocchio.forwardKinematics(arm.pin_model, data,
+                                mechanism.to_pinocchio_q(arm, result.joint_positions[-1]))
+    rotation = data.oMi[arm.ee_body + 1].rotation
+    gap = float(np.linalg.norm(pinocchio.log3(quaternion.rotmat(attitude).T @ rotation)))
+    # The goal rows box each component of vec(q_goal* q) in +-tol/sqrt(3): |vec| <= tol,
+    # so the rotation angle is at most 2 asin(tol).
+    attitude_tol = 2.0 * math.asin(float(arm.settings['goal_tolerance']))
+    end = mechanism.end_effector_position(
+        arm, mechanism.forward_kinematics(arm, result.joint_positions[-1]))
+    print(f'orientation goal: {describe(result)}, attitude gap {gap:.2e} rad, position gap '
+          f'{np.linalg.norm(end - goal):.2e} m')
+    assert np.linalg.norm(end - goal) <= GOAL_TOL
+    assert gap <= attitude_tol, f'final attitude {gap:.2e} rad away from the goal'

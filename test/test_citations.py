@@ -19,7 +19,8 @@ OUTSIDE = re.compile(r'\b(?:REFERENCE|STYLE)\.md\b|\.\./shared\b|/work/shared\b'
 SUFFIXES = ('.py', '.yaml', '.yml', '.urdf', '.xml', '.md', '.txt', '.cfg', '.toml', '.msg',
             '.srv')
 # Areas checked strictly now; the others are being rewritten to cite docs/method.md.
-AREAS = ('mctraj_planner/cli', 'test')
+AREAS = ('mctraj_planner/cli', 'test', 'mctraj_planner/core', 'mctraj_planner/errors.py',
+         'config', 'docs', 'README.md')
 
 
 def files(area):

@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!-- Copyright 2026 The mctraj_planner authors.
      SPDX-License-Identifier: Apache-2.0 -->
-<!-- Problem A of REFERENCE.md (paper Table I): the acrobot. Each link frame sits at its
+<!-- Problem A of docs/method.md §20 (paper Table I): the acrobot. Each link frame sits at its
      joint; the centre of mass is (0, 0, l/2) in it, so the joint point is (0, 0, -l/2) in the
      COM (body) frame. Joints rotate about y; theta = [-pi, 0] hangs down, [0, 0] is upright. -->
 <robot name="acrobot">

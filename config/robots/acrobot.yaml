@@ -1,7 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
 #
-# Planning settings of problem A (REFERENCE.md, paper Table I): acrobot swing-up.
+# Planning settings of problem A (docs/method.md §20, paper Table I): acrobot swing-up.
 # Loaded by mctraj_planner.core.mechanism.load_robot('acrobot'); the schema (and every default)
 # is documented in that module's docstring. An unknown key is an error.
 #   urdf             the robot's URDF, relative to this file
@@ -13,7 +13,8 @@
 #   duration         default horizon [s]
 #   knots            default number of knots N (time step h = duration / (N - 1))
 #   goal             default end-effector goal in the planning frame [m] (demos, CLI)
-#   goal_tolerance   end-effector goal box half-width per component [m] (eq. 29, note 15)
+#   goal_tolerance   end-effector goal box half-width per component [m] (eq. 29,
+#                    docs/method.md §15)
 #   max_joint_step   largest joint-angle change between two knots [rad] (plan validation)
 #   cost             weights: ee (end-effector distance), velocity_linear and velocity_angular
 #                    (link midpoint velocities), control (torques), attitude (1 - |q . q_ref|)

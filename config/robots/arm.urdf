@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!-- Copyright 2026 The mctraj_planner authors.
      SPDX-License-Identifier: Apache-2.0 -->
-<!-- Problem B of REFERENCE.md (paper Table II): the 6-DOF arm. REFERENCE.md gives the joint
+<!-- Problem B of docs/method.md §21 (paper Table II): the 6-DOF arm. §21 gives the joint
      points in the links' COM frames; here each link frame sits at its joint (the URDF
      convention), so a joint origin is (parent COM in its link frame) + (point in the parent's
      COM frame), and a link's COM is minus the child point. All six joints actuated; the effort
@@ -12,7 +12,7 @@
     <color rgba="0.77 0.78 0.80 1.0"/>
   </material>
   <link name="world"/>
-  <!-- Joint 1: REFERENCE.md point (0, 0, 0) in the parent COM frame,
+  <!-- Joint 1: §21 point (0, 0, 0) in the parent COM frame,
        (0, 0, -0.25) in the child COM frame, axis z. -->
   <joint name="joint1" type="revolute">
     <parent link="world"/>
@@ -45,7 +45,7 @@
       </geometry>
     </collision>
   </link>
-  <!-- Joint 2: REFERENCE.md point (0, 0.15, 0.25) in the parent COM frame,
+  <!-- Joint 2: §21 point (0, 0.15, 0.25) in the parent COM frame,
        (0, -0.1, -0.125) in the child COM frame, axis y. -->
   <joint name="joint2" type="revolute">
     <parent link="link1"/>
@@ -78,7 +78,7 @@
       </geometry>
     </collision>
   </link>
-  <!-- Joint 3: REFERENCE.md point (0, 0, 0.125) in the parent COM frame,
+  <!-- Joint 3: §21 point (0, 0, 0.125) in the parent COM frame,
        (0, 0, -0.125) in the child COM frame, axis z. -->
   <joint name="joint3" type="revolute">
     <parent link="link2"/>
@@ -111,7 +111,7 @@
       </geometry>
     </collision>
   </link>
-  <!-- Joint 4: REFERENCE.md point (0, -0.1, 0.125) in the parent COM frame,
+  <!-- Joint 4: §21 point (0, -0.1, 0.125) in the parent COM frame,
        (0, 0.1, -0.125) in the child COM frame, axis y. -->
   <joint name="joint4" type="revolute">
     <parent link="link3"/>
@@ -144,7 +144,7 @@
       </geometry>
     </collision>
   </link>
-  <!-- Joint 5: REFERENCE.md point (0, 0, 0.125) in the parent COM frame,
+  <!-- Joint 5: §21 point (0, 0, 0.125) in the parent COM frame,
        (0, 0, -0.125) in the child COM frame, axis z. -->
   <joint name="joint5" type="revolute">
     <parent link="link4"/>
@@ -177,7 +177,7 @@
       </geometry>
     </collision>
   </link>
-  <!-- Joint 6: REFERENCE.md point (0, 0, 0.125) in the parent COM frame,
+  <!-- Joint 6: §21 point (0, 0, 0.125) in the parent COM frame,
        (0, 0, -0.05) in the child COM frame, axis y. -->
   <joint name="joint6" type="revolute">
     <parent link="link5"/>

@@ -105,7 +105,7 @@ def energy_minimal(model, theta, dtheta):
     Total mechanical energy (kinetic + potential) from pinocchio.
 
     The potential is ``-sum_b m_b g . c_b`` with the model's gravity vector
-    (``sum m g z`` for gravity along -z, eq. 31 with note 7).
+    (``sum m g z`` for gravity along -z, eq. 31 with docs/method.md §7).
 
     Parameters
     ----------

@@ -4,12 +4,12 @@
 Discrete dynamics in maximal coordinates and their exact derivatives.
 
 Jackson, "Trajectory Optimization in Maximal Coordinates", sections II-III and
-the Appendix, read with REFERENCE.md notes 5-13. Every body has a pose
+the Appendix, read with docs/method.md §5-§13. Every body has a pose
 ``x = [r; q]`` (centre of mass in the world, attitude scalar-first). All
 functions are batched: poses are ``(..., nb, 7)``, joint quantities
 ``(..., nj, k)``, and the leading axes are knots or intervals.
 
-Derivatives treat q as a free 4-vector (note 4). Jacobians are returned as
+Derivatives treat q as a free 4-vector (docs/method.md §4). Jacobians are returned as
 dense blocks, Hessians as the blocks of ``d2(mu . c)`` for given multipliers
 mu; a block that is structurally zero is not returned (the docstrings say
 which). The translational parts of the discrete Lagrangian are linear, so
@@ -37,21 +37,21 @@ def _mt(m):
 
 
 # --------------------------------------------------------------------------
-# Discrete Lagrangian, eqs. (26), (27), (35b) with notes 7-11.
+# Discrete Lagrangian, eqs. (26), (27), (35b) with docs/method.md §7-§11.
 # --------------------------------------------------------------------------
 
 def relative_attitude(q1, q2):
     """
     ``psi = q1* (x) q2``; the midpoint angular velocity is ``(2/h) vec(psi)``.
 
-    Eq. (37) with note 9; shapes (..., 4).
+    Eq. (37) with docs/method.md §9; shapes (..., 4).
     """
     return quat.mul(quat.conj(q1), q2)
 
 
 def discrete_lagrangian(model, x1, x2, h):
     """
-    Midpoint discrete Lagrangian, eq. (35b) with notes 7-10; (..., nb).
+    Midpoint discrete Lagrangian, eq. (35b) with docs/method.md §7-§10; (..., nb).
 
     ``h [1/2 m |(r2 - r1)/h|^2 + 1/2 w^T J w + m g . (r1 + r2)/2]`` with
     ``w = (2/h) vec(q1* (x) q2)`` and g the gravity vector (so the potential
@@ -67,7 +67,7 @@ def discrete_lagrangian(model, x1, x2, h):
 
 def dlt1(model, x1, x2, h):
     """
-    ``D1 L_d(x1, x2)`` mapped by ``G(x1)^T``, eq. (26) with notes 7-11.
+    ``D1 L_d(x1, x2)`` mapped by ``G(x1)^T``, eq. (26) with docs/method.md §7-§11.
 
     ``L_d = h [1/2 m |v|^2 + 1/2 w^T J w + m g . (r1 + r2)/2]`` with
     ``v = (r2 - r1)/h`` and ``w = (2/h) vec(q1* (x) q2)``. With
@@ -218,7 +218,7 @@ def dlt_hessian(model, x1, x2, h, mu1, mu2):
 
 
 # --------------------------------------------------------------------------
-# Revolute joints, eq. (22) with note 5 and the joint-frame offset q0.
+# Revolute joints, eq. (22) with docs/method.md §5 and the joint-frame offset q0.
 # --------------------------------------------------------------------------
 
 def parent_child_poses(model, x):
@@ -250,7 +250,7 @@ def _joint_psi(model, qp, qc):
 
 def joint_constraint(model, xp, xc):
     """
-    Revolute joint constraint, eq. (22) with note 5; (..., nj, 5).
+    Revolute joint constraint, eq. (22) with docs/method.md §5; (..., nj, 5).
 
     Rows 0-2: ``r_p + A(q_p) p1 - r_c - A(q_c) p2`` (world frame).
     Rows 3-4: ``P vec(q0* (x) q_p* (x) q_c)`` with P the two axis normals:
@@ -314,7 +314,7 @@ def joint_constraint_hessian(model, xp, xc, mu):
 
 def joint_wrench(model, xp, xc, lam):
     """
-    Reaction wrenches ``G(x)^T Dc(x)^T lambda`` on parent and child (note 12).
+    Reaction wrenches ``G(x)^T Dc(x)^T lambda`` on parent and child (docs/method.md §12).
 
     Closed forms: with ``l = H P^T lambda_rot`` and ``psi = q_p* (x) q_c``,
     parent ``[lambda_pos; p1 x A(q_p)^T lambda_pos - 1/2 vec(q0 (x) l (x) psi*)]``,
@@ -454,7 +454,7 @@ def joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c):
 
 
 # --------------------------------------------------------------------------
-# Actuation, eqs. (23)-(24) with note 6, and the DEL residual, eq. (25)/(41).
+# Actuation, eqs. (23)-(24) with docs/method.md §6, and the DEL residual, eq. (25)/(41).
 # --------------------------------------------------------------------------
 
 def actuation_matrix(model):
@@ -463,7 +463,7 @@ def actuation_matrix(model):
 
     The torque u of joint j acts on its child as ``a u`` (axis in the child
     frame) and on its parent as ``-A(q0) a u`` (axis in the parent frame); the
-    world's share is dropped. This is note 6's ``A(q_c* (x) q_p) a u``
+    world's share is dropped. This is docs/method.md §6's ``A(q_c* (x) q_p) a u``
     evaluated on the joint manifold, where the relative rotation is about
     the axis and leaves it unchanged: the wrench is then exact at every
     feasible point and linear in u.
@@ -494,7 +494,7 @@ def body_wrench(model, wp, wc):
 
 def del_residual(model, x, u, lam, h):
     """
-    Discrete Euler-Lagrange residual, eq. (25)/(41) with notes 12-13.
+    Discrete Euler-Lagrange residual, eq. (25)/(41) with docs/method.md §12-§13.
 
     ``DLT2(x_{k-1}, x_k) + DLT1(x_k, x_{k+1}) + h/2 B (u_{k-1} + u_k)
     + h G(x_k)^T Dc(x_k)^T lambda_k`` for every interior knot.

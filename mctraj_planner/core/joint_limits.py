@@ -118,7 +118,7 @@ def angle_residual_jacobians(model, qp, qc, theta):
     Returns
     -------
     dres_dqp, dres_dqc : ndarray, shape (..., nj, 4)
-        With respect to the parent and child quaternion (free 4-vectors, note 4).
+        With respect to the parent and child quaternion (free 4-vectors, docs/method.md §4).
     dres_dtheta : ndarray, shape (..., nj)
         ``-1/2 (sin(theta/2) a . v + cos(theta/2) s)``.
 

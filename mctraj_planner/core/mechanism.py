@@ -8,9 +8,9 @@ parses the URDF with pinocchio: one body per moving (revolute or continuous)
 joint, fixed-joint children merged into their parent (pinocchio does this,
 including their inertia), and the joint graph in pinocchio's topological
 order. The frozen model holds read-only arrays and never changes after
-construction (the model/data split of STYLE.md section 2.3).
+construction (a model/data split, as in pinocchio).
 
-Frames and conventions (Jackson, section II; REFERENCE.md note 5 generalised):
+Frames and conventions (Jackson, section II; docs/method.md §5 generalised):
 
 - The planning frame is the URDF root link (``root_frame``, ``world`` for the
   shipped robots). A link pose ``x = [r; q]`` (see :mod:`.pose`) is the pose of
@@ -26,7 +26,7 @@ Frames and conventions (Jackson, section II; REFERENCE.md note 5 generalised):
   orthonormal to it, ``(perp1, perp2, axis)`` right-handed. The joint
   constraint reads ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)``
   and ``r_parent + A(q_parent) p1 = r_child + A(q_child) p2``; its rotation rows
-  are ``perp . vec(q0* (x) q_parent* (x) q_child) = 0`` (eq. 22, note 5).
+  are ``perp . vec(q0* (x) q_parent* (x) q_child) = 0`` (eq. 22, docs/method.md §5).
 
 Settings schema (a mapping, usually a ``config/robots/<name>.yaml``; any key not
 listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
@@ -53,13 +53,13 @@ listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
     Default end-effector goal, given directly or as the end-effector position
     at those joint angles (see :func:`default_goal`); default none.
 ``goal_tolerance`` (float > 0, m)
-    Half-width of the goal box per component (eq. 29, note 15); default 1e-4.
+    Half-width of the goal box per component (eq. 29, docs/method.md §15); default 1e-4.
 ``max_joint_step`` (float > 0, rad)
     Largest joint-angle change between knots accepted by plan validation;
     default 0.5.
 ``cost`` (mapping)
     Weights ``ee``, ``velocity_linear``, ``velocity_angular``, ``control``,
-    ``attitude`` (each >= 0); defaults 1.0, 0, 0, 0.1, 0 (notes 16-17).
+    ``attitude`` (each >= 0); defaults 1.0, 0, 0, 0.1, 0 (docs/method.md §16-§17).
 ``solver`` (str)
     Name of an Ipopt option set (``config/solver/``); default ``'default'``.
 ``initial_guess`` (mapping)
@@ -806,7 +806,7 @@ def forward_kinematics(model, theta):
 
     ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)`` and
     ``r_child = r_parent + A(q_parent) p1 - A(q_child) p2``, joint by joint in
-    topological order (note 5).
+    topological order (docs/method.md §5).
 
     Parameters
     ----------

@@ -9,9 +9,9 @@ variables, 0-based knots:
 
 - joint angles ``theta_k`` and rates ``omega_k`` for k = 1..N-1; knot 0 is the
   start state and enters as a parameter (nothing inert, as docs/method.md
-  note 14 asks of the maximal problem);
+  docs/method.md §14 asks of the maximal problem);
 - torques ``u_k`` of the actuated joints for k = 0..N-2, held on
-  [t_k, t_{k+1}] (the maximal problem's convention, note 13).
+  [t_k, t_{k+1}] (the maximal problem's convention, docs/method.md §13).
 
 Constraints, in this order:
 
@@ -29,12 +29,12 @@ Constraints, in this order:
   plan validation checks; the maximal problem bounds every body's turn by
   half of it instead);
 - the end-effector goal at the last knot as the same box as the maximal
-  problem's (eq. 29, note 15), optionally with the attitude rows
+  problem's (eq. 29, docs/method.md §15), optionally with the attitude rows
   ``vec(q_goal* (x) q_ee)``.
 
 Bounds: URDF effort limits on the torques, URDF position limits on the angles.
 
-The objective is the maximal problem's (notes 16-17), evaluated on the link
+The objective is the maximal problem's (docs/method.md §16-§17), evaluated on the link
 poses of the forward kinematics ``x(theta)`` (:func:`mechanism.forward_kinematics`):
 ``sum_k 1/2 w_ee |r_ee,k - r_goal|^2`` and ``w_att (1 - q . q_ref)`` over the
 knots k = 2..N-1, the link midpoint velocity terms over every interval, and

@@ -3,7 +3,7 @@
 """
 The maximal-coordinate trajectory optimisation problem (28) for cyipopt.
 
-Decision variables (REFERENCE.md note 14: nothing inert is kept):
+Decision variables (docs/method.md §14: nothing inert is kept):
 
 - link poses ``x_k`` for knots k = 2..N-1 (0-based); knots 0 and 1 are the
   start state (pose and velocity) and enter as parameters;
@@ -15,7 +15,7 @@ Constraints, in this order: the DEL residual at k = 1..N-2 (eq. 25/41, 6 per
 body), the joint constraints at k = 2..N-1 (eq. 22, 5 per joint), unit norms
 at k = 2..N-1, attitude steps ``tan^2(max_step/2) s^2 - |v|^2 >= 0`` with
 ``[s; v] = q_k* (x) q_{k+1}`` for the intervals k = 1..N-2, and the
-end-effector goal at the last knot as a box (eq. 29, note 15), optionally
+end-effector goal at the last knot as a box (eq. 29, docs/method.md §15), optionally
 with an attitude goal ``vec(q_goal* (x) q_ee)``.
 
 The step rows are ours, not the paper's: the midpoint angular velocity
@@ -26,7 +26,7 @@ each quaternion, so on its boundary its gradient is tangent to the unit
 sphere and independent of the unit-norm rows (``q . q' >= cos`` is not, and
 made the Jacobian nearly singular).
 
-Objective (notes 16-17): ``sum_k 1/2 w_ee |r_ee,k - r_goal|^2`` over the free
+Objective (docs/method.md §16-§17): ``sum_k 1/2 w_ee |r_ee,k - r_goal|^2`` over the free
 knots, ``sum 1/2 w_vl |(r_{k+1} - r_k)/h|^2 + 1/2 w_va |w_k|^2`` over every
 interval and body, ``sum 1/2 w_u |u_k|^2``, and ``w_att (1 - q . q_ref)`` per
 free knot and body with ``q_ref`` sign-aligned to the initial guess (so the

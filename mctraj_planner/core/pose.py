@@ -7,7 +7,7 @@ A pose is an array shaped ``(..., 7)``: ``x = [r; q]`` with the position r
 (3, planning frame) and a unit quaternion q (4, scalar first, body to
 planning frame). The error state is ``dx = [dr; dphi]`` shaped ``(..., 6)``
 and acts as ``[r + dr; q (x) cayley(dphi)]`` (Jackson, eqs. (13)-(16);
-REFERENCE.md notes 2-3). All rotation algebra comes from
+docs/method.md §2-§3). All rotation algebra comes from
 :mod:`mctraj_planner.core.quaternion`; every function broadcasts over the
 leading axes.
 """
@@ -21,7 +21,7 @@ IDENTITY.setflags(write=False)
 
 def compose(x1, x2):
     """
-    Pose composition as the paper defines it, eq. (13) (note 2).
+    Pose composition as the paper defines it, eq. (13) (docs/method.md §2).
 
     Parameters
     ----------
@@ -42,7 +42,7 @@ def compose(x1, x2):
 
 def error_jacobian(x):
     """
-    Error-state Jacobian ``G(x) = blkdiag(I3, 1/2 L(q) H)``, eq. (16) (note 3).
+    Error-state Jacobian ``G(x) = blkdiag(I3, 1/2 L(q) H)``, eq. (16) (docs/method.md §3).
 
     The derivative of :func:`integrate` with respect to dx at ``dx = 0``.
 

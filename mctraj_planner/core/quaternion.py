@@ -7,12 +7,12 @@ The only copy of the rotation algebra in the project. Notation follows
 Jackson, "Trajectory Optimization in Maximal Coordinates", eqs. (1)-(16):
 ``q = [s; v]``, ``L(q) p = R(p) q = q (x) p``, ``H = [0; I3]``,
 ``T = diag(1, -1, -1, -1)`` (so ``q* = T q``) and ``A(q) = H^T L(q) R(q)^T H``
-(eq. 5 with REFERENCE.md note 1: R carries the minus sign on the skew part).
+(eq. 5 with docs/method.md §1: R carries the minus sign on the skew part).
 Every function accepts arrays shaped ``(..., 4)`` (quaternions) or
 ``(..., 3)`` (vectors) and broadcasts over the leading axes.
 
 Derivatives with respect to a quaternion treat it as a free 4-vector
-(note 4); right-multiplying by :func:`attitude_jacobian` turns them into
+(docs/method.md §4); right-multiplying by :func:`attitude_jacobian` turns them into
 derivatives along ``q (x) cayley(phi)``.
 """
 
@@ -68,7 +68,7 @@ def lmat(q):
 
 
 def rmat(q):
-    """Right-multiplication matrix R(q), eq. (5) (note 1): ``R(q) p = p (x) q``."""
+    """Right-multiplication matrix R(q), eq. (5) (docs/method.md §1): ``R(q) p = p (x) q``."""
     return _linear_map(q, _R_BASIS, 4)
 
 
@@ -163,7 +163,7 @@ def cayley(phi):
     Scaled Cayley map ``[1; phi/2] / sqrt(1 + |phi|^2/4)``; (..., 4).
 
     Scaled so that the derivative of ``q (x) cayley(phi)`` at 0 is
-    ``1/2 L(q) H`` (note 3), i.e. phi is a rotation vector to first order.
+    ``1/2 L(q) H`` (docs/method.md §3), i.e. phi is a rotation vector to first order.
     """
     phi = np.asarray(phi, dtype=float)
     q = np.concatenate([np.ones(phi.shape[:-1] + (1,)), 0.5 * phi], axis=-1)
@@ -177,7 +177,7 @@ def cayley_inv(q):
 
 
 def attitude_jacobian(q):
-    """``G(q) = 1/2 L(q) H``, the attitude part of G(x) (note 3); (..., 4, 3)."""
+    """``G(q) = 1/2 L(q) H``, the attitude part of G(x) (docs/method.md §3); (..., 4, 3)."""
     return 0.5 * lmat(q)[..., :, 1:]
 
 

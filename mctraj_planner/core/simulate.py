@@ -4,7 +4,7 @@
 Forward simulation by the variational integrator, and multiplier guesses.
 
 Given ``x_{k-1}``, ``x_k`` and the torques, each step solves the DEL residual
-(eq. 25/41, notes 12-13) together with the joint constraints at ``x_{k+1}``
+(eq. 25/41, docs/method.md §12-§13) together with the joint constraints at ``x_{k+1}``
 for ``x_{k+1}`` and ``lambda_k`` by Newton's method on the error state: the
 attitude update is ``q (x) cayley(dphi)``, so quaternions stay unit without
 projection.

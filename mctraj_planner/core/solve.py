@@ -15,12 +15,12 @@ Initial guesses (:data:`INITIAL_GUESSES`; ``auto`` takes the robot setting):
 
 ``paper``
     The paper's: the start pose at every knot, ``u(t) = torque_slope * t`` and
-    lambda from a forward simulation with those torques (REFERENCE.md, problem
-    A). Default for the acrobot, whose start is an equilibrium, so that the
+    lambda from a forward simulation with those torques (docs/method.md §20).
+    Default for the acrobot, whose start is an equilibrium, so that the
     static multipliers carry no information about the swing.
 ``gravity_compensation``
     The start pose at every knot with the torques and multipliers that hold it
-    at rest (note 19: from zero multipliers the arm under gravity fails).
+    at rest (docs/method.md §19: from zero multipliers the arm under gravity fails).
     Default for any URDF without settings of its own.
 ``interpolation``
     Joint angles on a straight line from the start to an inverse-kinematics

@@ -3,11 +3,19 @@
 """
 Benchmark the paper problems and print figures.
 
-Each problem's entry is :func:`~.output.summary_dict` of its first solve plus
-the figures of :func:`mctraj_planner.core.bench.figures`.
+Without ``--suite``, each problem's entry is :func:`~.output.summary_dict` of
+its first solve plus the figures of :func:`mctraj_planner.core.bench.figures`.
+
+With ``--suite paper|robustness|scaling`` it runs the comparison of maximal and
+minimal coordinates (:mod:`mctraj_planner.core.comparison`) over ``--jobs``
+processes and prints Markdown tables on stdout, the paper's published figures
+beside ours (or, with ``--json``, one JSON object on stdout and the tables on
+stderr); ``--plots DIR`` writes the PNGs of :mod:`.figures`.
 """
 
 import argparse
+import math
+import os
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_json_argument
@@ -20,7 +28,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         'default all)')
     parser.add_argument('--repeat', type=int, default=3,
                         help='solves per problem (median reported)')
-    parser.add_argument('--hessian', choices=('exact', 'lbfgs'), default='exact')
+    parser.add_argument('--hessian', choices=('exact', 'lbfgs'), default='exact',
+                        help='without --suite: the Hessian of every solve')
+    parser.add_argument('--suite', choices=('paper', 'robustness', 'scaling'),
+                        help='maximal against minimal coordinates: the paper tables, random '
+                        'goals and starts, or n-link chains against knots and links')
+    parser.add_argument('--jobs', type=int, default=None,
+                        help='worker processes (default: the cores of this machine); results '
+                        'are those of a serial run, only the timings compete for cores')
+    parser.add_argument('--plots', metavar='DIR', help='write the figures (PNG) here')
+    parser.add_argument('--formulation', action='append',
+                        choices=('maximal_exact', 'maximal_lbfgs', 'minimal_lbfgs'),
+                        help='formulations to run (repeatable; default: per suite)')
+    parser.add_argument('--timeout', type=float, default=None,
+                        help='per-solve time limit in s (default 300)')
+    parser.add_argument('--arm-goals', type=int, default=None,
+                        help='robustness: random arm goals (default 30)')
+    parser.add_argument('--acrobot-starts', type=int, default=None,
+                        help='robustness: random acrobot starts (default 10)')
+    parser.add_argument('--links', type=int, nargs='+', default=None,
+                        help='scaling: chain lengths (default 2 4 8 16 32)')
+    parser.add_argument('--knots', type=int, nargs='+', default=None,
+                        help='scaling: knot counts (default 51 101 201 401)')
     add_json_argument(parser)
 
 
@@ -36,7 +65,15 @@ def _line(name, entry):
 
 
 def main(args: argparse.Namespace) -> int:
-    """Run ``mctraj bench``: exit 0 if every solve succeeded, else 1."""
+    """
+    Run ``mctraj bench``.
+
+    Without ``--suite``: exit 0 if every solve succeeded, else 1. With it: 0
+    once every job ran (a failed solve is a figure of the comparison), 1 if
+    the core refused one, 2 for bad arguments.
+    """
+    if args.suite:
+        return run_suite(args)
     from mctraj_planner.core import bench
 
     unknown = [name for name in args.robot or () if name not in bench.BENCH_PROBLEMS]
@@ -54,3 +91,167 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         output.print_json(report)
     return output.EXIT_OK if all(e['all_success'] for e in report.values()) else output.EXIT_FAILED
+
+
+# --------------------------------------------------------------------------- --suite
+
+PAPER_ROWS = (
+    ('Variables', 'n_variables', 'd'), ('Constraints', 'n_constraints', 'd'),
+    ('nnz(jac)', 'nnz_jac', 'd'), ('Jac density', 'jac_density', '%'),
+    ('nnz(hess)', 'nnz_hess', 'd'), ('Iterations', 'iterations', 'd'), ('Cost', 'cost', 'g'),
+    ('Run time (s)', 'wall_time_s', '.3g'), ('Time/iter (ms)', 'time_per_iteration_ms', '.3g'),
+    ('Callbacks (s)', 'time_callbacks_s', '.3g'), ('Ipopt (s)', 'time_ipopt_s', '.3g'),
+    ('Linear solver (s)', 'time_linear_solver_s', '.3g'),
+    ('Factorizations/iter', 'factorizations_per_iteration', '.3g'),
+    ('Status', 'status', 's'))
+
+
+def _cell(value, spec):
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return 'n/a'
+    if spec == 'd':
+        return f'{int(value)}'
+    if spec == '%':
+        return f'{100.0 * value:.2g}%'
+    if spec == 's':
+        return str(value)
+    return format(value, spec)
+
+
+def _table(header, rows):
+    lines = ['| ' + ' | '.join(header) + ' |',
+             '|' + '|'.join([' --- '] + [' ---: '] * (len(header) - 1)) + '|']
+    lines += ['| ' + ' | '.join(row) + ' |' for row in rows]
+    return '\n'.join(lines)
+
+
+def paper_markdown(rows, comparison, machine):
+    """Tables I and II as measured here, with the paper's columns and footnotes."""
+    parts = [f'## Paper suite (Tables I and II), measured here\n\n{machine}\n']
+    for problem in dict.fromkeys(r['problem'] for r in rows):
+        mine = [r for r in rows if r['problem'] == problem]
+        published = comparison.PAPER_TABLES.get(problem, {})
+        header = ['Value'] + [r['formulation'] for r in mine] + [
+            f'paper {kind}' for kind in published]
+        table = []
+        for label, key, spec in PAPER_ROWS:
+            table.append([label] + [_cell(r.get(key), spec) for r in mine] + [
+                _cell(published[kind].get(key), spec) for kind in published])
+        robot, gravity, number = comparison.PAPER_PROBLEMS[problem]
+        title = {'acrobot': 'acrobot swing-up', 'arm': 'arm reach under gravity',
+                 'arm_nograv': 'arm reach without gravity (as in the paper)'}[problem]
+        parts.append(f'### {problem}: {title} (paper Table {number})\n\n'
+                     + _table(header, table) + '\n')
+    parts.append('Not run: ' + '; '.join(f'{k}: {v}' for k, v in comparison.UNAVAILABLE.items())
+                 + '\n')
+    parts.append('Notes on the published figures:\n\n' + '\n'.join(
+        f'{i}. {note}' for i, note in enumerate(comparison.PAPER_NOTES, 1)) + '\n')
+    parts.append('What differs between our two formulations:\n\n' + '\n'.join(
+        f'- {note}' for note in comparison.DIFFERENCES) + '\n')
+    return '\n'.join(parts)
+
+
+def robustness_markdown(rows, comparison, machine):
+    """Success rate and iteration/time spread per set and formulation."""
+    summary = comparison.robustness_summary(rows)
+    table = [[s['set'], s['formulation'], f'{s["successes"]}/{s["count"]}',
+              _cell(s['success_rate'], '%'), _cell(s['median_iterations'], '.3g'),
+              _cell(s['worst_iterations'], '.3g'), _cell(s['median_time_s'], '.3g'),
+              _cell(s['worst_time_s'], '.3g')] for s in summary]
+    failed = [f'{r["problem"]} {r["formulation"]}: {r["status"]} ({r.get("message", "")})'
+              for r in rows if not r['success']]
+    text = (f'## Robustness suite, measured here\n\n{machine}\n\n'
+            + _table(['set', 'formulation', 'solved', 'rate', 'median it', 'worst it',
+                      'median s', 'worst s'], table) + '\n')
+    if failed:
+        text += '\nFailures:\n\n' + '\n'.join(f'- {line}' for line in failed) + '\n'
+    return text
+
+
+def scaling_markdown(rows, comparison, machine, base_links, base_knots):
+    """Per-shape figures and the fitted exponents of time per iteration."""
+    table = [[r['problem'], r['formulation'], str(r['links']), str(r['knots']),
+              _cell(r.get('status'), 's'), _cell(r.get('iterations'), 'd'),
+              _cell(r.get('time_per_iteration_ms'), '.3g'), _cell(r.get('time_solve_s'), '.3g'),
+              _cell(r.get('factorizations_per_iteration'), '.3g'), _cell(r.get('nnz_kkt'), 'd')]
+             for r in rows]
+    fits = [[s['formulation'], _cell(s['exponent_knots'], '.2f'),
+             _cell(s['exponent_links'], '.2f'), _cell(s['exponent_knots_total'], '.2f'),
+             _cell(s['exponent_links_total'], '.2f')]
+            for s in comparison.scaling_summary(rows, base_links, base_knots)]
+    return (f'## Scaling suite, measured here\n\n{machine}\n\n'
+            + _table(['problem', 'formulation', 'links', 'knots', 'status', 'iterations',
+                      'ms/iter', 'solve s', 'factorizations/iter', 'nnz(KKT)'], table)
+            + f'\n\nFitted exponents p of time ~ x^p (knots at {base_links} links, links at '
+            f'N = {base_knots}; a failed solve still measures its time per iteration):\n\n'
+            + _table(['formulation', 'time/iter vs knots', 'time/iter vs links',
+                      'total vs knots', 'total vs links'], fits) + '\n')
+
+
+def run_suite(args: argparse.Namespace) -> int:
+    """Run one comparison suite (``--suite``); see :func:`main` for the exit code."""
+    from mctraj_planner.core import comparison
+    from mctraj_planner.errors import ErrorCode, MctrajError
+
+    workers = comparison.default_jobs_count() if args.jobs is None else args.jobs
+    params = {}
+    if args.timeout is not None:
+        params['timeout'] = args.timeout
+    if args.formulation:
+        params['formulations'] = tuple(args.formulation)
+    if args.suite == 'paper':
+        params['repeat'] = args.repeat
+        if args.robot:
+            params['problems'] = tuple(args.robot)
+    elif args.suite == 'robustness':
+        for key in ('arm_goals', 'acrobot_starts'):
+            if getattr(args, key) is not None:
+                params[key] = getattr(args, key)
+    base_links, base_knots = comparison.SCALING_BASE_LINKS, comparison.SCALING_BASE_KNOTS
+    if args.suite == 'scaling':
+        if args.links:
+            params['links'] = tuple(args.links)
+            base_links = args.links[0] if base_links not in args.links else base_links
+        if args.knots:
+            params['knots'] = tuple(args.knots)
+            base_knots = args.knots[0] if base_knots not in args.knots else base_knots
+        params.update(base_links=base_links, base_knots=base_knots)
+    try:
+        if workers < 1:
+            raise MctrajError(ErrorCode.INVALID_REQUEST,
+                              f'--jobs must be >= 1, got {workers}', field='jobs')
+        jobs = comparison.suite_jobs(args.suite, **params)
+    except (MctrajError, KeyError) as exc:
+        output.say(f'mctraj bench: error: {exc}')
+        return output.EXIT_USAGE
+    output.say(f'mctraj bench --suite {args.suite}: {len(jobs)} jobs on {workers} processes')
+    rows = comparison.run_jobs(jobs, workers)
+    machine = (f'Machine: {os.cpu_count()} cores, shared with other users while measured '
+               f'(--jobs {workers}); compare figures within one run.')
+    if args.suite == 'paper':
+        text = paper_markdown(rows, comparison, machine)
+    elif args.suite == 'robustness':
+        text = robustness_markdown(rows, comparison, machine)
+    else:
+        text = scaling_markdown(rows, comparison, machine, base_links, base_knots)
+    plots = []
+    if args.plots:
+        from mctraj_planner.cli import figures
+        plots = figures.write_figures(args.suite, rows, args.plots, base_links, base_knots)
+        output.say(f'wrote {len(plots)} figures to {args.plots}')
+    if args.json:
+        output.say(text)
+        report = {'suite': args.suite, 'jobs': workers, 'rows': rows, 'plots': plots}
+        if args.suite == 'paper':
+            report.update(paper=comparison.PAPER_TABLES, notes=list(comparison.PAPER_NOTES),
+                          differences=list(comparison.DIFFERENCES),
+                          unavailable=comparison.UNAVAILABLE)
+        elif args.suite == 'robustness':
+            report['summary'] = comparison.robustness_summary(rows)
+        else:
+            report['summary'] = comparison.scaling_summary(rows, base_links, base_knots)
+        output.print_json(report)
+    else:
+        print(text)
+    refused = [r for r in rows if 'iterations' not in r]
+    return output.EXIT_FAILED if refused else output.EXIT_OK

@@ -328,16 +328,15 @@ class MinimalProblem:
 
     def variable_scaling(self):
         """
-        Ipopt's variable scaling, shape (n,): rates and torques per time step.
+        Ipopt's variable scaling, shape (n,): none (all ones).
 
-        The rates enter the position rows as ``h omega`` and the torques the
-        rate rows as ``h M^-1 u``; scaling both by h makes the solver work
-        with angle increments and impulses, as the maximal problem does.
+        The maximal problem scales torques and forces by h (impulses). Here the
+        same idea (rates and torques by h, or torques alone) made Ipopt slower,
+        measured with the limited-memory Hessian: acrobot 208 instead of 87
+        iterations, arm 167 instead of 42 (no gravity 187 instead of 77), and a
+        2-link chain reported infeasible instead of solving in 55.
         """
-        scale = np.ones(self.n)
-        scale[self.idx_omega[1:]] = self.h
-        scale[self.idx_u] = self.h
-        return scale
+        return np.ones(self.n)
 
     # ------------------------------------------------------------------ packing
 

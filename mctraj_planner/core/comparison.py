@@ -1,0 +1,609 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+The paper's comparison, reproduced: maximal against minimal coordinates (issue 11).
+
+Three suites of solves, each a list of :class:`Job` (plain, picklable data) run
+by :func:`run_job` in this process or spread over a process pool by
+:func:`run_jobs` (the same jobs give the same iterates, iterations, costs and
+statuses either way; only the timings differ):
+
+``paper``
+    Table I (acrobot swing-up) and Table II (arm reach, without gravity as in
+    the paper and with gravity) in every formulation of :data:`FORMULATIONS`.
+``robustness``
+    Seeded random reachable goals for the arm under gravity (end-effector
+    positions of random joint angles) and random acrobot start angles.
+``scaling``
+    Generated n-link chains (:func:`chain_urdf`) against the number of links
+    at fixed knots and against the number of knots at fixed links, with the
+    fitted exponents of time per iteration (:func:`fit_exponent`).
+
+Both formulations use the same robot settings (cost weights, goal tolerance,
+joint-step limit, initial guess) and the same Ipopt option set
+(``config/solver``), so the tolerances are the same. What differs is listed in
+:data:`DIFFERENCES`. The paper's published figures are data
+(:data:`PAPER_TABLES`, :data:`PAPER_NOTES`), printed beside ours; nothing
+here prints.
+"""
+
+import concurrent.futures
+import dataclasses
+import math
+import os
+import statistics
+from typing import Optional
+
+from mctraj_planner.core import bench
+from mctraj_planner.core import mechanism
+from mctraj_planner.core.solve import Planner
+from mctraj_planner.core.types import JointStart, PlanRequest
+from mctraj_planner.errors import ErrorCode, MctrajError
+import numpy as np
+
+SUITES = ('paper', 'robustness', 'scaling')
+# name -> (coordinates, hessian). The minimal formulation has no exact Hessian
+# (core.minimal): limited memory is its best available.
+FORMULATIONS = {
+    'maximal_exact': ('maximal', 'exact'),
+    'maximal_lbfgs': ('maximal', 'lbfgs'),
+    'minimal_lbfgs': ('minimal', 'lbfgs'),
+}
+UNAVAILABLE = {
+    'minimal_exact': 'not available: pinocchio 4.1 binds no second-order ABA/RNEA derivatives, '
+                     'so minimal_lbfgs is the best available minimal formulation',
+}
+# The paper's problems: name -> (robot, gravity override, table).
+PAPER_PROBLEMS = {
+    'acrobot': ('acrobot', None, 'I'),
+    'arm_nograv': ('arm', 0.0, 'II'),
+    'arm': ('arm', None, 'II'),
+}
+DEFAULT_TIMEOUT = 300.0
+ROBUST_ARM_GOALS = 30
+ROBUST_ACROBOT_STARTS = 10
+ROBUST_SEED = 11
+ROBUST_ARM_ANGLE = 1.2
+ROBUST_ACROBOT_ANGLE = 0.5
+SCALING_LINKS = (2, 4, 8, 16, 32)
+SCALING_KNOTS = (51, 101, 201, 401)
+SCALING_BASE_LINKS = 4
+SCALING_BASE_KNOTS = 51
+SCALING_DURATION = 1.0
+SCALING_BEND = 1.2
+CHAIN_LENGTH = 1.0
+CHAIN_RADIUS = 0.02
+CHAIN_DENSITY = 2700.0
+CHAIN_EFFORT = 50.0
+SCALING_FORMULATIONS = ('maximal_exact', 'minimal_lbfgs')
+
+# The paper's published figures (Jackson, "Trajectory Optimization in Maximal
+# Coordinates", Tables I and II), as printed. Keys as in our rows.
+PAPER_TABLES = {
+    'acrobot': {
+        'minimal': {'n_variables': 504, 'n_constraints': 403, 'nnz_jac': 3606,
+                    'jac_density': 0.018, 'iterations': 93, 'cost': 19683.0,
+                    'wall_time_s': 6.54, 'time_per_iteration_ms': 70.0},
+        'maximal': {'n_variables': 2514, 'n_constraints': 2391, 'nnz_jac': 45773,
+                    'jac_density': 0.008, 'iterations': 388, 'cost': 429.0,
+                    'wall_time_s': 13.5, 'time_per_iteration_ms': 145.0},
+    },
+    'arm_nograv': {
+        'maximal': {'n_variables': 3942, 'n_constraints': 3567, 'nnz_jac': 84269,
+                    'jac_density': 0.006, 'iterations': 235, 'cost': 140.0,
+                    'wall_time_s': 39.17, 'time_per_iteration_ms': 167.0},
+    },
+}
+PAPER_NOTES = (
+    'Paper: Intel i7-1165G7; both of its formulations ran Ipopt with the limited-memory '
+    'Hessian (no Hessian was supplied); acrobot tol = 1.0, constr_viol_tol = 1e-5; arm '
+    'tol = 1e-2, constr_viol_tol = 1e-6. Ours: tol = constr_viol_tol = 1e-6 in every row.',
+    "Table I's maximal-coordinate time per iteration (145 ms) divides the run time by the "
+    'minimal-coordinate iteration count (13.5 s / 93); per its own 388 iterations it is '
+    '13.5 s / 388 = 35 ms.',
+    "The paper's nnz(jac) counts dense blocks including structural zeros; the structural "
+    'counts of its formulation are 25727 (acrobot) and 47571 (arm). Ours are structural.',
+    "The paper's minimal-coordinate model (implicit midpoint) did not match its maximal one "
+    'exactly, so its minimal cost (19683) is not comparable with its maximal cost (429).',
+    'The paper solved the arm without gravity only (with gravity it did not converge); its '
+    'Table II has no minimal-coordinate column.',
+    'The paper kept inert variables and rows (the start knots, an unused multiplier column); '
+    'our sizes leave them out.',
+)
+DIFFERENCES = (
+    'Same in both formulations: robot (URDF and settings), cost function and weights, '
+    'end-effector goal box, effort limits, initial guess (translated: joint angles of the '
+    'guessed poses, rates by differences, same torques; the joint forces of the maximal '
+    'guess have no counterpart), Ipopt option set and tolerances.',
+    'Dynamics: maximal = discrete Euler-Lagrange (variational integrator) with joint '
+    'constraints, torques averaged over the two intervals at a knot; minimal = implicit '
+    'midpoint on pinocchio ABA, torque of the interval. Both converge at second order to the '
+    'same ODE, but the optima found differ (see the costs); discretisation and local minima '
+    'are not separated here.',
+    'Step limit: maximal bounds the turn of every body per knot by max_joint_step / 2 '
+    '(against the one-step flip of the maximal DEL); minimal bounds the step of every joint '
+    'by max_joint_step. Relaxing the maximal limit did not lower its arm cost (measured).',
+    'Angle limits: minimal bounds the joint angles by the URDF position limits; the maximal '
+    'problem does not (yet) have them.',
+    'Hessian: maximal exact or limited-memory; minimal limited-memory only.',
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """
+    One benchmark configuration: plain data, so that it pickles to a worker.
+
+    Attributes
+    ----------
+    suite, problem : str
+        Suite and problem label (e.g. ``'paper'``, ``'acrobot'``).
+    formulation : str
+        Key of :data:`FORMULATIONS`.
+    robot : str
+        Shipped robot name, or the name of ``urdf``.
+    goal : tuple of float
+        End-effector goal (3,).
+    gravity : float or None
+        Gravity override (m/s^2 along -z).
+    start : tuple of float or None
+        Start joint angles (at rest); None for the robot's start.
+    knots : int
+        0 for the robot's default.
+    duration : float
+        0 for the robot's default.
+    repeat : int
+        Timed solves; the figures are their medians.
+    instrument : bool
+        Also one solve with Ipopt's timing statistics (factorizations, split).
+    trace : bool
+        Keep the iteration history and trajectory of the first solve (plots).
+    timeout : float
+        Per-solve limit, s.
+    urdf : str or None
+        URDF text of a generated robot (``ee_link`` and ``ee_offset`` with it).
+    ee_link : str or None
+    ee_offset : tuple of float or None
+    links : int
+        Number of links (scaling suite; 0 otherwise).
+
+    """
+
+    suite: str
+    problem: str
+    formulation: str
+    robot: str
+    goal: tuple
+    gravity: Optional[float] = None
+    start: Optional[tuple] = None
+    knots: int = 0
+    duration: float = 0.0
+    repeat: int = 1
+    instrument: bool = True
+    trace: bool = False
+    timeout: float = DEFAULT_TIMEOUT
+    urdf: Optional[str] = None
+    ee_link: Optional[str] = None
+    ee_offset: Optional[tuple] = None
+    links: int = 0
+
+
+# --------------------------------------------------------------------------- robots
+
+
+def chain_urdf(links, length=CHAIN_LENGTH, radius=CHAIN_RADIUS, density=CHAIN_DENSITY,
+               effort=CHAIN_EFFORT):
+    """
+    URDF text of an n-link chain of solid cylinders (the scaling suite's robots).
+
+    Link i has length ``length / links`` along its z axis, joint i sits at its
+    parent's tip, and the axes alternate between y and x so that the chain
+    moves in space. Every joint is revolute within +-pi and actuated within
+    ``effort``. The end effector is the last link's tip, ``(0, 0, l)`` in its
+    frame.
+
+    Parameters
+    ----------
+    links : int
+        Number of links, >= 1.
+    length, radius, density, effort : float
+        Total length (m), cylinder radius (m), density (kg/m^3), effort limit (N m).
+
+    Returns
+    -------
+    str
+
+    """
+    links = int(links)
+    if links < 1:
+        raise MctrajError(ErrorCode.INVALID_REQUEST, f'a chain needs >= 1 link, got {links}',
+                          field='links')
+    seg = length / links
+    mass = math.pi * radius ** 2 * seg * density
+    ixx = mass * (3 * radius ** 2 + seg ** 2) / 12.0
+    izz = mass * radius ** 2 / 2.0
+    parts = ['<?xml version="1.0"?>', f'<robot name="chain{links}">', '  <link name="world"/>']
+    for i in range(1, links + 1):
+        parent = 'world' if i == 1 else f'link{i - 1}'
+        z = 0.0 if i == 1 else seg
+        axis = '0 1 0' if i % 2 else '1 0 0'
+        parts += [
+            f'  <joint name="joint{i}" type="revolute">',
+            f'    <parent link="{parent}"/>', f'    <child link="link{i}"/>',
+            f'    <origin xyz="0 0 {z!r}" rpy="0 0 0"/>', f'    <axis xyz="{axis}"/>',
+            f'    <limit lower="{-math.pi!r}" upper="{math.pi!r}" effort="{effort!r}" '
+            'velocity="100.0"/>',
+            '  </joint>',
+            f'  <link name="link{i}">', '    <inertial>',
+            f'      <origin xyz="0 0 {seg / 2.0!r}" rpy="0 0 0"/>',
+            f'      <mass value="{mass!r}"/>',
+            f'      <inertia ixx="{ixx!r}" iyy="{ixx!r}" izz="{izz!r}" ixy="0" ixz="0" '
+            'iyz="0"/>',
+            '    </inertial>', '  </link>']
+    parts.append('</robot>')
+    return '\n'.join(parts) + '\n'
+
+
+def chain_model(links, knots=SCALING_BASE_KNOTS, duration=SCALING_DURATION):
+    """Return the :class:`MechanismModel` of :func:`chain_urdf` (ee at the tip)."""
+    settings = {'ee_link': f'link{links}', 'ee_offset': [0.0, 0.0, CHAIN_LENGTH / links],
+                'knots': int(knots), 'duration': float(duration)}
+    return mechanism.MechanismModel.from_urdf(chain_urdf(links), settings)
+
+
+# --------------------------------------------------------------------------- jobs
+
+
+def paper_jobs(problems=tuple(PAPER_PROBLEMS), formulations=tuple(FORMULATIONS), repeat=3,
+               timeout=DEFAULT_TIMEOUT):
+    """
+    Jobs of the ``paper`` suite: every problem in every formulation.
+
+    Parameters
+    ----------
+    problems : sequence of str
+        Keys of :data:`PAPER_PROBLEMS`.
+    formulations : sequence of str
+        Keys of :data:`FORMULATIONS`.
+    repeat : int
+        Timed solves per job (medians).
+    timeout : float
+        Per-solve limit, s.
+
+    Returns
+    -------
+    list of Job
+
+    """
+    jobs = []
+    for name in problems:
+        robot, gravity, _ = PAPER_PROBLEMS[name]
+        goal = tuple(float(v) for v in mechanism.default_goal(mechanism.load_robot(robot)))
+        for form in formulations:
+            jobs.append(Job(suite='paper', problem=name, formulation=form, robot=robot,
+                            goal=goal, gravity=gravity, repeat=repeat, trace=True,
+                            timeout=timeout))
+    return jobs
+
+
+def robustness_jobs(arm_goals=ROBUST_ARM_GOALS, acrobot_starts=ROBUST_ACROBOT_STARTS,
+                    formulations=('maximal_exact', 'minimal_lbfgs'), seed=ROBUST_SEED,
+                    timeout=DEFAULT_TIMEOUT):
+    """
+    Jobs of the ``robustness`` suite, drawn from one seeded generator.
+
+    Arm under gravity: goals at the end-effector position of joint angles
+    uniform in +-``ROBUST_ARM_ANGLE`` rad (so every goal is reachable).
+    Acrobot: start angles uniform within ``ROBUST_ACROBOT_ANGLE`` rad of
+    hanging down (both joints), goal upright.
+
+    Parameters
+    ----------
+    arm_goals, acrobot_starts : int
+        Numbers of draws.
+    formulations : sequence of str
+        Keys of :data:`FORMULATIONS`.
+    seed : int
+        Of ``numpy.random.default_rng``.
+    timeout : float
+        Per-solve limit, s.
+
+    Returns
+    -------
+    list of Job
+
+    """
+    rng = np.random.default_rng(seed)
+    arm = mechanism.load_robot('arm')
+    acrobot = mechanism.load_robot('acrobot')
+    cases = []
+    for i in range(arm_goals):
+        theta = rng.uniform(-ROBUST_ARM_ANGLE, ROBUST_ARM_ANGLE, arm.nj)
+        goal = mechanism.end_effector_position(arm, mechanism.forward_kinematics(arm, theta))
+        cases.append((f'arm_goal_{i:02d}', 'arm', tuple(float(v) for v in goal), None))
+    goal = tuple(float(v) for v in mechanism.default_goal(acrobot))
+    for i in range(acrobot_starts):
+        start = acrobot.start_positions + rng.uniform(-ROBUST_ACROBOT_ANGLE,
+                                                      ROBUST_ACROBOT_ANGLE, acrobot.nj)
+        cases.append((f'acrobot_start_{i:02d}', 'acrobot', goal,
+                      tuple(float(v) for v in start)))
+    return [Job(suite='robustness', problem=name, formulation=form, robot=robot, goal=goal,
+                start=start, instrument=False, timeout=timeout)
+            for name, robot, goal, start in cases for form in formulations]
+
+
+def scaling_jobs(links=SCALING_LINKS, knots=SCALING_KNOTS, base_links=SCALING_BASE_LINKS,
+                 base_knots=SCALING_BASE_KNOTS, formulations=SCALING_FORMULATIONS,
+                 timeout=DEFAULT_TIMEOUT):
+    """
+    Jobs of the ``scaling`` suite: links at ``base_knots``, knots at ``base_links``.
+
+    Each chain starts upright at rest under gravity and reaches the tip
+    position of a uniform bend of ``SCALING_BEND`` rad in total, in
+    ``SCALING_DURATION`` s.
+
+    Parameters
+    ----------
+    links, knots : sequence of int
+        The two sweeps.
+    base_links, base_knots : int
+        The fixed value of the other variable in each sweep.
+    formulations : sequence of str
+        Keys of :data:`FORMULATIONS`.
+    timeout : float
+        Per-solve limit, s.
+
+    Returns
+    -------
+    list of Job
+
+    """
+    shapes = [(n, base_knots) for n in links] + [(base_links, k) for k in knots]
+    shapes = list(dict.fromkeys(shapes))
+    jobs = []
+    for n, k in shapes:
+        model = chain_model(n, k)
+        theta = np.full(n, SCALING_BEND / n)
+        goal = mechanism.end_effector_position(model, mechanism.forward_kinematics(model, theta))
+        for form in formulations:
+            jobs.append(Job(
+                suite='scaling', problem=f'chain{n}_N{k}', formulation=form, robot=model.name,
+                goal=tuple(float(v) for v in goal), knots=k, duration=SCALING_DURATION,
+                urdf=model.urdf, ee_link=f'link{n}', ee_offset=(0.0, 0.0, CHAIN_LENGTH / n),
+                links=n, timeout=timeout))
+    return jobs
+
+
+def suite_jobs(suite, **params):
+    """Jobs of a named suite; ``params`` go to its ``*_jobs`` function."""
+    makers = {'paper': paper_jobs, 'robustness': robustness_jobs, 'scaling': scaling_jobs}
+    if suite not in makers:
+        raise MctrajError(ErrorCode.INVALID_REQUEST,
+                          f'unknown suite {suite!r} (one of {", ".join(SUITES)})', field='suite')
+    return makers[suite](**params)
+
+
+# --------------------------------------------------------------------------- running
+
+
+def _request(job, planner):
+    coordinates, hessian = FORMULATIONS[job.formulation]
+    model = planner.robot(job.robot)
+    start = None
+    if job.start is not None:
+        start = JointStart(names=model.joint_names, positions=np.array(job.start))
+    return PlanRequest(robot=job.robot, goal_position=np.array(job.goal), start=start,
+                       duration=job.duration, knots=job.knots, timeout=job.timeout,
+                       hessian=hessian, coordinates=coordinates, gravity=job.gravity,
+                       solve_id=f'{job.suite}-{job.problem}-{job.formulation}')
+
+
+def run_job(job):
+    """
+    Solve one job in this process; returns its figures as a plain dict.
+
+    Parameters
+    ----------
+    job : Job
+        The configuration.
+
+    Returns
+    -------
+    dict
+        The job's fields; ``status``, ``success``, ``iterations``, ``cost``,
+        ``ee_error``, ``max_violation``, ``n_variables``, ``n_constraints``,
+        ``nnz_jac``, ``nnz_hess``, ``nnz_kkt`` (Jacobian, Hessian lower triangle
+        and the diagonal), ``jac_density``; medians over the timed solves of
+        ``wall_time_s``, ``time_solve_s`` (callbacks plus Ipopt),
+        ``time_callbacks_s``, ``time_ipopt_s`` and ``time_per_iteration_ms``
+        (solve time / iterations); with ``instrument`` the keys of
+        ``bench.instrumented_split``; with ``trace`` the ``trace`` dict
+        (iterations, times, end-effector path, torques). A request the core
+        refuses gives ``status`` = its error code and no figures.
+
+    """
+    planner = Planner()
+    if job.urdf is not None:
+        settings = {'ee_link': job.ee_link, 'ee_offset': list(job.ee_offset)}
+        planner.add_robot(mechanism.MechanismModel.from_urdf(job.urdf, settings))
+    out = dataclasses.asdict(job)
+    out.pop('urdf')
+    out['coordinates'], out['hessian'] = FORMULATIONS[job.formulation]
+    iterations = []
+    results = []
+    try:
+        for i in range(max(1, job.repeat)):
+            results.append(planner.plan(_request(job, planner),
+                                        on_iteration=iterations.append if i == 0 else None))
+        split = bench.instrumented_split(planner, _request(job, planner))[1] if (
+            job.instrument) else {}
+    except MctrajError as exc:
+        out.update({'status': exc.code.name.lower(), 'success': False, 'message': exc.message})
+        return out
+    first = results[0]
+    s = first.stats
+    solve = [r.stats.time_callbacks + r.stats.time_ipopt for r in results]
+    out.update({
+        'status': first.code.name.lower(), 'success': all(r.success for r in results),
+        'message': first.message, 'iterations': s.iterations, 'cost': s.cost,
+        'ee_error': s.ee_error, 'max_violation': s.max_violation,
+        'n_variables': s.n_variables, 'n_constraints': s.n_constraints, 'nnz_jac': s.nnz_jac,
+        'nnz_hess': s.nnz_hess, 'nnz_kkt': s.nnz_jac + s.nnz_hess + s.n_variables
+        + s.n_constraints, 'jac_density': s.nnz_jac / max(1, s.n_variables * s.n_constraints),
+        'iterations_all': [r.stats.iterations for r in results],
+        'wall_time_s': statistics.median(r.stats.wall_time for r in results),
+        'time_solve_s': statistics.median(solve),
+        'time_callbacks_s': statistics.median(r.stats.time_callbacks for r in results),
+        'time_ipopt_s': statistics.median(r.stats.time_ipopt for r in results),
+        'time_per_iteration_ms': 1e3 * statistics.median(solve) / max(1, s.iterations),
+    })
+    out.update(split)
+    if job.trace:
+        out['trace'] = {
+            'iteration': [it.iteration for it in iterations],
+            'objective': [it.objective for it in iterations],
+            'inf_pr': [it.inf_pr for it in iterations],
+            'inf_du': [it.inf_du for it in iterations],
+            'restoration': [it.restoration for it in iterations],
+            'times': first.times.tolist(), 'ee_positions': first.ee_positions.tolist(),
+            'torques': first.torques.tolist(),
+            'actuated_joint_names': list(first.actuated_joint_names),
+            'goal': list(job.goal)}
+    return out
+
+
+def default_jobs_count():
+    """Return the number of cores this process may use (the ``--jobs`` default)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return max(1, os.cpu_count() or 1)
+
+
+def run_jobs(jobs, workers=1):
+    """
+    Run jobs serially (``workers`` 1) or over a process pool; results in job order.
+
+    Every job builds its own planner, so a job's iterates do not depend on the
+    others or on the worker it lands on.
+
+    Parameters
+    ----------
+    jobs : sequence of Job
+        What to solve.
+    workers : int
+        Processes (>= 1).
+
+    Returns
+    -------
+    list of dict
+        :func:`run_job` of each job.
+
+    """
+    jobs = list(jobs)
+    workers = int(workers)
+    if workers < 1:
+        raise MctrajError(ErrorCode.INVALID_REQUEST, f'jobs must be >= 1, got {workers}',
+                          field='jobs')
+    if workers == 1 or len(jobs) <= 1:
+        return [run_job(job) for job in jobs]
+    with concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        return list(pool.map(run_job, jobs))
+
+
+# --------------------------------------------------------------------------- summaries
+
+
+def fit_exponent(x, y):
+    """
+    Least-squares slope of ``log y`` against ``log x`` (``y ~ x^p``); nan if < 2 points.
+
+    Parameters
+    ----------
+    x, y : sequence of float
+        Positive values; pairs with a non-finite or non-positive member are left out.
+
+    Returns
+    -------
+    float
+
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    if np.count_nonzero(ok) < 2 or np.unique(x[ok]).size < 2:
+        return float('nan')
+    return float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
+
+
+def robustness_summary(rows):
+    """
+    Success rate, median and worst iterations and time per set and formulation.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`run_job` results of the robustness suite.
+
+    Returns
+    -------
+    list of dict
+        One per (set, formulation): ``set`` (``arm`` or ``acrobot``),
+        ``formulation``, ``count``, ``successes``, ``success_rate``,
+        ``median_iterations``, ``worst_iterations``, ``median_time_s``,
+        ``worst_time_s`` (over all solves, failed ones included).
+
+    """
+    groups = {}
+    for row in rows:
+        groups.setdefault((row['robot'], row['formulation']), []).append(row)
+    out = []
+    for (robot, form), group in groups.items():
+        ran = [r for r in group if 'iterations' in r]
+        its = [r['iterations'] for r in ran]
+        times = [r['wall_time_s'] for r in ran]
+        successes = sum(1 for r in group if r['success'])
+        out.append({
+            'set': robot, 'formulation': form, 'count': len(group), 'successes': successes,
+            'success_rate': successes / len(group),
+            'median_iterations': statistics.median(its) if its else float('nan'),
+            'worst_iterations': max(its) if its else float('nan'),
+            'median_time_s': statistics.median(times) if times else float('nan'),
+            'worst_time_s': max(times) if times else float('nan')})
+    return out
+
+
+def scaling_summary(rows, base_links=SCALING_BASE_LINKS, base_knots=SCALING_BASE_KNOTS):
+    """
+    Fitted exponents of time per iteration against knots and against links.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`run_job` results of the scaling suite.
+    base_links, base_knots : int
+        The fixed value of the other variable in each sweep.
+
+    Returns
+    -------
+    list of dict
+        One per formulation: ``formulation``, ``exponent_knots`` (at
+        ``base_links``), ``exponent_links`` (at ``base_knots``), and the same
+        for the total solve time (``exponent_knots_total``,
+        ``exponent_links_total``). Failed solves count (their time per
+        iteration is still a measurement); refused ones are left out.
+
+    """
+    out = []
+    for form in dict.fromkeys(r['formulation'] for r in rows):
+        mine = [r for r in rows if r['formulation'] == form and 'iterations' in r]
+        by_knots = sorted((r for r in mine if r['links'] == base_links), key=lambda r: r['knots'])
+        by_links = sorted((r for r in mine if r['knots'] == base_knots), key=lambda r: r['links'])
+        entry = {'formulation': form}
+        for name, sweep, key in (('knots', by_knots, 'knots'), ('links', by_links, 'links')):
+            xs = [r[key] for r in sweep]
+            entry[f'exponent_{name}'] = fit_exponent(xs,
+                                                     [r['time_per_iteration_ms'] for r in sweep])
+            entry[f'exponent_{name}_total'] = fit_exponent(xs, [r['time_solve_s'] for r in sweep])
+        out.append(entry)
+    return out

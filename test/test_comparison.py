@@ -1,0 +1,124 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+The comparison suites (issue 11 items 2-6): job lists, fits, and the CI subset.
+
+The CI subset runs one small problem per suite (``slow``: real solves, kept
+to a few seconds each): the paper acrobot in both coordinates, one arm goal and
+one acrobot start for robustness, 2- and 3-link chains at few knots for
+scaling, a process pool against a serial run, and ``mctraj bench --suite`` with
+``--json`` and ``--plots``. The full suites are benchmarks that print figures
+(README), not tests.
+"""
+
+import json
+
+from mctraj_planner import cli
+from mctraj_planner.core import baseline
+from mctraj_planner.core import comparison
+from mctraj_planner.core import mechanism
+import numpy as np
+import pytest
+
+TINY_LINKS = (2, 3)
+TINY_KNOTS = (21, 31)
+
+
+def test_chain_urdf_builds_an_n_link_chain():
+    for links in (1, 2, 5):
+        model = comparison.chain_model(links, knots=11)
+        assert (model.nb, model.nj, model.nu) == (links, links, links), repr(model)
+        total = np.sum(mechanism.end_effector_position(
+            model, mechanism.forward_kinematics(model, np.zeros(links))))
+        assert total == pytest.approx(comparison.CHAIN_LENGTH), f'upright tip z = {total}'
+    with pytest.raises(comparison.MctrajError):
+        comparison.chain_urdf(0)
+
+
+def test_fit_exponent_recovers_a_power_law():
+    x = np.array([51.0, 101.0, 201.0, 401.0])
+    assert comparison.fit_exponent(x, 3.0 * x ** 1.5) == pytest.approx(1.5)
+    assert np.isnan(comparison.fit_exponent([51.0], [1.0]))
+    assert comparison.fit_exponent([1.0, 2.0, 4.0, 8.0], [1.0, 2.0, float('nan'), 8.0]) == (
+        pytest.approx(1.0))
+
+
+def test_job_lists():
+    paper = comparison.paper_jobs()
+    assert len(paper) == len(comparison.PAPER_PROBLEMS) * len(comparison.FORMULATIONS)
+    robust = comparison.robustness_jobs()
+    assert len(robust) == 2 * (comparison.ROBUST_ARM_GOALS + comparison.ROBUST_ACROBOT_STARTS)
+    assert robust == comparison.robustness_jobs(), 'seeded draws must repeat'
+    arm = mechanism.load_robot('arm')
+    goals = {job.goal for job in robust if job.robot == 'arm'}
+    assert len(goals) == comparison.ROBUST_ARM_GOALS, f'{len(goals)} distinct arm goals'
+    for goal in list(goals)[:3]:
+        _, residual = baseline.inverse_kinematics(arm, goal, arm.start_positions)
+        assert residual < 1e-6, f'arm goal {goal} not reached by IK: {residual:.2e}'
+    scaling = comparison.scaling_jobs()
+    shapes = {(job.links, job.knots) for job in scaling}
+    assert len(shapes) == len(comparison.SCALING_LINKS) + len(comparison.SCALING_KNOTS) - 1
+    with pytest.raises(comparison.MctrajError):
+        comparison.suite_jobs('everything')
+
+
+def without_timings(row):
+    """Drop the fields that depend on the machine's load (every time), not on the iterates."""
+    return {k: v for k, v in row.items() if not (k.startswith('time_') or k == 'wall_time_s')}
+
+
+@pytest.mark.slow
+def test_paper_subset_both_coordinates():
+    jobs = comparison.paper_jobs(problems=('acrobot',),
+                                 formulations=('maximal_exact', 'minimal_lbfgs'), repeat=1)
+    rows = comparison.run_jobs(jobs, 1)
+    for row in rows:
+        assert row['success'], f'{row["formulation"]}: {row["status"]} {row["message"]}'
+        assert row['factorizations_per_iteration'] >= 1.0, row
+        assert len(row['trace']['iteration']) >= row['iterations'], row['formulation']
+    maximal, minimal = rows
+    assert minimal['nnz_hess'] == 0 and maximal['nnz_hess'] > 0
+    assert minimal['n_variables'] == 100 * 5, minimal['n_variables']
+
+
+@pytest.mark.slow
+def test_robustness_subset():
+    rows = comparison.run_jobs(comparison.robustness_jobs(arm_goals=1, acrobot_starts=1), 1)
+    summary = comparison.robustness_summary(rows)
+    assert {(s['set'], s['formulation']) for s in summary} == {
+        (robot, form) for robot in ('arm', 'acrobot')
+        for form in ('maximal_exact', 'minimal_lbfgs')}
+    for s in summary:
+        assert s['count'] == 1 and 0 <= s['successes'] <= 1, s
+    print(summary)
+
+
+@pytest.mark.slow
+def test_scaling_subset_pool_equals_serial():
+    jobs = comparison.scaling_jobs(links=TINY_LINKS, knots=TINY_KNOTS, base_links=2,
+                                   base_knots=21)
+    serial = comparison.run_jobs(jobs, 1)
+    pooled = comparison.run_jobs(jobs, 2)
+    assert [without_timings(r) for r in serial] == [without_timings(r) for r in pooled]
+    summary = comparison.scaling_summary(serial, base_links=2, base_knots=21)
+    for s in summary:
+        assert np.isfinite(s['exponent_links']) and np.isfinite(s['exponent_knots']), s
+
+
+@pytest.mark.slow
+def test_bench_suite_cli_json_and_plots(capsys, tmp_path):
+    code = cli.main(['bench', '--suite', 'scaling', '--links', '2', '--knots', '21', '31',
+                     '--jobs', '1', '--json', '--plots', str(tmp_path)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    report = json.loads(captured.out)
+    assert report['suite'] == 'scaling' and len(report['rows']) == 4, report.keys()
+    assert '| formulation |' in captured.err, 'the Markdown tables go to stderr with --json'
+    assert [p.name for p in tmp_path.iterdir()] == ['scaling.png']
+    assert (tmp_path / 'scaling.png').stat().st_size > 0
+
+
+def test_bench_suite_bad_arguments(capsys):
+    assert cli.main(['bench', '--suite', 'paper', '--jobs', '0']) == 2
+    assert '--jobs' in capsys.readouterr().err
+    assert cli.main(['bench', '--suite', 'paper', '--robot', 'pendulum']) == 2

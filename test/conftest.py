@@ -22,6 +22,18 @@ os.environ.setdefault('ROS_DOMAIN_ID', '73')
 RNG_SEED = 12345
 
 
+def pytest_addoption(parser):
+    """Add ``--reverse-order``: run the collected tests last to first."""
+    parser.addoption('--reverse-order', action='store_true', default=False,
+                     help='run the tests in reverse order (shows order dependence)')
+
+
+def pytest_collection_modifyitems(config, items):
+    """Reverse the collected tests under ``--reverse-order``."""
+    if config.getoption('--reverse-order'):
+        items.reverse()
+
+
 @pytest.fixture
 def rng():
     """Return a seeded random generator, so that every run draws the same numbers."""

@@ -32,6 +32,21 @@ DEMO_BAD_NAMESPACE = f'/demo_bad_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
 
 
+def write_short_acrobot(folder):
+    """
+    Write the acrobot's settings over 1 s and 21 knots; return the YAML path.
+
+    Its swing-up to the default goal is then infeasible: Ipopt ends with
+    ``Infeasible_Problem_Detected`` (SOLVER_FAILED), the same every run.
+    """
+    settings = yaml.safe_load((mechanism.config_dir() / 'robots' / 'acrobot.yaml').read_text())
+    settings['urdf'] = str(mechanism.config_dir() / 'robots' / 'acrobot.urdf')
+    settings.update(knots=21, duration=1.0)
+    path = pathlib.Path(folder) / 'acrobot_short.yaml'
+    path.write_text(yaml.safe_dump(settings))
+    return path
+
+
 @pytest.fixture(scope='module')
 def planner(tmp_path_factory):
     import rclpy
@@ -46,7 +61,8 @@ def planner(tmp_path_factory):
     rclpy.init(context=context)
     node = PlannerNode(context=context, namespace=NAMESPACE, parameter_overrides=[
         Parameter('log_directory', value=str(folder / 'logs')),
-        Parameter('robots.arm.settings', value=str(write_arm21(folder)))])
+        Parameter('robots.arm.settings', value=str(write_arm21(folder))),
+        Parameter('robots.acrobot.settings', value=str(write_short_acrobot(folder)))])
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -95,6 +111,16 @@ def test_call_reports_bad_input(planner, capsys, argv, code, status):
     assert got == code, err
     check_summary_keys(out)
     assert out['success'] is False and out['status'] == status
+
+
+@pytest.mark.parametrize('command', ['call', 'goal'])
+def test_a_failed_solve_exits_1(planner, capsys, command):
+    code, out, err = run(capsys, command, '--robot', 'acrobot', '--json', '--node', NODE)
+    assert code == 1, err
+    check_summary_keys(out)
+    assert out['success'] is False and out['status'] == 'solver_failed', out
+    assert out['iterations'] > 0 and out['solver_status_text'], out
+    assert 'SOLVER_FAILED' in err, err
 
 
 def test_call_unknown_robot_without_goal_is_a_usage_error(capsys):

@@ -21,10 +21,9 @@ it reads is readable without this package's (or ROS's) own decoders:
   NUL; a sequence is a uint32 element count, then the elements; a fixed array
   is its elements alone; a nested message is its fields inline (no alignment
   of its own); a message without fields is one uint8. Padding bytes may hold
-  anything. Bytes may follow the last field: rclpy's buffer is as long as
-  Fast-CDR's size estimate, which can exceed the data (an empty
-  ``sensor_msgs/JointState`` is 32 bytes of data in a 40-byte body), so
-  :func:`decode` reports how many trailed instead of rejecting them.
+  anything. Strict: the message ends with its last field; :func:`decode`
+  rejects any byte after it (rclpy's own buffers, sized by Fast-CDR's
+  estimate, carry such bytes; the log writes the exact encoding).
 
 Decoded messages are dicts of field name -> value (lists for arrays, ints for
 bool/byte/char as 0/1 or numbers except bool, which is a Python bool).
@@ -217,17 +216,19 @@ def decode(schema_name, schema_text, data):
 
     Returns
     -------
-    message : dict
-    trailing : int
-        Bytes after the last field.
+    dict
 
     Raises
     ------
     CdrError
-        If the schema is malformed or the message overruns the bytes.
+        If the schema is malformed, the message overruns the bytes, or bytes
+        follow its last field.
 
     """
     types = parse_definitions(schema_name, schema_text)
     reader = _Reader(data)
     out = _struct(reader, types, _short(schema_name))
-    return out, len(reader.buf) - reader.pos
+    trailing = len(reader.buf) - reader.pos
+    if trailing:
+        raise CdrError(f'{schema_name}: {trailing} bytes after the last field')
+    return out

@@ -94,3 +94,22 @@ def arm():
     """Return the shipped arm model (problem B), gravity on."""
     from mctraj_planner.core import mechanism
     return mechanism.load_robot('arm')
+
+
+@pytest.fixture(autouse=True)
+def strict_logs(request):
+    """
+    After a test that used ``tmp_path``, check every MCAP file it left there strictly.
+
+    Every message of every log a test writes (the node's, ``mctraj plan
+    --mcap``'s, the writer's) must decode in rosbags and round-trip exactly
+    (``strict_mcap.check_log``); damaged files are checked as far as they read.
+    """
+    root = request.getfixturevalue('tmp_path') if 'tmp_path' in request.fixturenames else None
+    yield
+    if root is None:
+        return
+    import strict_mcap
+
+    for path in sorted(root.rglob('*.mcap')):
+        strict_mcap.check_log(path)

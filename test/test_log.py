@@ -24,13 +24,16 @@ from mcap_ros2.decoder import DecoderFactory
 import mctraj_planner
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+from mctraj_planner.log import cdr
+from mctraj_planner.log import schema as log_schema
 from mctraj_planner.log import writer as log_writer
 from mctraj_planner.log.reader import read_log
-from mctraj_planner.log.writer import KIND_TYPES
-from mctraj_planner.log.writer import message_definition
+from mctraj_planner.log.schema import KIND_TYPES
+from mctraj_planner.log.schema import message_definition
+from mctraj_planner.log.schema import topic_name
 from mctraj_planner.log.writer import SolveLog
-from mctraj_planner.log.writer import topic_name
 import pytest
+import strict_mcap
 import yaml
 
 TEST_DIR = Path(__file__).resolve().parent
@@ -58,18 +61,37 @@ def samples(model):
     return [log_samples.solve_records(model, seed=k) for k in range(3)]
 
 
-def expected_messages(samples):
-    """(kind, message) in the order a SolveLog writes them."""
+def expected_messages(samples, model=None):
+    """
+    (kind, message, log_time) in the order a SolveLog writes them, with FakeClock times.
+
+    The robot description first (when ``model`` is given, as ``add_robot``
+    writes it), then per solve the request, each iteration, and the results
+    with the summary, which share the one time the solve ended.
+    """
+    from std_msgs.msg import String
+
     out = []
+    now = 0
+    if model is not None:
+        now += 1000
+        out.append(('robot_description', String(data=model.urdf), now))
     for sample in samples:
-        out.append(('request', sample['request']))
-        out.extend(('iterations', msg) for msg in sample['iterations'])
-        out.extend((kind, sample[kind]) for kind in
+        now += 1000
+        out.append(('request', sample['request'], now))
+        for msg in sample['iterations']:
+            now += 1000
+            out.append(('iterations', msg, now))
+        now += 1000
+        out.extend((kind, sample[kind], now) for kind in
                    ('joint_trajectory', 'link_poses', 'markers', 'summary'))
     return out
 
 
-def stamp_ns(msg):
+def stamp_ns(msg, log_time):
+    """Return the publish time the writer gives a message: its stamp, else its log time."""
+    if not hasattr(msg, 'header') and not hasattr(msg, 'markers'):
+        return log_time
     header = getattr(msg, 'header', None) or msg.markers[0].header
     return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
 
@@ -94,7 +116,7 @@ def test_message_definitions_are_complete_and_rosbag2_shaped():
     for type_name in KIND_TYPES.values():
         text = message_definition(type_name)
         package, _, name = type_name.split('/')
-        share = Path(log_writer._share_directory(package))
+        share = Path(log_schema._share_directory(package))
         assert text.startswith((share / 'msg' / f'{name}.msg').read_text()), type_name
         blocks = text.split('\n' + '=' * 80 + '\nMSG: ')
         names = [block.split('\n', 1)[0] for block in blocks[1:]]
@@ -104,7 +126,7 @@ def test_message_definitions_are_complete_and_rosbag2_shaped():
         defined = {f'{package}/{name}', *names}
         for dep_name, block in zip([f'{package}/{name}', *names], blocks):
             body = block if dep_name == f'{package}/{name}' else block.split('\n', 1)[1]
-            for dep in log_writer._dependencies(body, dep_name.split('/')[0]):
+            for dep in log_schema._dependencies(body, dep_name.split('/')[0]):
                 assert dep in defined, f'{type_name}: {dep} used but not defined'
     markers = message_definition('visualization_msgs/msg/MarkerArray')
     for dep in ('visualization_msgs/Marker', 'std_msgs/Header', 'builtin_interfaces/Time',
@@ -113,7 +135,7 @@ def test_message_definitions_are_complete_and_rosbag2_shaped():
         assert f'\nMSG: {dep}\n' in markers, dep
 
 
-def test_file_layout_profile_schemas_channels_and_summary(log_bytes, samples):
+def test_file_layout_profile_schemas_channels_and_summary(log_bytes, samples, model):
     reader = make_reader(io.BytesIO(log_bytes))
     assert reader.get_header().profile == 'ros2'
     summary = reader.get_summary()
@@ -132,11 +154,11 @@ def test_file_layout_profile_schemas_channels_and_summary(log_bytes, samples):
         assert channel.message_encoding == 'cdr'
         assert summary.schemas[channel.schema_id].name == KIND_TYPES[kind]
         qos = yaml.safe_load(channel.metadata['offered_qos_profiles'])
-        assert qos[0]['reliability'] == log_writer.TOPIC_QOS[kind]['reliability']
-        assert qos[0]['durability'] == log_writer.TOPIC_QOS[kind]['durability']
+        assert qos[0]['reliability'] == log_schema.TOPIC_QOS[kind]['reliability']
+        assert qos[0]['durability'] == log_schema.TOPIC_QOS[kind]['durability']
         assert channel.metadata['topic_type_hash'].startswith('RIHS01_')
     stats = summary.statistics
-    assert stats.message_count == len(expected_messages(samples))
+    assert stats.message_count == len(expected_messages(samples, model))
     assert stats.chunk_count >= len(samples)
     assert all(index.compression == 'zstd' for index in summary.chunk_indexes)
     assert all(index.message_index_offsets for index in summary.chunk_indexes)
@@ -151,16 +173,16 @@ def test_file_layout_profile_schemas_channels_and_summary(log_bytes, samples):
 # --------------------------------------------------------------------------- round trips
 
 
-def test_roundtrip_mcap_ros2_decoder(log_bytes, samples):
+def test_roundtrip_mcap_ros2_decoder(log_bytes, samples, model):
     reader = make_reader(io.BytesIO(log_bytes), decoder_factories=[DecoderFactory()])
     got = list(reader.iter_decoded_messages(log_time_order=False))
-    want = expected_messages(samples)
+    want = expected_messages(samples, model)
     assert len(got) == len(want)
-    for i, ((kind, msg), item) in enumerate(zip(want, got)):
+    for i, ((kind, msg, log_time), item) in enumerate(zip(want, got)):
         assert item.channel.topic == topic_name(kind, 'arm'), i
         assert item.schema.name == KIND_TYPES[kind]
-        assert item.message.log_time == 1000 * (i + 1)
-        assert item.message.publish_time == stamp_ns(msg)
+        assert item.message.log_time == log_time, (i, kind)
+        assert item.message.publish_time == stamp_ns(msg, log_time)
         log_samples.assert_same(log_samples.to_plain(item.decoded_message),
                                 log_samples.to_plain(msg), f'{kind}[{i}]')
 
@@ -180,9 +202,17 @@ def test_roundtrip_rclpy_through_read_log(log_bytes, samples):
         for kind in ('joint_trajectory', 'link_poses', 'markers', 'summary'):
             log_samples.assert_same(log_samples.to_plain(getattr(solve, kind)),
                                     log_samples.to_plain(sample[kind]), kind)
-        # The stored bytes are rclpy's own: they decode to the same messages.
-        for logged in solve.messages:
-            assert logged.data[:4] == serialize_message(sample['request'])[:4]
+        # The stored bytes are exactly each message's CDR encoding: rclpy's
+        # bytes up to the last field (rclpy's buffer is longer), padding zeroed.
+        want = [sample['request'], *sample['iterations'], sample['joint_trajectory'],
+                sample['link_poses'], sample['markers'], sample['summary']]
+        assert [logged.kind for logged in solve.messages] == (
+            ['request'] + ['iterations'] * len(sample['iterations'])
+            + ['joint_trajectory', 'link_poses', 'markers', 'summary'])
+        for logged, msg in zip(solve.messages, want, strict=True):
+            assert logged.data == cdr.serialize(msg), logged.kind
+            raw = serialize_message(msg)
+            assert len(logged.data) <= len(raw) and logged.data[:4] == raw[:4]
         core = solve.plan_request()
         want = sample['core_request']
         assert core.robot == want.robot and core.knots == want.knots
@@ -191,30 +221,88 @@ def test_roundtrip_rclpy_through_read_log(log_bytes, samples):
         assert core.options == want.options and core.gravity == want.gravity
 
 
-def test_independent_decoder_reads_every_message(log_bytes, samples):
+def test_independent_decoder_reads_every_message(log_bytes, samples, model):
     reader = make_reader(io.BytesIO(log_bytes))
-    want = expected_messages(samples)
+    want = expected_messages(samples, model)
     count = 0
-    for (kind, msg), (schema, channel, message) in zip(
+    for (kind, msg, _), (schema, channel, message) in zip(
             want, reader.iter_messages(log_time_order=False)):
-        decoded, _ = cdr_decoder.decode(schema.name, schema.data.decode(), message.data)
+        decoded = cdr_decoder.decode(schema.name, schema.data.decode(), message.data)
         log_samples.assert_same(decoded, log_samples.to_plain(msg), f'{kind}[{count}]')
         count += 1
     assert count == len(want)
+    assert strict_mcap.check_log(log_bytes) == len(want)
 
 
 def test_independent_decoder_rejects_damage():
-    from rclpy.serialization import serialize_message
     from mctraj_msgs.msg import SolveSummary
 
-    data = serialize_message(SolveSummary(solve_id='abc', option_names=['tol']))
+    data = cdr.serialize(SolveSummary(solve_id='abc', option_names=['tol']))
     text = message_definition('mctraj_msgs/msg/SolveSummary')
-    decoded, _ = cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, data)
+    decoded = cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, data)
     assert decoded['solve_id'] == 'abc' and decoded['option_names'] == ['tol']
     with pytest.raises(cdr_decoder.CdrError):
         cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, data[:-9])
     with pytest.raises(cdr_decoder.CdrError):
         cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, b'\x01\x00' + data[2:])
+    with pytest.raises(cdr_decoder.CdrError, match='1 bytes after the last field'):
+        cdr_decoder.decode('mctraj_msgs/msg/SolveSummary', text, data + b'\x00')
+
+
+def _various_messages(model):
+    """Messages of many shapes: empty, 1-byte, strings, nested arrays, every log kind."""
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import PoseArray
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
+    from std_msgs.msg import Empty
+    from std_msgs.msg import String
+    from trajectory_msgs.msg import JointTrajectory
+    from trajectory_msgs.msg import JointTrajectoryPoint
+
+    sample = log_samples.solve_records(model, seed=4)
+    one_point = JointTrajectory(joint_names=['a', 'b'],
+                                points=[JointTrajectoryPoint(positions=[1.0, 2.0])])
+    return [
+        ('std_msgs/msg/Empty', Empty()), ('std_msgs/msg/Bool', Bool(data=True)),
+        ('std_msgs/msg/String', String(data='abc')), ('std_msgs/msg/String', String()),
+        ('sensor_msgs/msg/JointState', JointState()),
+        ('sensor_msgs/msg/JointState', JointState(name=['j'], position=[0.5])),
+        ('geometry_msgs/msg/PoseArray', PoseArray()),
+        ('builtin_interfaces/msg/Time', Time(sec=1, nanosec=2)),
+        ('trajectory_msgs/msg/JointTrajectory', one_point),
+        *((KIND_TYPES[kind], sample[kind]) for kind in
+          ('request', 'joint_trajectory', 'link_poses', 'markers', 'summary')),
+        (KIND_TYPES['iterations'], sample['iterations'][0]),
+    ]
+
+
+def test_exact_cdr_bytes_of_any_message_type(model):
+    """cdr.serialize is the exact encoding; rclpy's raw buffer has trailing bytes."""
+    from rclpy.serialization import deserialize_message
+    from rclpy.serialization import serialize_message
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import get_typestore
+    from rosbags.typesys import get_types_from_msg
+    from rosbags.typesys import Stores
+
+    trailing = {}
+    for type_name, msg in _various_messages(model):
+        store = get_typestore(Stores.EMPTY)
+        store.register(get_types_from_msg(message_definition(type_name), type_name))
+        exact = cdr.serialize(msg)
+        raw = serialize_message(msg)
+        decoded = store.deserialize_cdr(exact, type_name)
+        assert store.serialize_cdr(decoded, type_name) == exact, type_name
+        assert cdr_decoder.decode(type_name, message_definition(type_name), exact) is not None
+        assert cdr.serialize(deserialize_message(exact, type(msg))) == exact, type_name
+        trailing[type_name] = max(trailing.get(type_name, 0), len(raw) - len(exact))
+        if len(raw) - len(exact) > 3:
+            with pytest.raises(SerdeError, match='size mismatch'):
+                store.deserialize_cdr(raw, type_name)
+    # The upstream defect the exact length removes (issue: 8 bytes per trajectory point).
+    assert trailing['trajectory_msgs/msg/JointTrajectory'] >= 8
+    assert trailing['std_msgs/msg/Bool'] == 3 and trailing['std_msgs/msg/Empty'] == 3
 
 
 def test_record_plan_logs_core_results_and_errors(model):

@@ -18,8 +18,8 @@ import time
 import log_samples
 from mctraj_planner.cli import main
 from mctraj_planner.log.reader import read_log
+from mctraj_planner.log.schema import topic_name
 from mctraj_planner.log.writer import SolveLog
-from mctraj_planner.log.writer import topic_name
 import pytest
 
 TEST_DIR = Path(__file__).resolve().parent
@@ -294,12 +294,12 @@ def test_resolve_flags_a_regression(tmp_path, capsys, real_solve):
 
 def test_resolve_models_take_the_logged_robot_name(tmp_path):
     """A logged robot is rebuilt under its logged name, not its URDF's <robot name>."""
-    from mctraj_planner.log import replay
+    from mctraj_planner.log import compare
 
     urdf = (Path(__file__).resolve().parent / 'data' / 'chain5.urdf').read_text()
     path = tmp_path / 'chain.mcap'
     log = SolveLog.to_file(path)
     assert log.add_robot('chain', urdf, {})
     assert log.close()
-    models, notes = replay._logged_models([read_log(path)])
+    models, notes = compare._logged_models([read_log(path)])
     assert not notes and list(models) == ['chain'] and models['chain'].name == 'chain'

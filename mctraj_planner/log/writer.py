@@ -1,91 +1,79 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
 """
-MCAP solve logs that Foxglove, rosbag2 and ``mctraj replay`` open.
+The MCAP solve log: records written as they happen, exact CDR bytes, durable solves.
 
-Every solve is written as ROS 2 messages of their real types, one topic per
-kind of record (``<ns>`` is the node's fully qualified name,
-:data:`DEFAULT_NAMESPACE` = ``/mctraj_planner``, so ``mctraj replay --publish``
-republishes onto the names the node itself uses):
+The topics and types are :mod:`mctraj_planner.log.schema`'s. Calls, all
+thread-safe, each returning True when its record was written:
 
-=================================  ====================================  ==================
-topic                              type                                  per solve
-=================================  ====================================  ==================
-``<ns>/request``                   ``mctraj_msgs/msg/PlanRequest``       1, at its start
-``<ns>/iterations``                ``mctraj_msgs/msg/SolverIteration``   1 per Ipopt iter.
-``<ns>/<robot>/joint_trajectory``  ``trajectory_msgs/msg/JointTrajectory``  0 or 1
-``<ns>/<robot>/link_poses``        ``mctraj_msgs/msg/LinkTrajectory``    0 or 1
-``<ns>/<robot>/markers``           ``visualization_msgs/msg/MarkerArray``   0 or 1
-``<ns>/summary``                   ``mctraj_msgs/msg/SolveSummary``      1, at its end
-=================================  ====================================  ==================
+- :meth:`SolveLog.add_robot` once per robot: a metadata record and a
+  ``<ns>/<robot>/robot_description`` message (``std_msgs/msg/String``, the
+  URDF, transient local as robot_state_publisher offers it) in this and every
+  later file;
+- :meth:`SolveLog.begin_solve` when a solve starts, with its request;
+- :meth:`SolveLog.iteration` for each Ipopt iteration, as it is reported;
+- :meth:`SolveLog.end_solve` with the results and the summary.
 
-A solve is the request, then its iterations, results and summary, in this
-order (:mod:`mctraj_planner.log.reader` groups them the same way). Message
-``log_time`` is the time the record was written (the ``clock``), and
-``publish_time`` the message's ``header.stamp`` (the first marker's for a
-``MarkerArray``; ``log_time`` if the stamp is zero). ``sequence`` counts the
+Solves of several robots may be open at once: their records interleave in the
+file (the solve id is in every solve message, the reader groups by it).
+
+Times: each method takes the record's ``log_time`` (integer ns) and by
+default reads the ``clock`` at the call, so a record is stamped when it
+happened: the request when received (the node passes that time), each
+iteration when reported, the results when the solve ended. ``publish_time``
+is the message's ``header.stamp`` (the first marker's for a ``MarkerArray``),
+``log_time`` where there is none or it is zero. ``sequence`` counts the
 messages of each channel within a file from 1.
 
 Format (``ros2`` MCAP profile, as rosbag2's MCAP storage writes it):
 
-- schema encoding ``ros2msg``, schema name ``pkg/msg/Type``, schema data the
-  complete definition built like rosbag2's ``LocalMessageDefinitionSource``:
-  the type's installed ``.msg`` text verbatim, then each dependency (sorted,
-  depth first, each once) after a line of 80 ``=`` and ``MSG: pkg/Type``
-  (:func:`message_definition`; the files are found with ament_index_python,
-  i.e. through ``AMENT_PREFIX_PATH``);
-- message encoding ``cdr``, data exactly the bytes of
-  ``rclpy.serialization.serialize_message`` (written raw with the low-level
-  ``mcap.writer.Writer``, never re-encoded);
-- channel metadata ``offered_qos_profiles`` (rosbag2's YAML, policies as
-  strings as Jazzy writes them; the QoS the node offers, :data:`TOPIC_QOS`)
-  and ``topic_type_hash`` (the type's ``RIHS01_`` hash from its installed
-  ``.json`` type description, when there is one);
+- schema encoding ``ros2msg``, name ``pkg/msg/Type``, data the complete
+  definition (:func:`.schema.message_definition`);
+- message encoding ``cdr``, data exactly the message's CDR bytes
+  (:func:`.cdr.serialize`: no trailing byte, padding zeroed);
+- channel metadata ``offered_qos_profiles`` and ``topic_type_hash``;
 - chunked (1 MiB), zstd-compressed, chunk CRCs and data-section CRC, message
   indexes, chunk indexes, statistics, repeated schemas and channels and
-  summary offsets in the summary section.
+  summary offsets in the summary section;
+- metadata records: ``mctraj_planner`` (``version``, ``format``,
+  ``namespace``, ``created``, ``pid``, ``host``, ``file_index``) and per robot
+  ``mctraj_planner.robot.<name>`` (``robot``, ``urdf``, ``settings`` as YAML,
+  ``version``), at the start of each file; and, when a file is finished,
+  ``rosbag2`` with ``serialized_metadata``: the YAML of rosbag2's
+  ``BagMetadata`` (version 9, ``ros_distro``, topics with message counts and
+  QoS, the file), as rosbag2's MCAP storage plugin writes it on close
+  (``MCAPStorage::update_metadata``, ros2/rosbag2 jazzy).
 
-Metadata records, written once per file (again in every rotated file):
-``mctraj_planner`` (``version``, ``format``, ``namespace``, ``created``,
-``pid``, ``host``, ``file_index``) and, per robot, ``mctraj_planner.robot.<name>``
-(``robot``, ``urdf`` text, ``settings`` as YAML text, ``version``).
+Durability. Every record is handed to the operating system as it is written
+(the chunk is ended, :meth:`mcap.writer.Writer.flush`), so a ``kill -9``
+loses nothing written: the request and the iterations so far of a solve in
+flight are on disk in whole, CRC-checked chunks, and
+:func:`mctraj_planner.log.reader.read_log` reads that solve back as
+incomplete. At solve boundaries (:meth:`SolveLog.begin_solve`,
+:meth:`SolveLog.end_solve`) the file is also ``fsync``ed, against power loss.
+:meth:`SolveLog.close` (call it on SIGINT/SIGTERM, after the executor stopped;
+not from inside a signal handler) writes the summary section and the footer.
 
 Files: :class:`SolveLog` writes ``mctraj_<UTC YYYYmmddTHHMMSS>Z_<pid>_<seq>.mcap``
 (sortable by time; ``seq`` counts the files of one log from 0000) in its
-directory, created if missing. A new file starts at the first solve and
-whenever, at the start of a solve, the current file holds ``max_solves`` solves
-or ``max_bytes`` bytes (0 disables either limit), so a solve never spans two
-files and a file may exceed ``max_bytes`` by one solve.
-:meth:`SolveLog.to_file` writes one given file (or stream) without rotation,
-for ``mctraj plan --mcap FILE``.
-
-Crash safety: :meth:`SolveLog.begin_solve` ends the current chunk after the
-request and flushes it to the operating system; :meth:`SolveLog.end_solve`
-ends the chunk of the solve's records, flushes and ``fsync``s the file (the
-public ``Writer.flush`` of mcap >= 1.6 ends a chunk cleanly). So after a
-``kill -9`` every completed solve is on disk in whole, CRC-checked chunks, and
-:func:`mctraj_planner.log.reader.read_log` recovers them from the unclosed
-file. :meth:`SolveLog.close` (call it on SIGINT/SIGTERM, after the executor
-stopped; not from inside a signal handler) writes the summary section and the
-footer.
+directory, created if missing. A new file starts at the first solve and, when
+no solve is open, at the start of a solve once the current file holds
+``max_solves`` solves or ``max_bytes`` bytes (0 disables either limit), so a
+solve never spans two files. :meth:`SolveLog.to_file` writes one given file
+(or stream) without rotation, for ``mctraj plan --mcap FILE``.
 
 Errors: an unusable directory or target raises :class:`MctrajError`
 (``INTERNAL``, naming the path) when the log is created. Any later write error
 (disk full, I/O error) never raises into planning: the method returns False,
 :attr:`SolveLog.last_error` holds a message naming the file, the file is
-dropped (what was synced stays readable), and the next solve tries a new file.
-
-rclpy is imported only inside the functions that serialise, so importing this
-module stays light.
+dropped (what was written stays readable), and the next solve tries a new
+file.
 """
 
 import datetime
-import functools
-import json
 import logging
 import os
 import pathlib
-import re
 import socket
 import threading
 import time
@@ -101,13 +89,20 @@ from mcap.writer import Writer
 import mctraj_planner
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
-from mctraj_planner.ros import qos
+from mctraj_planner.log import cdr
+from mctraj_planner.log.schema import DEFAULT_NAMESPACE
+from mctraj_planner.log.schema import KIND_TYPES
+from mctraj_planner.log.schema import message_definition
+from mctraj_planner.log.schema import qos_profile_entry
+from mctraj_planner.log.schema import qos_profile_yaml
+from mctraj_planner.log.schema import topic_name
+from mctraj_planner.log.schema import TOPIC_QOS
+from mctraj_planner.log.schema import type_hash
 import numpy as np
 import yaml
 
 LOG = logging.getLogger(__name__)
 
-DEFAULT_NAMESPACE = '/mctraj_planner'
 DEFAULT_MAX_BYTES = 64 * 2**20
 DEFAULT_MAX_SOLVES = 500
 CHUNK_SIZE = 2**20
@@ -117,66 +112,12 @@ FORMAT = 'mctraj_planner solve log 1'
 LIBRARY = f'mctraj_planner/{mctraj_planner.__version__} mcap-python/{MCAP_VERSION}'
 METADATA_FILE = 'mctraj_planner'
 METADATA_ROBOT_PREFIX = 'mctraj_planner.robot.'
-
-# Record kind -> ROS type; the kinds in ROBOT_KINDS get a per-robot topic.
-KIND_TYPES = {
-    'request': 'mctraj_msgs/msg/PlanRequest',
-    'iterations': 'mctraj_msgs/msg/SolverIteration',
-    'joint_trajectory': 'trajectory_msgs/msg/JointTrajectory',
-    'link_poses': 'mctraj_msgs/msg/LinkTrajectory',
-    'markers': 'visualization_msgs/msg/MarkerArray',
-    'summary': 'mctraj_msgs/msg/SolveSummary',
-}
-RESULT_KINDS = ('joint_trajectory', 'link_poses', 'markers')
-ROBOT_KINDS = RESULT_KINDS
-
-# The QoS the node offers per kind (the one table, ros/qos.py). Recorded as the
-# channels' offered_qos_profiles and used by ``mctraj replay --publish``.
-TOPIC_QOS = {kind: qos.policies(kind) for kind in KIND_TYPES}
-
-_DELIMITER = '=' * 80 + '\n'
-# Field types of a .msg text, as rosbag2 matches them ("pkg/Type" in "pkg/Type[] name").
-_MSG_FIELD_TYPE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
-_PRIMITIVE_TYPES = frozenset((
-    'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
-    'int32', 'uint32', 'int64', 'uint64', 'string'))
-_ROS_NAME = r'[a-zA-Z][a-zA-Z0-9_]*'
-_TYPE_NAME = re.compile(rf'({_ROS_NAME})/(?:({_ROS_NAME})/)?({_ROS_NAME})\Z')
-_MAX_DEPTH = 50
+METADATA_ROSBAG2 = 'rosbag2'
+ROSBAG2_METADATA_VERSION = 9
 
 
 def _internal(message, **fields):
     return MctrajError(ErrorCode.INTERNAL, message, **fields)
-
-
-# --------------------------------------------------------------------------- names
-
-
-def topic_name(kind, robot='', namespace=DEFAULT_NAMESPACE):
-    """
-    Return the topic a record kind is logged on.
-
-    Parameters
-    ----------
-    kind : str
-        A key of :data:`KIND_TYPES`.
-    robot : str
-        The robot, for the per-robot kinds (:data:`ROBOT_KINDS`).
-    namespace : str
-        The node's fully qualified name.
-
-    Returns
-    -------
-    str
-        E.g. ``/mctraj_planner/arm/joint_trajectory`` or ``/mctraj_planner/summary``.
-
-    """
-    if kind not in KIND_TYPES:
-        raise ValueError(f'unknown record kind {kind!r} (one of {", ".join(KIND_TYPES)})')
-    base = namespace.rstrip('/')
-    if kind in ROBOT_KINDS:
-        return f'{base}/{robot}/{kind}'
-    return f'{base}/{kind}'
 
 
 def default_directory():
@@ -190,148 +131,6 @@ def default_directory():
     """
     ros_home = os.environ.get('ROS_HOME') or os.path.join('~', '.ros')
     return pathlib.Path(ros_home).expanduser() / 'mctraj_logs'
-
-
-def _split_type(type_name):
-    """Return (package, namespace, name) of ``pkg/Type`` or ``pkg/msg/Type``."""
-    match = _TYPE_NAME.match(type_name)
-    if match is None:
-        raise _internal(f'{type_name!r} is not a ROS type name (pkg/msg/Type)', type=type_name)
-    package, namespace, name = match.groups()
-    return package, namespace or 'msg', name
-
-
-@functools.lru_cache(maxsize=None)
-def _share_directory(package):
-    from ament_index_python.packages import get_package_share_directory
-    from ament_index_python.packages import PackageNotFoundError
-
-    try:
-        return pathlib.Path(get_package_share_directory(package))
-    except (PackageNotFoundError, ValueError) as exc:
-        raise _internal(f'package {package!r} is not installed (searched AMENT_PREFIX_PATH '
-                        f'{os.environ.get("AMENT_PREFIX_PATH", "")!r}): {exc}',
-                        package=package) from exc
-
-
-def _interface_file(type_name, suffix):
-    package, namespace, name = _split_type(type_name)
-    return _share_directory(package) / namespace / f'{name}{suffix}'
-
-
-@functools.lru_cache(maxsize=None)
-def _msg_text(type_name):
-    path = _interface_file(type_name, '.msg')
-    try:
-        return path.read_text(encoding='utf-8')
-    except OSError as exc:
-        raise _internal(f'no message definition for {type_name} at {path}: {exc}',
-                        type=type_name, path=str(path)) from exc
-
-
-def _dependencies(text, package):
-    """Sorted field types of a .msg text that are not primitive, as ``pkg/Type``."""
-    found = set()
-    for match in _MSG_FIELD_TYPE.finditer(text):
-        field_type = match.group(1)
-        if field_type in _PRIMITIVE_TYPES:
-            continue
-        found.add(field_type if '/' in field_type else f'{package}/{field_type}')
-    return sorted(found)
-
-
-@functools.lru_cache(maxsize=None)
-def message_definition(type_name):
-    """
-    Return the complete ``ros2msg`` definition of a type, as rosbag2 stores it.
-
-    The type's ``.msg`` text, then every type it depends on (directly or not,
-    each once, sorted per level, depth first), each preceded by a line of 80
-    ``=`` and a line ``MSG: pkg/Type``.
-
-    Parameters
-    ----------
-    type_name : str
-        ``pkg/msg/Type``.
-
-    Returns
-    -------
-    str
-
-    Raises
-    ------
-    MctrajError
-        ``INTERNAL`` if a package or ``.msg`` file is not installed.
-
-    """
-    seen = set()
-
-    def expand(name, depth):
-        if depth <= 0:
-            raise _internal(f'message definition of {type_name} nests too deep',
-                            type=type_name)
-        text = _msg_text(name)
-        package = _split_type(name)[0]
-        for dependency in _dependencies(text, package):
-            if dependency not in seen:
-                seen.add(dependency)
-                text += f'\n{_DELIMITER}MSG: {dependency}\n' + expand(dependency, depth - 1)
-        return text
-
-    return expand(type_name, _MAX_DEPTH)
-
-
-@functools.lru_cache(maxsize=None)
-def type_hash(type_name):
-    """
-    Return the ``RIHS01_...`` hash of a type from its installed type description.
-
-    Parameters
-    ----------
-    type_name : str
-        ``pkg/msg/Type``.
-
-    Returns
-    -------
-    str
-        Empty if the type has no ``.json`` description.
-
-    """
-    try:
-        path = _interface_file(type_name, '.json')
-        description = json.loads(path.read_text(encoding='utf-8'))
-    except (MctrajError, OSError, ValueError):
-        return ''
-    for entry in description.get('type_hashes', ()):
-        if entry.get('type_name') == type_name:
-            return str(entry.get('hash_string', ''))
-    return ''
-
-
-def qos_profile_yaml(profile):
-    """
-    Return rosbag2's ``offered_qos_profiles`` YAML for one offered profile.
-
-    Parameters
-    ----------
-    profile : dict
-        ``history``, ``depth``, ``reliability``, ``durability`` as in
-        :data:`TOPIC_QOS`; deadline, lifespan and lease are left unspecified.
-
-    Returns
-    -------
-    str
-
-    """
-    unspecified = {'sec': 0, 'nsec': 0}
-    entry = {
-        'history': profile['history'], 'depth': int(profile['depth']),
-        'reliability': profile['reliability'], 'durability': profile['durability'],
-        'deadline': dict(unspecified), 'lifespan': dict(unspecified),
-        'liveliness': 'automatic', 'liveliness_lease_duration': dict(unspecified),
-        'avoid_ros_namespace_conventions': False,
-    }
-    return yaml.safe_dump([entry], sort_keys=False, default_flow_style=False)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -392,10 +191,8 @@ def _stamp_ns(msg):
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
-def _serialize(msg):
-    from rclpy.serialization import serialize_message
-
-    return serialize_message(msg)
+def _ros_distro():
+    return os.environ.get('ROS_DISTRO') or 'jazzy'
 
 
 def _open_stream(path, exclusive):
@@ -434,7 +231,7 @@ def _describe(exc):
 
 
 class _LogFile:
-    """One open MCAP file: the low-level writer plus its schema and channel ids."""
+    """One open MCAP file: the low-level writer, its ids, open solves and counts."""
 
     def __init__(self, path, stream, owns_stream, namespace):
         self.path = path
@@ -442,9 +239,14 @@ class _LogFile:
         self.owns_stream = owns_stream
         self.namespace = namespace
         self.solves = 0
+        self.open_solves = {}
+        self.descriptions = set()
         self.schemas = {}
         self.channels = {}
+        self.topics = {}
         self.sequences = {}
+        self.first_time = None
+        self.last_time = None
         self.writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD,
                              enable_crcs=True, enable_data_crcs=True)
         self.writer.start(profile=Profile.ROS2, library=LIBRARY)
@@ -472,6 +274,7 @@ class _LogFile:
                 topic=topic, message_encoding=MessageEncoding.CDR, schema_id=schema_id,
                 metadata=metadata)
             self.channels[topic] = channel_id
+            self.topics[channel_id] = (topic, kind, digest)
         return channel_id
 
     def add_message(self, channel_id, data, log_time, publish_time):
@@ -479,6 +282,36 @@ class _LogFile:
         self.sequences[channel_id] = sequence
         self.writer.add_message(channel_id=channel_id, log_time=log_time, data=data,
                                 publish_time=publish_time, sequence=sequence)
+        self.first_time = log_time if self.first_time is None else min(self.first_time,
+                                                                       log_time)
+        self.last_time = log_time if self.last_time is None else max(self.last_time, log_time)
+
+    def rosbag2_metadata(self):
+        """Return rosbag2's ``serialized_metadata`` YAML of this file (BagMetadata v9)."""
+        start = self.first_time or 0
+        duration = (self.last_time or 0) - start
+        count = sum(self.sequences.values())
+        name = self.path.name if self.path is not None else ''
+        topics = [{
+            'topic_metadata': {
+                'name': topic, 'type': KIND_TYPES[kind], 'serialization_format': 'cdr',
+                'offered_qos_profiles': [qos_profile_entry(TOPIC_QOS[kind])],
+                'type_description_hash': digest},
+            'message_count': self.sequences.get(channel_id, 0),
+        } for channel_id, (topic, kind, digest) in sorted(self.topics.items())]
+        metadata = {
+            'version': ROSBAG2_METADATA_VERSION, 'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': count, 'topics_with_message_count': topics,
+            'compression_format': '', 'compression_mode': '',
+            'relative_file_paths': [name] if name else [],
+            'files': [{'path': name, 'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration}, 'message_count': count}]
+            if name else [],
+            'custom_data': {}, 'ros_distro': _ros_distro(),
+        }
+        return yaml.safe_dump(metadata, sort_keys=False, default_flow_style=False)
 
     def flush(self, sync):
         self.writer.flush()
@@ -486,6 +319,8 @@ class _LogFile:
             _fsync(self.stream)
 
     def finish(self):
+        self.writer.add_metadata(METADATA_ROSBAG2,
+                                 {'serialized_metadata': self.rosbag2_metadata()})
         self.writer.finish()
         self.stream.flush()
         _fsync(self.stream)
@@ -507,8 +342,8 @@ class SolveLog:
     """
     The MCAP log of a planner's solves (module docstring: topics, files, safety).
 
-    One solve at a time: :meth:`begin_solve`, any number of :meth:`iteration`,
-    :meth:`end_solve`. The methods are thread-safe, take ROS messages, and
+    Per solve: :meth:`begin_solve`, any number of :meth:`iteration`,
+    :meth:`end_solve`; solves may overlap. The methods are thread-safe, take ROS messages, and
     return True when the record was written; a write error returns False and
     sets :attr:`last_error` instead of raising.
 
@@ -592,7 +427,6 @@ class SolveLog:
         self._target = None
         self._file = None
         self._robots = {}
-        self._solve = None
         self._sequence = 0
         self._paths = []
         self._closed = False
@@ -645,9 +479,9 @@ class SolveLog:
 
     # ------------------------------------------------------------------ records
 
-    def add_robot(self, name, urdf_text, settings):
+    def add_robot(self, name, urdf_text, settings, log_time=None):
         """
-        Record a robot's URDF and planning settings in this and every later file.
+        Record a robot in this and every later file: metadata and ``robot_description``.
 
         Parameters
         ----------
@@ -657,6 +491,8 @@ class SolveLog:
             The URDF XML.
         settings : mapping or str
             Planning settings (e.g. ``model.settings``), or their YAML text.
+        log_time : int, optional
+            Nanoseconds; the clock now if None.
 
         Returns
         -------
@@ -676,20 +512,21 @@ class SolveLog:
             self._robots[str(name)] = record
             if self._file is None:
                 return not self._closed
-            return self._write_op('write the metadata of robot ' + repr(str(name)),
-                                  lambda f: f.writer.add_metadata(
-                                      METADATA_ROBOT_PREFIX + str(name), record))
+            ok = self._write_op('write the metadata of robot ' + repr(str(name)),
+                                lambda f: f.writer.add_metadata(
+                                    METADATA_ROBOT_PREFIX + str(name), record))
+            return ok and self._write_description(str(name), log_time)
 
-    def begin_solve(self, request_msg):
+    def begin_solve(self, request_msg, log_time=None):
         """
-        Start a solve: rotate if due, then log its ``mctraj_msgs/PlanRequest``.
-
-        A solve still open (no :meth:`end_solve`) is left incomplete.
+        Start a solve: rotate if due and no solve is open, log its request, fsync.
 
         Parameters
         ----------
         request_msg : mctraj_msgs.msg.PlanRequest
             The request, e.g. from ``convert.request_to_msg``.
+        log_time : int, optional
+            When the request was received, ns; the clock now if None.
 
         Returns
         -------
@@ -697,45 +534,51 @@ class SolveLog:
 
         """
         robot = str(request_msg.robot)
+        solve_id = str(request_msg.solve_id)
         with self._lock:
             if self._closed:
                 return self._error('cannot log a solve: the solve log is closed')
-            if self._solve is not None:
-                LOG.warning('solve log: solve %r was not ended before solve %r began',
-                            self._solve[1], request_msg.solve_id)
-                self._solve = None
-            if self._file is not None and self._rotation_due():
+            current = self._file
+            if current is not None and not current.open_solves and self._rotation_due():
                 self._close_file()
             if self._file is None and not self._open_file():
                 return False
-            self._solve = (robot, str(request_msg.solve_id))
+            if solve_id in self._file.open_solves:
+                LOG.warning('solve log: solve %r began again before it ended', solve_id)
+            self._file.open_solves[solve_id] = robot
             self._file.solves += 1
             self.solve_count += 1
-            if not self._write('request', robot, request_msg):
-                return False
-            return self._write_op('flush the request', lambda f: f.flush(sync=False))
+            return (self._write('request', robot, request_msg, log_time)
+                    and self._write_op('sync the request', lambda f: f.flush(sync=True)))
 
-    def iteration(self, msg):
+    def iteration(self, msg, log_time=None):
         """
-        Log one ``mctraj_msgs/SolverIteration`` of the running solve.
+        Log one ``mctraj_msgs/SolverIteration`` of an open solve, handed to the OS at once.
 
         Parameters
         ----------
         msg : mctraj_msgs.msg.SolverIteration
-            One iteration (``convert.iteration_msg``).
+            One iteration (``convert.iteration_msg``); ``solve_id`` names the solve.
+        log_time : int, optional
+            When Ipopt reported it, ns; the clock now if None.
 
         Returns
         -------
         bool
+            False also if its solve is not open in the current file.
 
         """
         with self._lock:
-            if self._file is None:
+            current = self._file
+            if current is None or str(msg.solve_id) not in current.open_solves:
                 return False
-            robot = self._solve[0] if self._solve else str(msg.robot)
-            return self._write('iterations', robot, msg)
+            return (self._write('iterations', current.open_solves[str(msg.solve_id)], msg,
+                                log_time)
+                    and self._write_op('hand the iteration to the OS',
+                                       lambda f: f.flush(sync=False)))
 
-    def end_solve(self, joint_trajectory=None, link_poses=None, markers=None, summary=None):
+    def end_solve(self, joint_trajectory=None, link_poses=None, markers=None, summary=None,
+                  log_time=None):
         """
         Log a solve's results and summary, then make the file durable (fsync).
 
@@ -748,41 +591,49 @@ class SolveLog:
         markers : visualization_msgs.msg.MarkerArray, optional
             The markers; None if the solve produced none.
         summary : mctraj_msgs.msg.SolveSummary
-            Its outcome (``convert.summary_msg``); without it the solve reads
-            back as incomplete.
+            Its outcome (``convert.summary_msg``); its ``solve_id`` names the
+            solve (without it, the one open solve is meant). Without a summary
+            the solve reads back as incomplete.
+        log_time : int, optional
+            When the solve ended, ns; the clock now if None.
 
         Returns
         -------
         bool
+            False also if the solve is not open in the current file.
 
         """
         with self._lock:
-            if self._file is None:
-                self._solve = None
+            current = self._file
+            if current is None:
                 return False
-            if self._solve is not None:
-                robot = self._solve[0]
+            if summary is not None:
+                solve_id = str(summary.solve_id)
+            elif len(current.open_solves) == 1:
+                solve_id = next(iter(current.open_solves))
             else:
-                robot = str(summary.robot) if summary is not None else ''
-            ok = True
+                return self._error('solve log: end_solve without a summary while '
+                                   f'{len(current.open_solves)} solves are open')
+            if solve_id not in current.open_solves:
+                return self._error(f'solve log: solve {solve_id!r} is not open in the '
+                                   'current file; its results are not logged')
+            robot = current.open_solves.pop(solve_id)
+            log_time = int(self._clock()) if log_time is None else int(log_time)
             for kind, msg in (('joint_trajectory', joint_trajectory),
                               ('link_poses', link_poses), ('markers', markers),
                               ('summary', summary)):
-                if msg is not None and self._file is not None:
-                    ok = self._write(kind, robot, msg) and ok
-            self._solve = None
-            if self._file is None:
-                return False
-            return self._write_op('sync the solve', lambda f: f.flush(sync=True)) and ok
+                if msg is not None and not self._write(kind, robot, msg, log_time):
+                    return False
+            return self._write_op('sync the solve', lambda f: f.flush(sync=True))
 
     def record_plan(self, request, outcome, model=None, iterations=(), source='cli',
-                    stamp=None):
+                    stamp=None, received=None, iteration_times=None, ended=None):
         """
         Log one whole solve from core types (for ``mctraj plan --mcap``).
 
         Builds the messages with :mod:`mctraj_planner.ros.convert` exactly as
         the node does, then writes them with :meth:`begin_solve`,
-        :meth:`iteration` and :meth:`end_solve`.
+        :meth:`iteration` and :meth:`end_solve`, each at the time it happened.
 
         Parameters
         ----------
@@ -799,7 +650,16 @@ class SolveLog:
         source : str
             ``'cli'``, ``'service'`` or ``'topic'``.
         stamp : builtin_interfaces.msg.Time, optional
-            Stamp of the result messages; now if None.
+            Stamp of the result messages; ``ended`` (or now) if None.
+        received : int, optional
+            When the solve started, ns (the request's log time); if None,
+            ``ended`` less the solve's wall time (or its last iteration's
+            ``elapsed``), so a solve logged after it ran keeps its timeline.
+        iteration_times : sequence of int, optional
+            When each iteration was reported, ns; ``received`` plus the
+            iteration's ``elapsed`` if None.
+        ended : int, optional
+            When the solve ended, ns; the clock now if None.
 
         Returns
         -------
@@ -807,30 +667,43 @@ class SolveLog:
 
         """
         from mctraj_planner.ros import convert
-        from mctraj_planner.ros import markers
+        from mctraj_planner.ros import markers as ros_markers
 
+        iterations = list(iterations)
+        ended = int(self._clock()) if ended is None else int(ended)
+        if received is None:
+            span = max([float(info.elapsed) for info in iterations], default=0.0)
+            if not isinstance(outcome, MctrajError):
+                span = max(span, float(outcome.stats.wall_time))
+            received = ended - int(span * 1e9)
+        received = int(received)
+        if iteration_times is None:
+            iteration_times = [received + int(info.elapsed * 1e9) for info in iterations]
         frame = model.root_frame if model is not None else ''
-        stamp = convert.stamp_from_seconds() if stamp is None else stamp
-        ok = self.begin_solve(convert.request_to_msg(request, source, frame_id=frame))
-        for info in iterations:
-            ok = self.iteration(convert.iteration_msg(info, request.solve_id, request.robot))
+        ok = self.begin_solve(convert.request_to_msg(
+            request, source, stamp=_stamp(received), frame_id=frame), log_time=received)
+        for info, when in zip(iterations, iteration_times):
+            ok = self.iteration(convert.iteration_msg(info, request.solve_id, request.robot,
+                                                      stamp=_stamp(when)),
+                                log_time=when) and ok
+        stamp = _stamp(ended) if stamp is None else stamp
         if isinstance(outcome, MctrajError):
             summary = convert.summary_msg(outcome, solve_id=request.solve_id,
                                           robot=request.robot, stamp=stamp)
-            return self.end_solve(summary=summary) and ok
-        marker_array = None
+            return self.end_solve(summary=summary, log_time=ended) and ok
+        markers = None
         if model is not None:
-            marker_array = markers.result_to_markers(outcome, model, frame, stamp=stamp)
+            markers = ros_markers.result_to_markers(outcome, model, frame, stamp=stamp)
         return self.end_solve(
             convert.result_to_joint_trajectory(outcome, stamp=stamp),
             convert.result_to_link_trajectory(outcome, frame, stamp=stamp, model=model),
-            marker_array, convert.summary_msg(outcome, stamp=stamp)) and ok
+            markers, convert.summary_msg(outcome, stamp=stamp), log_time=ended) and ok
 
     def close(self):
         """
-        Finish the current file (summary section, footer, fsync) and stop logging.
+        Finish the current file (rosbag2 metadata, summary section, footer, fsync).
 
-        Safe to call more than once.
+        Safe to call more than once. Solves still open stay incomplete.
 
         Returns
         -------
@@ -842,7 +715,6 @@ class SolveLog:
             if self._closed:
                 return True
             self._closed = True
-            self._solve = None
             if self._file is None:
                 return True
             return self._close_file()
@@ -925,7 +797,8 @@ class SolveLog:
         self._opened = True
         if path is not None:
             self._paths.append(path)
-        return True
+        written = [self._write_description(name) for name in self._robots]
+        return all(written)
 
     def _file_metadata(self):
         return {
@@ -948,13 +821,24 @@ class SolveLog:
             return self._error(f'solve log {where}: cannot finish the file: {_describe(exc)}')
         return True
 
-    def _write(self, kind, robot, msg):
+    def _write_description(self, name, log_time=None):
+        """Log a robot's URDF on ``<ns>/<robot>/robot_description`` (std_msgs/String)."""
+        from std_msgs.msg import String
+
+        current = self._file
+        if current is None or name in current.descriptions:
+            return current is not None
+        current.descriptions.add(name)
+        return self._write('robot_description', name,
+                           String(data=self._robots[name]['urdf']), log_time)
+
+    def _write(self, kind, robot, msg, log_time=None):
         try:
-            data = _serialize(msg)
+            data = cdr.serialize(msg)
         except (TypeError, ValueError, AttributeError) as exc:
             return self._error(f'solve log: cannot serialise the {kind} record '
                                f'({type(msg).__name__}): {_describe(exc)}')
-        log_time = int(self._clock())
+        log_time = int(self._clock()) if log_time is None else int(log_time)
         publish_time = _stamp_ns(msg) or log_time
 
         def write(current):
@@ -999,3 +883,10 @@ def _check_directory(directory):
             probe.unlink()
         except OSError:
             pass
+
+
+def _stamp(ns):
+    """Return a ``builtin_interfaces/Time`` of integer nanoseconds."""
+    from builtin_interfaces.msg import Time
+
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))

@@ -278,35 +278,29 @@ class PlannerNode(Node):
                                  f'cannot write MCAP logs there: {reason}')
         return log
 
-    def _log_solve(self, job, summary):
+    def _log_record(self, job, method, *args, **kwargs):
         """
-        Write one finished solve to the MCAP log, whole.
+        Write one record of a job's solve to the MCAP log, as it happens.
 
-        The writer takes one solve at a time while robots solve in parallel, so a
-        solve's records are kept with its job and written together at its end. A
-        write failure is reported on status (``last_error``); planning goes on.
+        ``method`` is a :class:`~mctraj_planner.log.writer.SolveLog` method
+        name. A write failure is reported on status (``last_error``) and the
+        node's log, once per distinct error; planning goes on.
 
         """
         if self._log is None or 'request_msg' not in job.context:
             return
-        parts = job.context
-        calls = [('begin_solve', (parts['request_msg'],))]
-        calls.extend(('iteration', (msg,)) for msg in parts.get('iterations', ()))
-        calls.append(('end_solve', (parts.get('joint_trajectory'), parts.get('link_poses'),
-                                    parts.get('markers'), summary)))
         with self._log_lock:
-            for method, args in calls:
-                try:
-                    ok = getattr(self._log, method)(*args)
-                except Exception as exc:  # noqa: B902 - a writer bug must not stop planning
-                    ok, self._log.last_error = False, f'{type(exc).__name__}: {exc}'
-                if ok is False:
-                    text = f'MCAP log of {job.solve_id}: {self._log.last_error}'
-                    if text != self._log_error:
-                        self.get_logger().error(text)
-                    self._log_error = text
-                    return
-            self._log_error = ''
+            try:
+                ok = getattr(self._log, method)(*args, **kwargs)
+            except Exception as exc:  # noqa: B902 - a writer bug must not stop planning
+                ok, self._log.last_error = False, f'{type(exc).__name__}: {exc}'
+            if ok is False:
+                text = f'MCAP log of {job.solve_id}: {self._log.last_error}'
+                if text != self._log_error:
+                    self.get_logger().error(text)
+                self._log_error = text
+            elif method == 'end_solve':
+                self._log_error = ''
 
     # ----------------------------------------------------------------------- inputs
 
@@ -413,15 +407,15 @@ class PlannerNode(Node):
         self.get_logger().info(f'solving {job.solve_id} ({job.source}) for {job.request.robot}')
         context['request_msg'] = convert.request_to_msg(
             job.request, job.source, stamp=context['stamp'], frame_id=context['frame_id'])
-        context['iterations'] = []
+        received = context['stamp'].sec * 1_000_000_000 + context['stamp'].nanosec
+        self._log_record(job, 'begin_solve', context['request_msg'], log_time=received)
 
     def _on_iteration(self, job, info):
         if self._closing:
             return
         msg = convert.iteration_msg(info, job.solve_id, job.request.robot)
         self._iteration_pub.publish(msg)
-        if self._log is not None:
-            job.context['iterations'].append(msg)
+        self._log_record(job, 'iteration', msg)
         self.get_logger().debug(f'{job.solve_id} iteration {info.iteration}: objective '
                                 f'{info.objective:.6g} inf_pr {info.inf_pr:.2e}',
                                 throttle_duration_sec=1.0)
@@ -440,7 +434,8 @@ class PlannerNode(Node):
         summary = parts['summary']
         job.context.update(parts)
         started = job.started is not None
-        self._log_solve(job, summary)
+        self._log_record(job, 'end_solve', parts.get('joint_trajectory'),
+                         parts.get('link_poses'), parts.get('markers'), summary)
         if not self._closing and summary.success:
             publishers = self._result_pubs[robot]
             for key in ('joint_trajectory', 'link_poses', 'markers'):

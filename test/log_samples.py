@@ -228,8 +228,9 @@ def main(argv=None):
 
     Prints ``done <k>`` after solve k ended (so it is durable) and, before the
     first solve, ``ready``. With ``--stop-after K`` it then begins one more
-    solve, writes a few iterations, prints ``mid-solve`` and sleeps. SIGTERM
-    raises SystemExit, so the ``with`` block closes the log.
+    solve (``records[0]``'s), writes ``--hold-after`` of its iterations, prints
+    ``mid-solve`` and blocks there, holding the solve at that known point for
+    the kill. SIGTERM raises SystemExit, so the ``with`` block closes the log.
     """
     from mctraj_planner.log.writer import SolveLog
 
@@ -237,6 +238,7 @@ def main(argv=None):
     parser.add_argument('directory')
     parser.add_argument('--stop-after', type=int, default=0)
     parser.add_argument('--pause', type=float, default=0.002)
+    parser.add_argument('--hold-after', type=int, default=5)
     args = parser.parse_args(argv)
 
     def terminate(signum, frame):
@@ -261,11 +263,10 @@ def main(argv=None):
             k += 1
             if args.stop_after and k >= args.stop_after:
                 log.begin_solve(records[0]['request'])
-                for msg in records[0]['iterations'][:5]:
+                for msg in records[0]['iterations'][:args.hold_after]:
                     log.iteration(msg)
                 print('mid-solve', flush=True)
-                while True:
-                    time.sleep(1.0)
+                signal.pause()
 
 
 if __name__ == '__main__':

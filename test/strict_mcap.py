@@ -92,3 +92,114 @@ def check_log(source):
             assert cdr.serialize(msg) == record.data, f'{where}: rclpy round trip differs'
             count += 1
     return count
+
+
+# --------------------------------------------------------------------------- expectations
+
+
+def _decoders():
+    from mcap_ros2.decoder import DecoderFactory
+
+    factory = DecoderFactory()
+    cache = {}
+
+    def decode(schema, data):
+        if schema.id not in cache:
+            cache[schema.id] = factory.decoder_for('cdr', schema)
+        return cache[schema.id](data)
+
+    return decode
+
+
+def readable_messages(data, skip=()):
+    """
+    Return (topic, decoded message) of every message mcap's own stream reader reads.
+
+    Parameters
+    ----------
+    data : bytes
+        A file, closed or not: read from the start until the library cannot go on.
+    skip : collection of (int, int)
+        (channel id, sequence) of messages to leave out (those a test damages).
+
+    Returns
+    -------
+    list of (str, object)
+        Decoded with mcap_ros2's decoder (not this package's).
+
+    """
+    decode = _decoders()
+    schemas, channels, out = {}, {}, []
+    try:
+        for item in StreamReader(io.BytesIO(data)).records:
+            if isinstance(item, Schema):
+                schemas[item.id] = item
+            elif isinstance(item, Channel):
+                channels[item.id] = item
+            elif isinstance(item, Message) and (item.channel_id, item.sequence) not in skip:
+                channel = channels[item.channel_id]
+                out.append((channel.topic, decode(schemas[channel.schema_id], item.data)))
+    except (McapError, ValueError, EOFError):
+        pass
+    return out
+
+
+def messages_in_chunks(data, start, stop):
+    """
+    Return (channel id, sequence) of the messages in the chunks overlapping bytes [start, stop).
+
+    Parameters
+    ----------
+    data : bytes
+        A closed file (its chunk indexes say where the chunks are).
+    start, stop : int
+        The damaged byte range.
+
+    Returns
+    -------
+    set of (int, int)
+
+    """
+    from mcap.reader import make_reader
+
+    summary = make_reader(io.BytesIO(data)).get_summary()
+    keys = set()
+    for index in summary.chunk_indexes:
+        begin = index.chunk_start_offset
+        end = begin + index.chunk_length
+        if begin < stop and end > start:
+            reader = StreamReader(io.BytesIO(data[begin:end]), skip_magic=True)
+            try:
+                for item in reader.records:
+                    if isinstance(item, Message):
+                        keys.add((item.channel_id, item.sequence))
+            except (McapError, EOFError):
+                pass
+    return keys
+
+
+def expected_solves(messages):
+    """
+    Return [(solve_id, complete, iterations)] in start order from decoded messages.
+
+    A request opens a solve, iterations count for the open solve of their id, a
+    summary completes it (or stands alone when its request was lost).
+    """
+    solves, open_ids = [], {}
+    for topic, msg in messages:
+        kind = topic.rsplit('/', 1)[-1]
+        if kind == 'request':
+            open_ids[msg.solve_id] = len(solves)
+            solves.append([msg.solve_id, False, 0])
+        elif kind == 'iterations':
+            if msg.solve_id not in open_ids:
+                open_ids[msg.solve_id] = len(solves)
+                solves.append([msg.solve_id, False, 0])
+            solves[open_ids[msg.solve_id]][2] += 1
+        elif kind == 'summary':
+            index = open_ids.pop(msg.solve_id, None)
+            if index is None:
+                index = len(solves)
+                solves.append([msg.solve_id, False, 0])
+            solves[index][1] = True
+    return [tuple(solve) for solve in solves]

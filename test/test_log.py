@@ -482,8 +482,10 @@ def test_sigterm_closes_the_file_with_its_summary(tmp_path):
     assert result.complete_solves >= 3
 
 
-def test_kill_9_keeps_every_completed_solve(tmp_path):
-    proc = _child(tmp_path, '--stop-after', '3')
+@pytest.mark.parametrize('held', [0, 5, 20])
+def test_kill_9_mid_solve_keeps_the_request_and_the_iterations_so_far(tmp_path, held):
+    """The child holds its 4th solve after ``held`` iterations; kill -9 there."""
+    proc = _child(tmp_path, '--stop-after', '3', '--hold-after', str(held))
     try:
         _wait_for(proc, 'mid-solve')
         proc.kill()
@@ -495,51 +497,164 @@ def test_kill_9_keeps_every_completed_solve(tmp_path):
     result = read_log(path)
     assert result.recovered and not result.closed
     assert any('not closed' in problem for problem in result.problems), result.problems
-    assert result.complete_solves == 3
-    assert len(result.solves) == 4 and not result.solves[-1].complete
-    assert 'recovered 3 complete solves' in result.describe()
-    assert str(path) in result.describe()
+    records = [log_samples.solve_records(log_samples.robot_model('arm'), seed=k,
+                                         iterations=20) for k in range(4)]
+    ids = [sample['request'].solve_id for sample in records]
+    assert [solve.solve_id for solve in result.solves] == ids[:3] + [ids[0]]
+    assert [solve.complete for solve in result.solves] == [True, True, True, False]
+    for solve, sample in zip(result.solves[:3], records):
+        assert solve.request == sample['request'] and solve.summary == sample['summary']
+        assert solve.iterations == sample['iterations']
+    partial = result.solves[3]
+    assert partial.request == records[0]['request']
+    assert partial.iterations == records[0]['iterations'][:held]
+    assert partial.summary is None and partial.joint_trajectory is None
+    assert [solve.solve_id for solve in result.incomplete_solves] == [ids[0]]
+    assert 'recovered 3 complete solves and 1 incomplete' in result.describe()
+    assert ids[0] in result.describe() and str(path) in result.describe()
 
 
-def test_kill_9_at_a_random_moment(tmp_path):
-    proc = _child(tmp_path, '--pause', '0.0005')
-    try:
-        done = _wait_for(proc, 'done 4')
-        time.sleep(0.013)
-        proc.kill()
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    printed = sum(1 for line in done if line.startswith('done'))
-    (path,) = tmp_path.glob('mctraj_*.mcap')
-    result = read_log(path)
-    assert result.complete_solves >= printed
-    assert all(solve.complete for solve in result.solves[:-1])
-    for solve in result.solves:
-        if solve.complete:
-            assert solve.summary.solve_id == solve.request.solve_id
-            assert len(solve.iterations) == 20
+def test_interleaved_solves_of_two_robots_read_back_whole():
+    """Two robots' solves open at once: records interleave, each solve reads back whole."""
+    arm, acrobot = log_samples.robot_model('arm'), log_samples.robot_model('acrobot')
+    first = log_samples.solve_records(arm, seed=1, solve_id='arm-1')
+    second = log_samples.solve_records(acrobot, seed=2, solve_id='acrobot-1')
+    stream = io.BytesIO()
+    log = SolveLog.to_file(stream, clock=FakeClock())
+    assert log.add_robot(arm.name, arm.urdf, arm.settings)
+    assert log.add_robot(acrobot.name, acrobot.urdf, acrobot.settings)
+    assert log.begin_solve(first['request']) and log.begin_solve(second['request'])
+    for a, b in zip(first['iterations'], second['iterations']):
+        assert log.iteration(b) and log.iteration(a)
+    for sample in (second, first):
+        assert log.end_solve(sample['joint_trajectory'], sample['link_poses'],
+                             sample['markers'], sample['summary']), log.last_error
+    assert log.close()
+    data = stream.getvalue()
+    result = read_log(data)
+    assert result.closed and not result.problems
+    assert [solve.solve_id for solve in result.solves] == ['arm-1', 'acrobot-1']
+    for solve, sample in zip(result.solves, (first, second)):
+        assert solve.complete and solve.request == sample['request']
+        assert solve.iterations == sample['iterations']
+        assert solve.joint_trajectory == sample['joint_trajectory']
+        assert solve.summary == sample['summary']
+    assert result.descriptions == {'arm': arm.urdf, 'acrobot': acrobot.urdf}
+    assert strict_mcap.check_log(data) == 2 + sum(
+        len(sample['iterations']) + 5 for sample in (first, second))
+
+
+def test_rosbag2_metadata_record(tmp_path, model, samples):
+    """The file carries rosbag2's metadata record, as its MCAP storage plugin writes it."""
+    with SolveLog(tmp_path, max_solves=0, clock=FakeClock()) as log:
+        assert log.add_robot(model.name, model.urdf, model.settings)
+        for sample in samples:
+            assert log_samples.write_solve(log, sample)
+    (path,) = log.paths
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream)
+        records = {record.name: record.metadata for record in reader.iter_metadata()}
+        summary = reader.get_summary()
+    bag = yaml.safe_load(records['rosbag2']['serialized_metadata'])
+    assert bag['version'] == 9 and bag['storage_identifier'] == 'mcap'
+    assert bag['ros_distro'] == os.environ.get('ROS_DISTRO', 'jazzy')
+    assert bag['relative_file_paths'] == [path.name]
+    stats = summary.statistics
+    assert bag['message_count'] == stats.message_count
+    assert bag['starting_time'] == {'nanoseconds_since_epoch': stats.message_start_time}
+    assert bag['duration'] == {'nanoseconds': stats.message_end_time
+                               - stats.message_start_time}
+    assert bag['files'] == [{'path': path.name, 'starting_time': bag['starting_time'],
+                             'duration': bag['duration'],
+                             'message_count': stats.message_count}]
+    channels = {channel.topic: channel for channel in summary.channels.values()}
+    counts = stats.channel_message_counts
+    assert len(bag['topics_with_message_count']) == len(channels)
+    for entry in bag['topics_with_message_count']:
+        topic = entry['topic_metadata']
+        channel = channels[topic['name']]
+        assert entry['message_count'] == counts[channel.id]
+        assert topic['type'] == summary.schemas[channel.schema_id].name
+        assert topic['serialization_format'] == 'cdr'
+        assert topic['type_description_hash'] == channel.metadata['topic_type_hash']
+        assert topic['offered_qos_profiles'] == yaml.safe_load(
+            channel.metadata['offered_qos_profiles'])
+    description = channels[topic_name('robot_description', 'arm')]
+    qos = yaml.safe_load(description.metadata['offered_qos_profiles'])[0]
+    assert qos['durability'] == 'transient_local' and qos['reliability'] == 'reliable'
+    assert counts[description.id] == 1
 
 
 # --------------------------------------------------------------------------- damage
 
 
-def test_truncated_and_corrupt_files(tmp_path, log_bytes, caplog, rng):
+def _solves_read(result):
+    return [(solve.solve_id, solve.complete, len(solve.iterations)) for solve in result.solves]
+
+
+def test_truncated_file_recovers_exactly_what_an_independent_reader_reads(
+        tmp_path, log_bytes, caplog, samples):
+    ids = [sample['request'].solve_id for sample in samples]
     path = tmp_path / 'cut.mcap'
-    path.write_bytes(log_bytes[:len(log_bytes) * 2 // 3])
+    cut = log_bytes[:len(log_bytes) * 2 // 3]
+    path.write_bytes(cut)
     with caplog.at_level('WARNING'):
         result = read_log(path)
-    assert result.recovered and result.complete_solves >= 1
+    assert result.recovered and any('truncated' in p for p in result.problems)
+    want = strict_mcap.expected_solves(strict_mcap.readable_messages(cut))
+    assert _solves_read(result) == want
+    # Every record is on its own chunk boundary, so the cut loses only the tail:
+    # the first solves are whole, and the solve in the cut is there so far.
+    assert [solve_id for solve_id, _, _ in want] == ids[:len(want)]
+    assert all(complete for _, complete, _ in want[:-1]) and len(want) >= 2
     assert str(path) in caplog.text and 'recovered' in caplog.text
-    # Garbage over the middle of the data: the chunks around it still read.
+
+
+def test_garbage_costs_exactly_the_chunks_it_hits(tmp_path, log_bytes, rng):
     data = bytearray(log_bytes)
     middle = len(data) // 3
     data[middle:middle + 64] = rng.bytes(64)
-    path.write_bytes(bytes(data))
-    result = read_log(path)
+    result = read_log(bytes(data))
     assert result.recovered and any('corrupt' in p for p in result.problems), result.problems
-    assert 1 <= result.complete_solves <= 3
+    lost = strict_mcap.messages_in_chunks(log_bytes, middle, middle + 64)
+    assert lost
+    want = strict_mcap.expected_solves(strict_mcap.readable_messages(log_bytes, skip=lost))
+    assert _solves_read(result) == want
+
+
+def test_crc_mismatch_skips_exactly_that_chunk(log_bytes, samples):
+    """Corrupt the CRC of the chunk that holds solve 1's results and summary."""
+    from mcap.reader import make_reader
+
+    reader = make_reader(io.BytesIO(log_bytes))
+    summary = reader.get_summary()
+    summary_channel = next(channel.id for channel in summary.channels.values()
+                           if channel.topic == topic_name('summary'))
+    target = None
+    for index in summary.chunk_indexes:
+        begin = index.chunk_start_offset
+        keys = strict_mcap.messages_in_chunks(log_bytes, begin, begin + 1)
+        if (summary_channel, 2) in keys:
+            target = index
+    assert target is not None
+    # Chunk record: opcode (1), length (8), start time, end time, size (8 each), CRC (4).
+    crc_at = target.chunk_start_offset + 1 + 8 + 8 + 8 + 8
+    data = bytearray(log_bytes)
+    data[crc_at:crc_at + 4] = bytes(b ^ 0xFF for b in data[crc_at:crc_at + 4])
+    result = read_log(bytes(data))
+    assert any('CRC mismatch' in problem for problem in result.problems), result.problems
+    assert any(f'chunk at offset {target.chunk_start_offset}' in problem
+               for problem in result.problems), result.problems
+    ids = [sample['request'].solve_id for sample in samples]
+    assert _solves_read(result) == [(ids[0], True, 12), (ids[1], False, 12), (ids[2], True, 12)]
+    damaged = result.solves[1]
+    assert damaged.request == samples[1]['request']
+    assert damaged.iterations == samples[1]['iterations']
+    assert damaged.summary is None and damaged.joint_trajectory is None
+
+
+def test_not_mcap_files_are_clear_errors(tmp_path, log_bytes):
+    path = tmp_path / 'bad.mcap'
     for text, needle in ((b'', 'empty'), (b'hello world, not mcap', 'not an MCAP file'),
                          (log_bytes[:5], 'not an MCAP file')):
         path.write_bytes(text)

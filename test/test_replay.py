@@ -8,6 +8,7 @@ for everything but ``--resolve``, which needs a real solve of the arm on 21
 knots so that re-running it can reproduce it.
 """
 
+import io
 import json
 import os
 from pathlib import Path
@@ -290,6 +291,86 @@ def test_resolve_flags_a_regression(tmp_path, capsys, real_solve):
     code, report, err = run_json(capsys, str(path), '--resolve', '--cost-rtol', '0.1',
                                  '--iter-tol', '50', '--traj-atol', '0.2')
     assert code == 0, report['resolve']
+
+
+@pytest.mark.slow
+def test_resolve_exits_1_on_a_status_change_alone(tmp_path, capsys, real_solve):
+    """Only the status differs (logged as failed, re-solves ok): exit 1 and say so."""
+    from mctraj_planner.errors import ErrorCode
+
+    model, _, _, records = real_solve
+    tampered = dict(records)
+    summary = log_samples.canonical(records['summary'])
+    summary.success = False
+    summary.error_code = int(ErrorCode.SOLVER_FAILED)
+    tampered['summary'] = summary
+    path = tmp_path / 'status.mcap'
+    write_single(path, model, tampered)
+    code, report, _ = run_json(capsys, str(path), '--resolve', '--cost-rtol', '1',
+                               '--iter-tol', '1000', '--traj-atol', '10')
+    assert code == 1
+    (row,) = report['resolve']
+    assert not row['ok'] and row['reasons'] == ['status SOLVER_FAILED -> ok']
+
+
+def test_iteration_log_times_span_the_solve(real_solve):
+    """Log each iteration of ``plan --mcap`` when Ipopt reported it, not at the end."""
+    _, result, path, records = real_solve
+    (solve,) = read_log(path).solves
+    times = [m.log_time for m in solve.messages]
+    kinds = [m.kind for m in solve.messages]
+    iteration_times = [t for t, kind in zip(times, kinds) if kind == 'iterations']
+    assert times == sorted(times)
+    elapsed = [msg.elapsed for msg in records['iterations']]
+    assert [t - times[0] for t in iteration_times] == [int(e * 1e9) for e in elapsed]
+    span = (times[-1] - times[0]) * 1e-9
+    assert span == pytest.approx(result.stats.wall_time, abs=1e-6)
+    assert (iteration_times[-1] - iteration_times[0]) * 1e-9 >= 0.5 * result.stats.wall_time
+
+
+def test_an_unclosed_file_alone_exits_3_and_lists_its_incomplete_solve(
+        tmp_path, capsys, samples):
+    """A file cut off mid-solve (writer killed): listed, the partial solve named, exit 3."""
+    stream = io.BytesIO()
+    log = SolveLog.to_file(stream, clock=TickClock(), namespace=NAMESPACE)
+    model = log_samples.robot_model('arm')
+    assert log.add_robot(model.name, model.urdf, model.settings)
+    assert log_samples.write_solve(log, samples[0])
+    assert log.begin_solve(samples[1]['request'])
+    for msg in samples[1]['iterations'][:3]:
+        assert log.iteration(msg)
+    path = tmp_path / 'unclosed.mcap'
+    path.write_bytes(stream.getvalue())  # as a kill -9 leaves it: no summary section
+    code, report, err = run_json(capsys, str(path))
+    assert code == 3
+    (entry,) = report['files']
+    assert not entry['closed'] and entry['recovered'] and entry['error'] is None
+    assert entry['solves'] == 2 and entry['complete_solves'] == 1
+    assert [(row['solve_id'], row['status'], row['iterations']) for row in report['solves']] == [
+        (samples[0]['request'].solve_id, 'ok', samples[0]['summary'].iterations),
+        (samples[1]['request'].solve_id, 'incomplete', 3)]
+    assert f'1 incomplete (no summary: {samples[1]["request"].solve_id})' in err
+    assert 'not closed' in err
+
+
+def test_publish_schedule_keeps_the_logged_pace_and_caps_pauses_between_solves():
+    from mctraj_planner.log.reader import LoggedMessage
+    from mctraj_planner.log.reader import LoggedSolve
+    from mctraj_planner.ros import republish
+
+    def solve(start_ns, offsets_ms):
+        messages = [LoggedMessage('iterations', '/t', 'x/msg/Y', start_ns + int(ms * 1e6), 0,
+                                  k, b'') for k, ms in enumerate(offsets_ms)]
+        return LoggedSolve(path='p', index=0, messages=messages)
+
+    hour = 3600 * 10**9
+    solves = [solve(0, [0, 10, 30]), solve(hour, [0, 5]), solve(hour + 10**8, [0])]
+    plan = republish.schedule(solves, rate=2.0)
+    got = [round(offset, 9) for offset, _ in plan]
+    gap = republish.MAX_SOLVE_GAP
+    # Within a solve: logged spacing / rate. Between solves: the pause / rate, at most the cap.
+    assert got == pytest.approx([0.0, 0.005, 0.015, 0.015 + gap, 0.0175 + gap,
+                                 0.0175 + gap + (0.1 - 0.005) / 2])
 
 
 def test_resolve_models_take_the_logged_robot_name(tmp_path):

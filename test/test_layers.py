@@ -33,10 +33,7 @@ ROS_PACKAGES = ('rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'rosidl_pycommon'
 TRANSLATION = ([], ['convert'], ['markers'], ['qos'])
 # Edges against the layers that are being removed right now, each with who removes it.
 # Nothing may be added here; an entry whose edge is gone is an error to clean up.
-KNOWN_WRONG_WAY = {
-    'mctraj_planner.log.replay -> mctraj_planner.ros.client':
-        'B (issue 16 log part): replay --publish moves beside the node',
-}
+KNOWN_WRONG_WAY = {}
 ROS_SUFFIXES = ('_msgs', '_interfaces')
 
 

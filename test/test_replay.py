@@ -91,7 +91,7 @@ def test_listing_json(capsys, log_dir, samples):
         goal = sample['request'].goal.pose.position
         assert row['robot'] == 'arm' and row['status'] == 'ok' and row['success'] is True
         assert row['iterations'] == summary.iterations
-        assert row['wall_time'] == pytest.approx(summary.wall_time)
+        assert row['wall_time_s'] == pytest.approx(summary.wall_time)
         assert row['cost'] == pytest.approx(summary.cost)
         assert row['goal'] == pytest.approx([goal.x, goal.y, goal.z])
         assert row['time'].startswith('2027-01-15T')

@@ -27,7 +27,8 @@ def files(area):
     """Every text file of an area (a folder or one file) of the repository."""
     base = ROOT / area
     paths = [base] if base.is_file() else sorted(base.rglob('*'))
-    return [path for path in paths if path.is_file() and path.suffix in SUFFIXES
+    return [path for path in paths if path.is_file()
+            and (path.suffix in SUFFIXES or path.name in ('Makefile', 'run'))
             and '__pycache__' not in path.parts]
 
 
@@ -38,6 +39,11 @@ def citations(path):
         if OUTSIDE.search(line) and path.name != 'test_citations.py':
             found.append(f'{path.relative_to(ROOT)}:{number}: {line.strip()}')
     return found
+
+
+def test_every_area_exists():
+    assert all((ROOT / area).exists() for area in AREAS), [
+        area for area in AREAS if not (ROOT / area).exists()]
 
 
 def test_the_pattern_sees_the_forms_used():

@@ -97,7 +97,6 @@ class PlannerNode(Node):
         self._log_lock = threading.Lock()
         self._status = {name: {'last_error': '', 'last_summary': None} for name in self._models}
 
-        result_qos = qos.profile('result')
         overridable = QoSOverridingOptions(policy_kinds=(
             QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH, QoSPolicyKind.RELIABILITY,
             QoSPolicyKind.DURABILITY))
@@ -106,14 +105,16 @@ class PlannerNode(Node):
         self._result_pubs = {}
         for name in self._models:
             self._result_pubs[name] = {
+                # A profile each: rclpy writes a publisher's qos_overrides into the
+                # profile object it is given, which would carry over to the next one.
                 'joint_trajectory': self.create_publisher(
-                    JointTrajectory, f'~/{name}/joint_trajectory', result_qos,
+                    JointTrajectory, f'~/{name}/joint_trajectory', qos.profile('result'),
                     qos_overriding_options=overridable),
                 'link_poses': self.create_publisher(
-                    LinkTrajectory, f'~/{name}/link_poses', result_qos,
+                    LinkTrajectory, f'~/{name}/link_poses', qos.profile('result'),
                     qos_overriding_options=overridable),
                 'markers': self.create_publisher(
-                    MarkerArray, f'~/{name}/markers', result_qos,
+                    MarkerArray, f'~/{name}/markers', qos.profile('result'),
                     qos_overriding_options=overridable),
             }
         self._iteration_pub = self.create_publisher(

@@ -1,0 +1,224 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+README promises of the node not checked elsewhere (issue 13), against one real node.
+
+The node plans the arm on 21 knots (real solves in its worker) under a
+namespace of this process, with the parameters the promises are about:
+``qos_overrides`` for the arm's ``joint_trajectory``, ``status_rate`` 4 Hz,
+``constrain_goal_orientation`` true, ``max_goal_rate`` 1 Hz and
+``log.enabled`` false.
+"""
+
+import math
+import os
+import statistics
+import threading
+import time
+
+from mctraj_planner.core import mechanism
+from mctraj_planner.core import quaternion
+import numpy as np
+import pytest
+from test_node import pose_stamped
+from test_node import Recorder
+from test_node import write_arm21
+
+pytestmark = pytest.mark.ros
+
+NAMESPACE = f'/promises_test_{os.getpid()}'
+NODE = f'{NAMESPACE}/mctraj_planner'
+STATUS_RATE = 4.0
+MAX_GOAL_RATE = 1.0
+# Goals of the burst: end-effector positions of these arm angles (degrees), all reachable.
+BURST_ANGLES = ([10, 40, 70, -50, 60, 20], [20, 30, 80, -60, 70, 30],
+                [-10, 35, 75, -55, 65, 25], [15, 45, 85, -65, 75, 35])
+
+
+def stamp_seconds(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+class Promises:
+    """The node, its executor thread and a client node with recorders."""
+
+    def __init__(self, context, node, log_dir):
+        from geometry_msgs.msg import PoseStamped
+        from mctraj_msgs.msg import PlannerStatus
+        from mctraj_msgs.msg import SolverIteration
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy
+        from rclpy.qos import QoSProfile
+        from rclpy.qos import ReliabilityPolicy
+        from trajectory_msgs.msg import JointTrajectory
+
+        self.node, self.log_dir = node, log_dir
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+        self.client = rclpy.create_node('promises_client', context=context)
+        self.client_executor = SingleThreadedExecutor(context=context)
+        self.client_executor.add_node(self.client)
+        self.status = Recorder(self.client, PlannerStatus, f'{NODE}/status', QoSProfile(depth=50))
+        self.iterations = Recorder(self.client, SolverIteration, f'{NODE}/iterations',
+                                   QoSProfile(depth=500,
+                                              reliability=ReliabilityPolicy.BEST_EFFORT))
+        # The overridden publisher is volatile: a volatile subscriber matches it.
+        self.trajectories = Recorder(self.client, JointTrajectory, f'{NODE}/arm/joint_trajectory',
+                                     QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
+                                                durability=DurabilityPolicy.VOLATILE))
+        self.goal = self.client.create_publisher(PoseStamped, f'{NODE}/arm/goal', 10)
+        assert self.spin_until(lambda: self.goal.get_subscription_count() > 0
+                               and self.trajectories.subscription.get_publisher_count() > 0)
+
+    def spin_until(self, predicate, timeout=30.0):
+        """Spin the client until ``predicate()`` holds; return whether it does."""
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() >= deadline:
+                return bool(predicate())
+            self.client_executor.spin_once(timeout_sec=0.05)
+        return True
+
+    def idle(self):
+        current, queued = self.node.workers['arm'].state()
+        return not current and not queued
+
+    def close(self):
+        self.executor.shutdown()
+        self.thread.join(10.0)
+        self.client.destroy_node()
+        self.node.destroy_node()
+
+
+@pytest.fixture(scope='module')
+def promises(tmp_path_factory):
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from mctraj_planner.ros.node import PlannerNode
+
+    folder = tmp_path_factory.mktemp('promises')
+    log_dir = folder / 'logs'
+    context = Context()
+    rclpy.init(context=context)
+    overrides = f'qos_overrides.{NODE}/arm/joint_trajectory.publisher'
+    node = PlannerNode(context=context, namespace=NAMESPACE, parameter_overrides=[
+        Parameter('robots', value=['arm']),
+        Parameter('robots.arm.settings', value=str(write_arm21(folder))),
+        Parameter('log.enabled', value=False), Parameter('log_directory', value=str(log_dir)),
+        Parameter(f'{overrides}.durability', value='volatile'),
+        Parameter(f'{overrides}.depth', value=3),
+        Parameter('status_rate', value=STATUS_RATE),
+        Parameter('constrain_goal_orientation', value=True),
+        Parameter('max_goal_rate', value=MAX_GOAL_RATE)])
+    try:
+        assert node.workers['arm'].wait_ready(60.0), 'the arm worker did not start'
+        harness = Promises(context, node, log_dir)
+        try:
+            yield harness
+        finally:
+            harness.close()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def test_qos_overrides_change_only_the_named_publisher(promises):
+    from rclpy.qos import DurabilityPolicy
+    from rclpy.qos import ReliabilityPolicy
+
+    def endpoint(topic):
+        infos = promises.client.get_publishers_info_by_topic(f'{NODE}/arm/{topic}')
+        return infos[0].qos_profile if infos else None
+
+    topics = ('joint_trajectory', 'link_poses', 'markers')
+    assert promises.spin_until(lambda: all(endpoint(topic) for topic in topics))
+    overridden = endpoint('joint_trajectory')
+    assert overridden.durability == DurabilityPolicy.VOLATILE, overridden
+    assert overridden.reliability == ReliabilityPolicy.RELIABLE, overridden
+    # The override must not leak into the publishers created after it (it did: rclpy
+    # wrote it into the one profile object the three shared).
+    for topic in topics[1:]:
+        assert endpoint(topic).durability == DurabilityPolicy.TRANSIENT_LOCAL, topic
+
+
+def test_status_comes_at_status_rate_while_idle(promises):
+    """Idle statuses of the robot, by their stamps: the median spacing is 1 / status_rate."""
+    from mctraj_msgs.msg import PlannerStatus
+
+    assert promises.spin_until(promises.idle, 60.0)
+    since = time.monotonic()
+
+    def idle_statuses():
+        return [m for m in promises.status.messages(since)
+                if m.robot == 'arm' and m.state == PlannerStatus.STATE_IDLE]
+
+    assert promises.spin_until(lambda: len(idle_statuses()) >= 9, 30.0)
+    stamps = [stamp_seconds(m) for m in idle_statuses()]
+    spacing = statistics.median(np.diff(stamps))
+    print(f'status spacing: median {spacing:.3f} s at status_rate {STATUS_RATE} Hz')
+    assert spacing == pytest.approx(1.0 / STATUS_RATE, rel=0.2), np.diff(stamps)
+
+
+def test_topic_goal_orientation_is_imposed_and_nothing_is_logged(promises):
+    import pinocchio
+
+    model = promises.node.models['arm']
+    poses = mechanism.forward_kinematics(model, np.deg2rad(model.settings['goal_angles_deg']))
+    goal = mechanism.end_effector_position(model, poses)
+    attitude = poses[model.ee_body, 3:]  # w, x, y, z
+    since = time.monotonic()
+    promises.goal.publish(pose_stamped(goal, 'world', (*attitude[1:], attitude[0])))
+    assert promises.spin_until(lambda: promises.trajectories.messages(since), 90.0)
+    final = np.array(promises.trajectories.messages(since)[-1].points[-1].positions)
+    data = model.pin_model.createData()
+    pinocchio.forwardKinematics(model.pin_model, data, mechanism.to_pinocchio_q(model, final))
+    gap = float(np.linalg.norm(pinocchio.log3(
+        quaternion.rotmat(attitude).T @ data.oMi[model.ee_body + 1].rotation)))
+    print(f'topic goal with constrain_goal_orientation: attitude {gap:.2e} rad off')
+    assert gap <= 2.0 * math.asin(float(model.settings['goal_tolerance']))
+    # log.enabled false: no log directory in use and no file written.
+    assert promises.spin_until(promises.idle, 30.0)
+    assert promises.node.log_directory is None
+    assert not promises.log_dir.exists() or not any(promises.log_dir.iterdir())
+
+
+def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
+    """
+    Four goals at once: the first starts, the next two are dropped, the last starts later.
+
+    The second solve starts no earlier than 1 / max_goal_rate after the goals
+    were sent (status stamps, node wall clock, against this process's
+    wall clock at publishing) and its plan reaches the last goal.
+    """
+    model = promises.node.models['arm']
+    assert promises.spin_until(promises.idle, 60.0)
+    goals = [mechanism.end_effector_position(
+        model, mechanism.forward_kinematics(model, np.deg2rad(angles)))
+        for angles in BURST_ANGLES]
+    since, sent = time.monotonic(), time.time()
+    for goal in goals:
+        promises.goal.publish(pose_stamped(goal))
+
+    def reached_last():
+        for msg in promises.trajectories.messages(since):
+            final = np.array(msg.points[-1].positions)
+            end = mechanism.end_effector_position(
+                model, mechanism.forward_kinematics(model, final))
+            if np.linalg.norm(end - goals[-1]) <= 1e-4:
+                return True
+        return False
+
+    assert promises.spin_until(reached_last, 120.0), 'no plan to the last goal'
+    assert promises.spin_until(promises.idle, 30.0)
+    started = {}
+    for msg in promises.status.messages(since):
+        if msg.current_solve_id and msg.current_solve_id not in started:
+            started[msg.current_solve_id] = stamp_seconds(msg)
+    print(f'goal burst: solves started at {[t - sent for t in started.values()]} s')
+    assert len(started) == 2, f'solves started for 4 goals: {started}'
+    second = sorted(started.values())[1]
+    assert second >= sent + 1.0 / MAX_GOAL_RATE, (second - sent)

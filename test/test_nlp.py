@@ -14,6 +14,7 @@ against the objective and constraints), symmetrised, lower triangle.
 
 import pathlib
 
+from mctraj_planner.core import constraints
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
 from mctraj_planner.core import numdiff
@@ -387,3 +388,35 @@ def test_structure_is_built_once_and_cached(acrobot, rng):
     h2, hc2 = first.hessianstructure()
     assert r2 is rows and c2 is cols, 'jacobianstructure() built new arrays'
     assert h2 is hrows and hc2 is hcols, 'hessianstructure() built new arrays'
+
+
+# --------------------------------------------------------------------------- blocks
+
+
+@pytest.mark.parametrize('orientation_goal', [False, True])
+def test_blocks_number_the_rows_in_registration_order(arm, rng, orientation_goal):
+    """The registered blocks tile the rows in order, and each fills the pieces it declares."""
+    problem = nlp.TrajectoryProblem(arm, DERIV_KNOTS, DERIV_H, ALL_WEIGHTS, orientation_goal)
+    names = [block.name for block in problem.blocks]
+    expected = [cls.name for cls in constraints.CONSTRAINTS if cls.enabled(problem)]
+    assert names == expected and len(set(names)) == len(names), names
+    assert ('goal_rot' in names) == orientation_goal, names
+    rows = np.concatenate([block.rows.ravel() for block in problem.blocks])
+    np.testing.assert_array_equal(rows, np.arange(problem.m), 'blocks must tile the rows')
+    theta = arm.start_positions + rng.uniform(-1, 1, (DERIV_KNOTS, arm.nj))
+    x = mechanism.forward_kinematics(arm, theta)
+    goal_q = x[-1, arm.ee_body, 3:] if orientation_goal else None
+    problem.set_parameters(x[:2], np.zeros(3), GOAL_TOL, goal_q)
+    z = problem.pack(x, rng.normal(size=(DERIV_KNOTS - 1, arm.nu)),
+                     rng.normal(size=(DERIV_KNOTS - 2, arm.nj, 5)))
+    st = problem._state(z)
+    for block in problem.blocks:
+        assert np.shape(block.value(problem, st)) == block.rows.shape, block.name
+        assert len(block.jacobian(problem, st)) == len(block.jacobian_structure(problem)), (
+            f'{block.name}: Jacobian values and pieces differ in number')
+        assert len(block.hessian(problem, st, np.ones(block.rows.shape))) == len(
+            block.hessian_structure(problem)), f'{block.name}: Hessian values and pieces differ'
+    for term in problem.terms:
+        assert len(term.hessian(problem, st, 1.0, 1.0)) == len(
+            term.hessian_structure(problem)), f'{term.name}: Hessian values and pieces differ'
+        assert hasattr(ALL_WEIGHTS, term.weight), f'{term.name}: no weight {term.weight!r}'

@@ -1,0 +1,358 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+The constraint blocks of problem (28), each with its value, Jacobian and Hessian side by side.
+
+A block is a :class:`Constraint` subclass; :data:`CONSTRAINTS` lists them in
+row order, and :class:`~mctraj_planner.core.nlp.TrajectoryProblem` numbers
+their rows and builds the sparsity from their declared structures once. The
+blocks are written against the problem's index maps (``p.idx_x``, ``p.idx_u``,
+``p.idx_lam``, with -1 for the fixed start knots 0 and 1) and its per-solve
+parameters; every array is batched over knots (the leading axis) and bodies
+or joints. Adding a block: one class here and one line in :data:`CONSTRAINTS`.
+"""
+
+from mctraj_planner.core import dynamics
+from mctraj_planner.core import mechanism
+from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core.quaternion import T
+import numpy as np
+
+# Ipopt's infinity (cyipopt.INF): an unbounded side.
+INF = 1e19
+# Hessian summation stages (see TrajectoryProblem._build_structure); cost terms use the last.
+LAST_STAGE = 1
+
+_DLT_PATTERN = np.zeros((6, 7), dtype=bool)
+_DLT_PATTERN[:3, :3] = np.eye(3, dtype=bool)
+_DLT_PATTERN[3:, 3:] = True
+_ROT_PATTERN = np.zeros((6, 7), dtype=bool)
+_ROT_PATTERN[3:, 3:] = True
+_WLAM_PATTERN = np.zeros((6, 5), dtype=bool)
+_WLAM_PATTERN[:3, :3] = np.eye(3, dtype=bool)
+_WLAM_PATTERN[3:, :] = True
+_JOINT_PATTERN = np.zeros((5, 7), dtype=bool)
+_JOINT_PATTERN[:3, :3] = np.eye(3, dtype=bool)
+_JOINT_PATTERN[:, 3:] = True
+_GOAL_PATTERN = np.zeros((3, 7), dtype=bool)
+_GOAL_PATTERN[:, :3] = np.eye(3, dtype=bool)
+_GOAL_PATTERN[:, 3:] = True
+
+
+class Constraint:
+    """
+    A block of rows of problem (28): its value, Jacobian and Hessian side by side.
+
+    A subclass sets :attr:`name` and writes, for a :class:`TrajectoryProblem`
+    ``p`` and its state ``st`` at one point (``x``, ``u``, ``lam``, ``xp``,
+    ``xc`` as :meth:`TrajectoryProblem.unpack` and
+    :func:`dynamics.parent_child_poses` give them):
+
+    - :meth:`shape`: the shape of its rows (leading axis: knots);
+    - :meth:`value`: the constraint values, shaped like :attr:`rows`;
+    - :meth:`jacobian_structure` and :meth:`jacobian`: the pieces
+      ``(rows (K, a), cols (K, b), pattern)`` and, in the same order, their
+      values, each broadcastable to (K, a, b);
+    - :meth:`hessian_structure` and :meth:`hessian`: the pieces
+      ``(rows, cols, pattern, symmetric)`` of ``d2(mu . c)`` over the
+      variables and their values for the multipliers ``mu`` of its rows
+      (none for a linear constraint);
+    - :meth:`bounds`: its ``(lower, upper)`` bounds (default: an equality).
+
+    :class:`TrajectoryProblem` numbers the rows (:attr:`rows`) in the order of
+    :data:`CONSTRAINTS` and builds the sparsity once from the structures.
+    """
+
+    name = ''
+    #: Summation stage of each Hessian piece (an int for all of them); see
+    #: ``TrajectoryProblem._build_structure``.
+    hessian_stage = LAST_STAGE
+
+    @staticmethod
+    def enabled(p) -> bool:
+        """Return whether the block belongs to problem ``p`` (default: always)."""
+        return True
+
+    def shape(self, p) -> tuple:
+        """Return the shape of the block's rows."""
+        raise NotImplementedError
+
+    def value(self, p, st) -> np.ndarray:
+        """Return the constraint values, shaped like :attr:`rows`."""
+        raise NotImplementedError
+
+    def jacobian_structure(self, p) -> list:
+        """Return the Jacobian pieces ``(rows, cols, pattern)``."""
+        raise NotImplementedError
+
+    def jacobian(self, p, st) -> list:
+        """Return the values of the Jacobian pieces, in structure order."""
+        raise NotImplementedError
+
+    def hessian_structure(self, p) -> list:
+        """Return the Hessian pieces ``(rows, cols, pattern, symmetric)``; none if linear."""
+        return []
+
+    def hessian(self, p, st, mu) -> list:
+        """Return the values of the Hessian pieces of ``mu . c`` (``mu`` shaped like rows)."""
+        return []
+
+    def bounds(self, p):
+        """Return ``(lower, upper)``, each a float or an array shaped like :attr:`rows`."""
+        return 0.0, 0.0
+
+
+class DelResidual(Constraint):
+    """
+    The DEL residual, eq. (25)/(41) with docs/method.md §12-§13; (N-2, nb, 6).
+
+    ``DLT2(x_{k-1}, x_k) + DLT1(x_k, x_{k+1}) + h/2 B (u_{k-1} + u_k)
+    + h G(x_k)^T Dc(x_k)^T lambda_k`` at every interior knot k = 1..N-2.
+    """
+
+    name = 'del'
+    # The discrete Lagrangian's pieces are summed with the joint rows', before the wrenches'.
+    hessian_stage = (0, 0, 0, 1, 1, 1, 1, 1)
+
+    def shape(self, p):
+        return (p.knots - 2, p.nb, 6)
+
+    def value(self, p, st):
+        return dynamics.del_residual(p.model, st['x'], st['u'], st['lam'], p.h)
+
+    def jacobian_structure(self, p):
+        mdl, n = p.model, p.knots
+        rows = self.rows.reshape(-1, 6)
+        interior = np.arange(1, n - 1)
+        # Actuation: rows of every (interior knot, body), its body's pattern, that knot's torques.
+        pattern = np.tile(np.abs(p.act) > 0, (n - 2, 1, 1))
+        prow = p.parent_rows(self.rows).reshape(-1, 6)
+        crow = self.rows[:, mdl.joint_child].reshape(-1, 6)
+        pcol = p.parent_idx(interior).reshape(-1, 7)
+        ccol = p.idx_x[interior][:, mdl.joint_child].reshape(-1, 7)
+        lcol = p.idx_lam.reshape(-1, 5)
+        return [(rows, p.idx_x[interior - 1].reshape(-1, 7), _DLT_PATTERN),
+                (rows, p.idx_x[interior].reshape(-1, 7), _DLT_PATTERN),
+                (rows, p.idx_x[interior].reshape(-1, 7), _DLT_PATTERN),
+                (rows, p.idx_x[interior + 1].reshape(-1, 7), _DLT_PATTERN),
+                (rows, np.repeat(p.idx_u[interior - 1], p.nb, axis=0), pattern),
+                (rows, np.repeat(p.idx_u[interior], p.nb, axis=0), pattern),
+                (prow, pcol, _ROT_PATTERN), (prow, ccol, _ROT_PATTERN),
+                (crow, pcol, _ROT_PATTERN), (crow, ccol, _ROT_PATTERN),
+                (prow, lcol, _WLAM_PATTERN), (crow, lcol, _WLAM_PATTERN)]
+
+    def jacobian(self, p, st):
+        x, h = st['x'], p.h
+        d1_dx1, d1_dx2, d2_dx1, d2_dx2 = dynamics.dlt_jacobians(p.model, x[:-1], x[1:], h)
+        half = np.broadcast_to(0.5 * h * p.act, (p.knots - 2,) + p.act.shape).reshape(
+            (-1,) + p.act.shape[1:])
+        # Intervals [k-1, k] for DLT2 (all but the last), [k, k+1] for DLT1 (all but the first).
+        values = [d2_dx1[:-1], d2_dx2[:-1], d1_dx1[1:], d1_dx2[1:]]
+        values = [v.reshape(-1, 6, 7) for v in values] + [half, half]
+        # Joint wrenches at the interior knots 1..N-2.
+        wrench = dynamics.joint_wrench_jacobians(p.model, st['xp'][1:-1], st['xc'][1:-1],
+                                                 st['lam'])
+        return values + [h * block.reshape((-1,) + block.shape[-2:]) for block in wrench]
+
+    def hessian_structure(self, p):
+        mdl, ix = p.model, p.idx_x
+        q0 = ix[:-1, :, 3:].reshape(-1, 4)  # first knot of every interval
+        q1 = ix[1:, :, 3:].reshape(-1, 4)  # second knot of every interval
+        interior = np.arange(1, p.knots - 1)
+        qp = p.parent_idx(interior)[..., 3:].reshape(-1, 4)
+        qc = ix[interior][:, mdl.joint_child, 3:].reshape(-1, 4)
+        lam = p.idx_lam.reshape(-1, 5)
+        return [(q0, q0, None, True), (q0, q1, None, False), (q1, q1, None, True),
+                (qp, qp, None, True), (qp, qc, None, False), (qc, qc, None, True),
+                (lam, qp, None, False), (lam, qc, None, False)]
+
+    def hessian(self, p, st, mu):
+        mdl, x, h, n = p.model, st['x'], p.h, p.knots
+        # Multipliers at every knot, zero at the first and the last (no DEL row there).
+        mu_del = np.zeros((n, p.nb, 6))
+        mu_del[1:-1] = mu
+        h11, h12, h22 = dynamics.dlt_hessian(mdl, x[:-1], x[1:], h, mu_del[:-1], mu_del[1:])
+        values = [block.reshape(-1, 4, 4) for block in (h11, h12, h22)]
+        mu_pad = np.concatenate([mu, np.zeros((n - 2, 1, 6))], axis=1)  # the world: index -1
+        wrench = dynamics.joint_wrench_hessian(mdl, st['xp'][1:-1], st['xc'][1:-1], st['lam'],
+                                               mu_pad[:, mdl.joint_parent],
+                                               mu[:, mdl.joint_child])
+        return values + [h * block.reshape((-1,) + block.shape[-2:]) for block in wrench]
+
+
+class JointConstraint(Constraint):
+    """Revolute joint constraints at knots 2..N-1, eq. (22), docs/method.md §5; (N-2, nj, 5)."""
+
+    name = 'joint'
+    hessian_stage = 0
+
+    def shape(self, p):
+        return (p.knots - 2, p.nj, 5)
+
+    def value(self, p, st):
+        return dynamics.joint_constraint(p.model, st['xp'][2:], st['xc'][2:])
+
+    def _poses(self, p):
+        late = np.arange(2, p.knots)
+        return p.parent_idx(late), p.idx_x[late][:, p.model.joint_child]
+
+    def jacobian_structure(self, p):
+        rows = self.rows.reshape(-1, 5)
+        parent, child = self._poses(p)
+        return [(rows, parent.reshape(-1, 7), _JOINT_PATTERN),
+                (rows, child.reshape(-1, 7), _JOINT_PATTERN)]
+
+    def jacobian(self, p, st):
+        dp, dc = dynamics.joint_constraint_jacobians(p.model, st['xp'][2:], st['xc'][2:])
+        return [dp.reshape(-1, 5, 7), dc.reshape(-1, 5, 7)]
+
+    def hessian_structure(self, p):
+        parent, child = self._poses(p)
+        qp, qc = parent[..., 3:].reshape(-1, 4), child[..., 3:].reshape(-1, 4)
+        return [(qp, qp, None, True), (qp, qc, None, False), (qc, qc, None, True)]
+
+    def hessian(self, p, st, mu):
+        blocks = dynamics.joint_constraint_hessian(p.model, st['xp'][2:], st['xc'][2:], mu)
+        return [block.reshape(-1, 4, 4) for block in blocks]
+
+
+class UnitNorm(Constraint):
+    """``|q|^2 - 1`` of every body at knots 2..N-1; (N-2, nb)."""
+
+    name = 'norm'
+
+    def shape(self, p):
+        return (p.knots - 2, p.nb)
+
+    def value(self, p, st):
+        return dynamics.unit_norm(st['x'][2:, :, 3:])
+
+    def jacobian_structure(self, p):
+        return [(self.rows.reshape(-1, 1), p.idx_x[2:, :, 3:].reshape(-1, 4), None)]
+
+    def jacobian(self, p, st):
+        return [2.0 * st['x'][2:, :, 3:].reshape(-1, 1, 4)]
+
+    def hessian_structure(self, p):
+        q = p.idx_x[2:, :, 3:].reshape(-1, 4)
+        return [(q, q, np.eye(4, dtype=bool), True)]
+
+    def hessian(self, p, st, mu):
+        return [2.0 * mu.reshape(-1, 1, 1) * np.eye(4)]
+
+
+class AttitudeStep(Constraint):
+    """
+    Attitude steps ``tan^2(max_step/2) s^2 - |v|^2 >= 0``, intervals 1..N-2; (N-2, nb).
+
+    ``[s; v] = q_k* (x) q_{k+1}``; ours, not the paper's (see
+    :mod:`~mctraj_planner.core.nlp`). Bounded below by 0.
+    """
+
+    name = 'step'
+
+    def shape(self, p):
+        return (p.knots - 2, p.nb)
+
+    @staticmethod
+    def _psi(st):
+        x = st['x']
+        # Intervals [k, k+1] for k = 1..N-2: the first one, from the fixed knot 0, is the start.
+        return x[1:-1, :, 3:], x[2:, :, 3:]
+
+    def value(self, p, st):
+        psi = dynamics.relative_attitude(*self._psi(st))
+        return p.step_t2 * psi[..., 0] ** 2 - np.sum(psi[..., 1:] ** 2, axis=-1)
+
+    def _grad_psi(self, p, psi):
+        grad = -2.0 * psi
+        grad[..., 0] = 2.0 * p.step_t2 * psi[..., 0]
+        return grad
+
+    def jacobian_structure(self, p):
+        rows = self.rows.reshape(-1, 1)
+        return [(rows, p.idx_x[1:-1, :, 3:].reshape(-1, 4), None),
+                (rows, p.idx_x[2:, :, 3:].reshape(-1, 4), None)]
+
+    def jacobian(self, p, st):
+        q0, q1 = self._psi(st)
+        grad = self._grad_psi(p, dynamics.relative_attitude(q0, q1))
+        return [np.einsum('...i,...ij->...j', grad, quat.rmat(q1) @ T).reshape(-1, 1, 4),
+                np.einsum('...i,...ji->...j', grad, quat.lmat(q0)).reshape(-1, 1, 4)]
+
+    def hessian_structure(self, p):
+        q0 = p.idx_x[1:-1, :, 3:].reshape(-1, 4)
+        q1 = p.idx_x[2:, :, 3:].reshape(-1, 4)
+        return [(q0, q0, None, True), (q0, q1, None, False), (q1, q1, None, True)]
+
+    def hessian(self, p, st, mu):
+        q0, q1 = self._psi(st)
+        mu = mu[..., None]
+        blocks = dynamics.psi_chain_hessian(
+            q0, q1, mu * self._grad_psi(p, dynamics.relative_attitude(q0, q1)),
+            mu[..., None] * np.diag([2.0 * p.step_t2, -2.0, -2.0, -2.0]))
+        return [block.reshape(-1, 4, 4) for block in blocks]
+
+    def bounds(self, p):
+        return 0.0, INF
+
+
+class GoalPosition(Constraint):
+    """End-effector position at the last knot minus the goal, eq. (29) with docs/method.md §15."""
+
+    name = 'goal'
+
+    def shape(self, p):
+        return (3,)
+
+    def value(self, p, st):
+        return mechanism.end_effector_position(p.model, st['x'][-1]) - p.goal_position
+
+    def jacobian_structure(self, p):
+        return [(self.rows[None], p.idx_x[p.knots - 1, p.model.ee_body][None], _GOAL_PATTERN)]
+
+    def jacobian(self, p, st):
+        goal = np.zeros((1, 3, 7))
+        goal[0, :, :3] = np.eye(3)
+        goal[0, :, 3:] = quat.drotate_dq(st['x'][-1, p.model.ee_body, 3:], p.model.ee_offset)
+        return [goal]
+
+    def hessian_structure(self, p):
+        q = p.idx_x[p.knots - 1, p.model.ee_body, 3:][None]
+        return [(q, q, None, True)]
+
+    def hessian(self, p, st, mu):
+        return [quat.rotate_hess(p.model.ee_offset, mu)[None]]
+
+    def bounds(self, p):
+        return -p.goal_box, p.goal_box
+
+
+class GoalAttitude(Constraint):
+    """End-effector attitude error ``vec(q_goal* (x) q_ee)`` at the last knot (linear in q)."""
+
+    name = 'goal_rot'
+
+    @staticmethod
+    def enabled(p):
+        return p.orientation_goal
+
+    def shape(self, p):
+        return (3,)
+
+    def value(self, p, st):
+        return quat.mul(quat.conj(p.goal_orientation), st['x'][-1, p.model.ee_body, 3:])[1:]
+
+    def jacobian_structure(self, p):
+        return [(self.rows[None], p.idx_x[p.knots - 1, p.model.ee_body, 3:][None], None)]
+
+    def jacobian(self, p, st):
+        return [quat.lmat(quat.conj(p.goal_orientation))[None, 1:, :]]
+
+    def bounds(self, p):
+        return -p.goal_box, p.goal_box
+
+
+#: The constraint blocks of problem (28), in row order. A new block: a class and a line here.
+CONSTRAINTS = (DelResidual, JointConstraint, UnitNorm, AttitudeStep, GoalPosition,
+               GoalAttitude)

@@ -1,0 +1,183 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+The cost terms of problem (28) (docs/method.md §16-§17), each with value, gradient and Hessian.
+
+A term is a :class:`Cost` subclass; :data:`COSTS` lists them in the order
+their values are summed, and
+:class:`~mctraj_planner.core.nlp.TrajectoryProblem` builds their Hessian
+sparsity once, whatever the weights (a zero weight gives zero values).
+Adding a term: one class here, its weight in
+:class:`~mctraj_planner.core.nlp.CostWeights` and one line in :data:`COSTS`.
+"""
+
+from mctraj_planner.core import dynamics
+from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core.quaternion import T
+import numpy as np
+
+_EYE3 = np.eye(3, dtype=bool)
+
+
+class Cost:
+    """
+    A term of the objective of problem (28): value, gradient and Hessian side by side.
+
+    A subclass sets :attr:`name` and :attr:`weight` (the field of
+    :class:`CostWeights` that scales it) and writes :meth:`value`,
+    :meth:`gradient` (added into the pose and torque gradients) and
+    :meth:`hessian_structure`/:meth:`hessian` like a :class:`Constraint`,
+    the Hessian scaled by Ipopt's objective factor ``sigma``. The structure
+    does not depend on the weight (a zero weight gives zero values).
+    """
+
+    name = ''
+    weight = ''
+
+    def value(self, p, st, w) -> float:
+        """Return the term's value at weight ``w``."""
+        raise NotImplementedError
+
+    def gradient(self, p, st, w, gx, gu) -> None:
+        """Add the gradient into ``gx`` (N, nb, 7) and ``gu`` (N-1, nu)."""
+        raise NotImplementedError
+
+    def hessian_structure(self, p) -> list:
+        """Return the Hessian pieces ``(rows, cols, pattern, symmetric)``; none if linear."""
+        return []
+
+    def hessian(self, p, st, w, sigma) -> list:
+        """Return the values of the Hessian pieces of ``sigma`` times the term."""
+        return []
+
+
+class EndEffectorCost(Cost):
+    """``1/2 w_ee |r_ee,k - r_goal|^2`` over the free knots 2..N-1 (docs/method.md §16-§17)."""
+
+    name = 'ee'
+    weight = 'ee'
+
+    def value(self, p, st, w):
+        e = p.ee_error(st['x'])
+        return 0.5 * w * np.sum(e * e)
+
+    def gradient(self, p, st, w, gx, gu):
+        x, ee = st['x'], p.model.ee_body
+        e = p.ee_error(x)
+        gx[2:, ee, :3] += w * e
+        gx[2:, ee, 3:] += w * np.einsum(
+            'kij,ki->kj', quat.drotate_dq(x[2:, ee, 3:], p.model.ee_offset), e)
+
+    def hessian_structure(self, p):
+        ee = p.idx_x[2:, p.model.ee_body]
+        return [(ee, ee, None, True)]
+
+    def hessian(self, p, st, w, sigma):
+        x, mdl = st['x'], p.model
+        d = quat.drotate_dq(x[2:, mdl.ee_body, 3:], mdl.ee_offset)
+        blk = np.zeros((p.knots - 2, 7, 7))
+        blk[:, :3, :3] = np.eye(3)
+        blk[:, :3, 3:] = d
+        blk[:, 3:, :3] = np.swapaxes(d, -1, -2)
+        e = p.ee_error(x)
+        blk[:, 3:, 3:] = np.swapaxes(d, -1, -2) @ d + quat.rotate_hess(mdl.ee_offset, e)
+        return [sigma * w * blk]
+
+
+class ControlCost(Cost):
+    """``1/2 w_u |u_k|^2`` over every interval (docs/method.md §16-§17)."""
+
+    name = 'control'
+    weight = 'control'
+
+    def value(self, p, st, w):
+        return 0.5 * w * np.sum(st['u'] * st['u'])
+
+    def gradient(self, p, st, w, gx, gu):
+        gu += w * st['u']
+
+    def hessian_structure(self, p):
+        u = p.idx_u.reshape(-1, p.nu)
+        return [(u, u, np.eye(p.nu, dtype=bool), True)]
+
+    def hessian(self, p, st, w, sigma):
+        return [sigma * w * np.eye(p.nu)]
+
+
+class LinearVelocityCost(Cost):
+    """``1/2 w_vl |(r_{k+1} - r_k)/h|^2`` of every body and interval (docs/method.md §17)."""
+
+    name = 'velocity_linear'
+    weight = 'velocity_linear'
+
+    def value(self, p, st, w):
+        x = st['x']
+        dr = (x[1:, :, :3] - x[:-1, :, :3]) / p.h
+        return 0.5 * w * np.sum(dr * dr)
+
+    def gradient(self, p, st, w, gx, gu):
+        x = st['x']
+        dr = w * (x[1:, :, :3] - x[:-1, :, :3]) / p.h ** 2
+        gx[1:, :, :3] += dr
+        gx[:-1, :, :3] -= dr
+
+    def hessian_structure(self, p):
+        r0 = p.idx_x[:-1, :, :3].reshape(-1, 3)  # first knot of every interval
+        r1 = p.idx_x[1:, :, :3].reshape(-1, 3)  # second knot of every interval
+        return [(r0, r0, _EYE3, True), (r0, r1, _EYE3, False), (r1, r1, _EYE3, True)]
+
+    def hessian(self, p, st, w, sigma):
+        vl = sigma * w / p.h ** 2 * np.eye(3)
+        return [vl, -vl, vl]
+
+
+class AngularVelocityCost(Cost):
+    """``1/2 w_va |w_k|^2``, ``w_k = (2/h) vec(q_k* (x) q_{k+1})``, every body and interval."""
+
+    name = 'velocity_angular'
+    weight = 'velocity_angular'
+
+    def value(self, p, st, w):
+        x = st['x']
+        v = dynamics.relative_attitude(x[:-1, :, 3:], x[1:, :, 3:])[..., 1:]
+        return 0.5 * w * (4.0 / p.h ** 2) * np.sum(v * v)
+
+    def _grad_psi(self, p, w, q0, q1):
+        psi = dynamics.relative_attitude(q0, q1)
+        psi[..., 0] = 0.0
+        return w * (4.0 / p.h ** 2) * psi
+
+    def gradient(self, p, st, w, gx, gu):
+        q0, q1 = st['x'][:-1, :, 3:], st['x'][1:, :, 3:]
+        gpsi = self._grad_psi(p, w, q0, q1)
+        gx[:-1, :, 3:] += np.einsum('...ij,...i->...j', quat.rmat(q1) @ T, gpsi)
+        gx[1:, :, 3:] += np.einsum('...ij,...j->...i', quat.lmat(q0), gpsi)
+
+    def hessian_structure(self, p):
+        q0 = p.idx_x[:-1, :, 3:].reshape(-1, 4)  # first knot of every interval
+        q1 = p.idx_x[1:, :, 3:].reshape(-1, 4)  # second knot of every interval
+        return [(q0, q0, None, True), (q0, q1, None, False), (q1, q1, None, True)]
+
+    def hessian(self, p, st, w, sigma):
+        q0, q1 = st['x'][:-1, :, 3:], st['x'][1:, :, 3:]
+        scale = sigma * w * 4.0 / p.h ** 2
+        blocks = dynamics.psi_chain_hessian(q0, q1, sigma * self._grad_psi(p, w, q0, q1),
+                                            np.diag([0.0, scale, scale, scale]))
+        return [block.reshape(-1, 4, 4) for block in blocks]
+
+
+class AttitudeCost(Cost):
+    """``w_att (1 - q . q_ref)`` per body at the free knots 2..N-1 (docs/method.md §17)."""
+
+    name = 'attitude'
+    weight = 'attitude'
+
+    def value(self, p, st, w):
+        return w * np.sum(1.0 - np.sum(st['x'][2:, :, 3:] * p.q_ref[2:], axis=-1))
+
+    def gradient(self, p, st, w, gx, gu):
+        gx[2:, :, 3:] -= w * p.q_ref[2:]
+
+
+#: The cost terms, in the order their values are summed. A new term: a class and a line here.
+COSTS = (EndEffectorCost, ControlCost, LinearVelocityCost, AngularVelocityCost, AttitudeCost)

@@ -707,6 +707,64 @@ def test_solves_are_logged(harness):
     assert all(s.request.solve_id == s.summary.solve_id for s in solves if s.summary)
 
 
+@pytest.mark.slow
+def test_a_solve_is_on_disk_as_it_happens(harness):
+    """
+    A parked solve's request and iterations are in the file while it runs.
+
+    What is on disk then is what a ``kill -9`` of the node would leave (every
+    record is handed to the OS when written): the reader shows that solve
+    incomplete, with iterations 0..HOLD_AT. After the release, the iteration
+    log times span the park, so they are the times Ipopt reported them.
+    """
+    import strict_mcap
+    from mctraj_planner.log.reader import read_log
+
+    def logged(solve_id):
+        for path in harness.node.log_paths:
+            for solve in read_log(path).solves:
+                if solve.solve_id == solve_id:
+                    return solve
+        return None
+
+    hold(harness.gate)
+    try:
+        since = time.monotonic()
+        future = harness.call_async(plan_request('arm', default_goal(harness, 'arm')))
+        solve_id = harness.parked(since, 'arm')
+
+        def on_disk():
+            solve = logged(solve_id)
+            return solve is not None and len(solve.iterations) == HOLD_AT + 1
+
+        assert harness.spin_until(on_disk, 30.0), 'the parked solve is not on disk'
+        parked_at = time.monotonic()  # iteration HOLD_AT was logged before this
+        partial = logged(solve_id)
+        assert not partial.complete and partial.request.solve_id == solve_id
+        assert [msg.iteration for msg in partial.iterations] == list(range(HOLD_AT + 1))
+        assert partial.summary is None and partial.joint_trajectory is None
+        for path in harness.node.log_paths:
+            assert strict_mcap.check_log(path) > 0
+        parked_for = time.monotonic() - parked_at  # iteration HOLD_AT + 1 comes after this
+    finally:
+        release(harness.gate)
+    assert harness.spin_until(future.done, 90.0), 'no answer from ~/plan'
+    assert future.result().success, future.result().message
+    harness.wait_idle('arm')
+    solve = logged(solve_id)
+    assert solve.complete
+    times = [m.log_time for m in solve.messages]
+    kinds = [m.kind for m in solve.messages]
+    assert kinds[0] == 'request' and kinds[-1] == 'summary'
+    iteration_times = [t for t, kind in zip(times, kinds) if kind == 'iterations']
+    assert times[0] <= iteration_times[0] and iteration_times[-1] <= times[-1]
+    assert iteration_times == sorted(iteration_times)
+    # The park sits between iteration HOLD_AT and the next one, in the log times too.
+    gap = (iteration_times[HOLD_AT + 1] - iteration_times[HOLD_AT]) * 1e-9
+    assert gap >= parked_for
+    assert (iteration_times[-1] - iteration_times[0]) * 1e-9 >= parked_for
+
+
 # --------------------------------------------------------------------------- processes
 
 

@@ -22,6 +22,7 @@ from mctraj_planner.log.reader import read_log
 from mctraj_planner.log.schema import topic_name
 from mctraj_planner.log.writer import SolveLog
 import pytest
+import strict_mcap
 
 TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
@@ -120,7 +121,7 @@ def test_plots(tmp_path, capsys, log_dir):
 # --------------------------------------------------------------------------- bad input
 
 
-def test_truncated_corrupt_and_missing_files(tmp_path, capsys, log_dir):
+def test_truncated_corrupt_and_missing_files(tmp_path, capsys, log_dir, samples):
     good, second = log_files(log_dir)
     data = Path(good).read_bytes()
     cut = tmp_path / 'cut.mcap'
@@ -131,8 +132,17 @@ def test_truncated_corrupt_and_missing_files(tmp_path, capsys, log_dir):
                                  str(tmp_path / 'missing.mcap'))
     assert code == 3
     cut_entry, junk_entry, second_entry, missing_entry = report['files']
-    assert cut_entry['recovered'] and cut_entry['complete_solves'] >= 1
+    assert cut_entry['recovered']
     assert any('truncated' in problem for problem in cut_entry['problems'])
+    # Exactly what an independent reader (mcap's own) reads from the cut file.
+    want = strict_mcap.expected_solves(strict_mcap.readable_messages(cut.read_bytes()))
+    assert [(row['solve_id'], row['status'] != 'incomplete', row['iterations'])
+            for row in report['solves'] if row['file'] == str(cut)] == [
+        (solve_id, complete, iterations if not complete else samples[k]['summary'].iterations)
+        for k, (solve_id, complete, iterations) in enumerate(want)]
+    assert cut_entry['complete_solves'] == sum(complete for _, complete, _ in want) >= 1
+    assert cut_entry['incomplete'] == [solve_id for solve_id, complete, _ in want
+                                       if not complete]
     assert 'not an MCAP file' in junk_entry['error'] and str(junk) in junk_entry['error']
     assert second_entry['closed'] and second_entry['solves'] == 1
     assert 'cannot read' in missing_entry['error']

@@ -121,6 +121,65 @@ def _uniform_layout(slot_type):
     return sizes.pop(), sum(stride for _, stride in layouts)
 
 
+def _fixed_sizes(slot_type):
+    """
+    Return the primitive sizes, in order, of a type of fixed layout; None if variable.
+
+    Primitives, fixed arrays of them and messages made only of those
+    (``builtin_interfaces/Time``, ``geometry_msgs/Pose``) have a fixed layout:
+    where they start modulo 8 decides all their padding.
+    """
+    from rosidl_parser import definition
+
+    if isinstance(slot_type, definition.BasicType):
+        size = _PRIMITIVE_SIZES.get(slot_type.typename)
+        return None if size is None else [size]
+    if isinstance(slot_type, definition.Array):
+        item = _fixed_sizes(slot_type.value_type)
+        return None if item is None else item * slot_type.size
+    if not isinstance(slot_type, definition.NamespacedType):
+        return None
+    import importlib
+
+    module = importlib.import_module('.'.join(slot_type.namespaces))
+    slots = list(getattr(module, slot_type.name).SLOT_TYPES)
+    if not slots:
+        return [1]
+    out = []
+    for slot in slots:
+        sizes = _fixed_sizes(slot)
+        if sizes is None:
+            return None
+        out.extend(sizes)
+    return out
+
+
+def _run_walker(sizes):
+    """
+    Return ``walk(offset, value, pads) -> offset`` for consecutive fixed-layout fields.
+
+    The advance and the padding gaps are tabulated once per start offset
+    modulo 8 (the largest alignment), so walking the run costs one lookup.
+    """
+    table = []
+    for residue in range(8):
+        offset, gaps = residue, []
+        for size in sizes:
+            pad = -offset % size
+            if pad:
+                gaps.append((offset - residue, offset - residue + pad))
+            offset += pad + size
+        table.append((offset - residue, tuple(gaps)))
+
+    def walk(offset, value, pads):
+        advance, gaps = table[offset % 8]
+        for start, stop in gaps:
+            pads.append((offset + start, offset + stop))
+        return offset + advance
+
+    return walk
+
+
 @functools.lru_cache(maxsize=None)
 def _message_walker(cls):
     """Return ``walk(offset, msg, pads) -> offset`` for a generated message class."""
@@ -131,11 +190,23 @@ def _message_walker(cls):
         raise TypeError(f'{owner}: {len(fields)} fields but {len(slot_types)} slot types')
     if not fields:
         return lambda offset, msg, pads: offset + 1
-    plan = [(name, _slot_walker(slot, owner)) for name, slot in zip(fields, slot_types)]
+    # Consecutive fixed-layout fields become one tabulated run (no getattr needed).
+    plan, run = [], []
+    for name, slot in zip(fields, slot_types):
+        sizes = _fixed_sizes(slot)
+        if sizes is not None:
+            run.extend(sizes)
+            continue
+        if run:
+            plan.append((None, _run_walker(run)))
+            run = []
+        plan.append((name, _slot_walker(slot, owner)))
+    if run:
+        plan.append((None, _run_walker(run)))
 
     def walk(offset, msg, pads):
         for name, walk_field in plan:
-            offset = walk_field(offset, getattr(msg, name), pads)
+            offset = walk_field(offset, None if name is None else getattr(msg, name), pads)
         return offset
 
     return walk

@@ -18,6 +18,7 @@ import signal
 import sys
 import time
 
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.types import IterationInfo
 from mctraj_planner.core.types import PlanRequest
@@ -68,8 +69,8 @@ def synthetic_result(model, knots=21, solve_id='solve-0001', seed=0, iterations=
     goal = start + rng.uniform(-1.0, 1.0, model.nj)
     angles = start + blend[:, None] * (goal - start)
     velocities = np.gradient(angles, times, axis=0)
-    poses = mechanism.forward_kinematics(model, angles)
-    ee = mechanism.end_effector_position(model, poses)
+    poses = kinematics.forward_kinematics(model, angles)
+    ee = kinematics.end_effector_position(model, poses)
     stats = SolveStats(
         iterations=iterations, wall_time=0.5 + rng.uniform(), time_build=0.01,
         time_callbacks=0.2, time_ipopt=0.25, n_variables=2514, n_constraints=2391,

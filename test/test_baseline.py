@@ -3,6 +3,7 @@
 """Minimal-coordinate reference (pinocchio ABA + RK4), energy, static torques and IK."""
 
 from mctraj_planner.core import baseline
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion
 from mctraj_planner.errors import MctrajError
@@ -41,9 +42,9 @@ def kinetic_from_link_velocities(model, theta, dtheta):
     ``sum_b m_b |c_b'|^2 / 2 + omega_b^T J_b omega_b / 2``.
     """
     eps = KINETIC_FD_STEP
-    plus = mechanism.forward_kinematics(model, theta + eps * dtheta)
-    minus = mechanism.forward_kinematics(model, theta - eps * dtheta)
-    here = mechanism.forward_kinematics(model, theta)
+    plus = kinematics.forward_kinematics(model, theta + eps * dtheta)
+    minus = kinematics.forward_kinematics(model, theta - eps * dtheta)
+    here = kinematics.forward_kinematics(model, theta)
     velocity = (plus[:, :3] - minus[:, :3]) / (2 * eps)
     qdot = (plus[:, 3:] - minus[:, 3:]) / (2 * eps)
     omega = 2.0 * quaternion.mul(quaternion.conj(here[:, 3:]), qdot)[:, 1:]
@@ -56,7 +57,7 @@ def test_energy_matches_hand_formula(name, acrobot, arm, rng):
     model = {'acrobot': acrobot, 'arm': arm}[name]
     for _ in range(3):
         theta, dtheta = rng.normal(size=model.nj), rng.normal(size=model.nj)
-        poses = mechanism.forward_kinematics(model, theta)
+        poses = kinematics.forward_kinematics(model, theta)
         potential = -np.sum(model.mass * (poses[:, :3] @ model.gravity))
         rest = baseline.energy_minimal(model, theta, np.zeros(model.nj))
         assert abs(rest - potential) < 1e-12, f'potential {rest} != sum m g z {potential}'
@@ -95,7 +96,7 @@ def test_ik_reaches_the_arm_goal(arm):
     goal = mechanism.default_goal(arm)
     theta, residual = baseline.inverse_kinematics(arm, goal, arm.start_positions)
     assert residual < IK_TOL, f'IK residual {residual:.2e}'
-    reached = mechanism.end_effector_position(arm, mechanism.forward_kinematics(arm, theta))
+    reached = kinematics.end_effector_position(arm, kinematics.forward_kinematics(arm, theta))
     err = abs(reached - goal).max()
     assert err < IK_TOL, f'FK of the IK solution misses the goal by {err}'
     assert np.all((arm.lower <= theta) & (theta <= arm.upper)), f'IK left the limits: {theta}'
@@ -103,8 +104,8 @@ def test_ik_reaches_the_arm_goal(arm):
 
 def test_ik_with_orientation_recovers_the_paper_angles(arm):
     angles = np.deg2rad(ARM_GOAL_DEG)
-    poses = mechanism.forward_kinematics(arm, angles)
-    goal = mechanism.end_effector_position(arm, poses)
+    poses = kinematics.forward_kinematics(arm, angles)
+    goal = kinematics.end_effector_position(arm, poses)
     start = angles + np.deg2rad([5, -5, 5, -5, 5, -5])
     theta, residual = baseline.inverse_kinematics(arm, goal, start,
                                                   orientation=poses[arm.ee_body, 3:])

@@ -16,6 +16,7 @@ import pathlib
 import threading
 
 from mctraj_planner import cli
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 import numpy as np
 import pytest
@@ -95,7 +96,7 @@ def test_call_plans_and_prints_one_json_object(planner, capsys):
     assert out['ee_error'] <= 1e-4 and out['iterations'] > 0
     model = planner.models['arm']
     angles = np.array([out['final_positions'][name] for name in model.joint_names])
-    ee = mechanism.end_effector_position(model, mechanism.forward_kinematics(model, angles))
+    ee = kinematics.end_effector_position(model, kinematics.forward_kinematics(model, angles))
     assert np.linalg.norm(ee - mechanism.default_goal(model)) <= 1e-4
     assert 'arm: OK in' in err
 
@@ -153,7 +154,7 @@ def test_goal_publishes_and_waits_for_the_plan(planner, capsys):
     check_summary_keys(out)
     assert out['success'] and out['knots'] == 21
     angles = np.array([out['final_positions'][name] for name in model.joint_names])
-    ee = mechanism.end_effector_position(model, mechanism.forward_kinematics(model, angles))
+    ee = kinematics.end_effector_position(model, kinematics.forward_kinematics(model, angles))
     assert np.linalg.norm(ee - [0.3, 0.2, 0.5]) <= 1e-4
 
 

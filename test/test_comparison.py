@@ -16,6 +16,7 @@ import json
 from mctraj_planner import cli
 from mctraj_planner.core import baseline
 from mctraj_planner.core import comparison
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 import numpy as np
 import pytest
@@ -28,8 +29,8 @@ def test_chain_urdf_builds_an_n_link_chain():
     for links in (1, 2, 5):
         model = comparison.chain_model(links, knots=11)
         assert (model.nb, model.nj, model.nu) == (links, links, links), repr(model)
-        total = np.sum(mechanism.end_effector_position(
-            model, mechanism.forward_kinematics(model, np.zeros(links))))
+        total = np.sum(kinematics.end_effector_position(
+            model, kinematics.forward_kinematics(model, np.zeros(links))))
         assert total == pytest.approx(comparison.CHAIN_LENGTH), f'upright tip z = {total}'
     with pytest.raises(comparison.MctrajError):
         comparison.chain_urdf(0)

@@ -9,8 +9,9 @@ kinematics, so every field of a PlanResult is consistent with the robot.
 
 import math
 
-from mctraj_planner.core import mechanism
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion
+from mctraj_planner.core import urdf
 from mctraj_planner.core.types import IterationInfo
 from mctraj_planner.core.types import JointStart
 from mctraj_planner.core.types import PlanRequest
@@ -31,7 +32,7 @@ def fake_result(model, n_knots=7, duration=1.0, seed=0):
     times = np.linspace(0.0, duration, n_knots)
     target = rng.uniform(-1.0, 1.0, model.nj)
     angles = model.start_positions + np.outer(times / duration, target - model.start_positions)
-    poses = mechanism.forward_kinematics(model, angles)
+    poses = kinematics.forward_kinematics(model, angles)
     torques = rng.normal(size=(n_knots - 1, model.nu))
     stats = SolveStats(iterations=12, wall_time=0.5, time_build=0.1, time_callbacks=0.2,
                        time_ipopt=0.2, n_variables=100, n_constraints=90, nnz_jac=500,
@@ -45,7 +46,7 @@ def fake_result(model, n_knots=7, duration=1.0, seed=0):
         joint_velocities=np.gradient(angles, times[1], axis=0),
         actuated_joint_names=model.actuated_names, torques=torques,
         joint_forces=np.zeros((n_knots - 2, model.nj, 5)),
-        ee_positions=mechanism.end_effector_position(model, poses), stats=stats,
+        ee_positions=kinematics.end_effector_position(model, poses), stats=stats,
         validation=Validation(ok=True))
 
 
@@ -207,7 +208,7 @@ def test_link_trajectory_is_knot_major_link_frames(arm):
     data = arm.pin_model.createData()
     for k in (0, 4):
         pinocchio.forwardKinematics(arm.pin_model, data,
-                                    mechanism.to_pinocchio_q(arm, result.joint_positions[k]))
+                                    urdf.to_pinocchio_q(arm, result.joint_positions[k]))
         for i in range(n_links):
             pose = msg.poses[k * n_links + i]
             placement = data.oMi[i + 1]
@@ -244,7 +245,7 @@ def test_markers(arm):
     assert all(m.type == Marker.SPHERE_LIST for m in joints)
     data = arm.pin_model.createData()
     for marker in joints:
-        pinocchio.forwardKinematics(arm.pin_model, data, mechanism.to_pinocchio_q(
+        pinocchio.forwardKinematics(arm.pin_model, data, urdf.to_pinocchio_q(
             arm, result.joint_positions[marker.id]))
         want = [data.oMi[i + 1].translation for i in range(len(arm.link_names))]
         np.testing.assert_allclose([[p.x, p.y, p.z] for p in marker.points], want, atol=1e-12)

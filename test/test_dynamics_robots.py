@@ -14,6 +14,7 @@ actuated, which the acrobot's is not.
 import pathlib
 
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import numdiff
 from mctraj_planner.core import quaternion as quat
@@ -70,7 +71,7 @@ def _random_angles(model, rng):
 
 
 def test_actuation_is_equal_and_opposite_on_the_manifold(robot, rng):
-    x = mechanism.forward_kinematics(robot, _random_angles(robot, rng))
+    x = kinematics.forward_kinematics(robot, _random_angles(robot, rng))
     b = dynamics.actuation_matrix(robot)
     world = np.einsum('bij,bjn->bin', quat.rotmat(x[:, 3:]), b[:, 3:, :])
     expected = np.zeros((3, robot.nu))
@@ -88,9 +89,9 @@ def test_actuation_does_the_virtual_work_of_the_joint_torques(robot, rng):
     # body angular velocity 2 vec(q* dq) against the body-frame torques.
     theta = _random_angles(robot, rng)
     dx = numdiff.approx_jacobian(
-        lambda t: mechanism.forward_kinematics(robot, t).ravel(), theta)
+        lambda t: kinematics.forward_kinematics(robot, t).ravel(), theta)
     dq = dx.reshape(robot.nb, 7, robot.nj)[:, 3:, :]
-    q = mechanism.forward_kinematics(robot, theta)[:, 3:]
+    q = kinematics.forward_kinematics(robot, theta)[:, 3:]
     omega = 2.0 * np.einsum('bki,bkj->bij', quat.lmat(q), dq)[:, 1:, :]
     work = np.einsum('bkj,bkn->jn', omega, dynamics.actuation_matrix(robot)[:, 3:, :])
     expected = np.zeros((robot.nj, robot.nu))

@@ -7,8 +7,10 @@ import math
 import pathlib
 import pickle
 
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core import urdf
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 import pinocchio
@@ -113,7 +115,7 @@ def test_acrobot_geometry(acrobot):
     assert np.allclose(acrobot.ee_offset, [0, 0, 0.25], atol=TIGHT), f'{acrobot.ee_offset}'
     assert np.allclose(acrobot.gravity, [0, 0, -9.81], atol=TIGHT), f'{acrobot.gravity}'
     assert np.allclose(acrobot.start_positions, [-np.pi, 0], atol=TIGHT), 'start [-pi, 0]'
-    top = mechanism.end_effector_position(acrobot, mechanism.forward_kinematics(acrobot, [0, 0]))
+    top = kinematics.end_effector_position(acrobot, kinematics.forward_kinematics(acrobot, [0, 0]))
     assert np.allclose(top, [0, 0, 1.0], atol=TIGHT), f'upright end effector at {top}'
     assert np.allclose(mechanism.default_goal(acrobot), [0, 0, 1.0], atol=TIGHT), 'goal'
 
@@ -130,7 +132,7 @@ def test_arm_geometry(arm):
     assert arm.ee_body == 5, f'ee body {arm.ee_body}'
     goal_angles = np.deg2rad([0, 45, 90, -70, 90, 45])
     assert np.all((arm.lower < goal_angles) & (goal_angles < arm.upper)), 'goal outside limits'
-    goal = mechanism.end_effector_position(arm, mechanism.forward_kinematics(arm, goal_angles))
+    goal = kinematics.end_effector_position(arm, kinematics.forward_kinematics(arm, goal_angles))
     err = abs(mechanism.default_goal(arm) - goal).max()
     assert err < TIGHT, f'default goal is not the ee at goal_angles_deg: {err}'
 
@@ -144,7 +146,7 @@ def test_perpendiculars_are_orthonormal_and_right_handed(model):
 
 def test_joint_constraints_hold_at_forward_kinematics(model, rng):
     theta = random_angles(model, rng, 16)
-    poses = mechanism.forward_kinematics(model, theta)
+    poses = kinematics.forward_kinematics(model, theta)
     assert poses.shape == (16, model.nb, 7), f'FK shape {poses.shape}'
     root = np.broadcast_to(np.concatenate([np.zeros(3), quat.IDENTITY]), (16, 1, 7))
     everything = np.concatenate([root, poses], axis=1)
@@ -166,10 +168,10 @@ def test_joint_constraints_hold_at_forward_kinematics(model, rng):
 
 def test_forward_kinematics_agrees_with_pinocchio(model, rng):
     theta = random_angles(model, rng, 10)
-    ours = mechanism.forward_kinematics(model, theta)
+    ours = kinematics.forward_kinematics(model, theta)
     data = model.pin_model.createData()
     for k in range(theta.shape[0]):
-        ref = mechanism.pinocchio_link_poses(model, theta[k], data)
+        ref = kinematics.pinocchio_link_poses(model, theta[k], data)
         err_r = abs(ours[k, :, :3] - ref[:, :3]).max()
         err_q = quat_distance(ours[k, :, 3:], ref[:, 3:]).max()
         assert err_r < PIN_TOL, f'{model.name}: positions differ from pinocchio by {err_r}'
@@ -188,17 +190,18 @@ def test_end_effector_through_merged_fixed_link(chain5, rng):
     data = pin_model.createData()
     frame = pin_model.getFrameId('tool', pinocchio.FrameType.BODY)
     for theta in random_angles(chain5, rng, 5):
-        pinocchio.framesForwardKinematics(pin_model, data, mechanism.to_pinocchio_q(chain5, theta))
+        pinocchio.framesForwardKinematics(pin_model, data, urdf.to_pinocchio_q(chain5, theta))
         want = data.oMf[frame].act(np.array(CHAIN5_SETTINGS['ee_offset']))
-        got = mechanism.end_effector_position(chain5, mechanism.forward_kinematics(chain5, theta))
+        poses = kinematics.forward_kinematics(chain5, theta)
+        got = kinematics.end_effector_position(chain5, poses)
         err = abs(got - want).max()
         assert err < PIN_TOL, f'ee through the merged tool link off by {err}'
 
 
 def test_joint_angles_invert_forward_kinematics(model, rng):
     theta = np.clip(random_angles(model, rng, 12), -np.pi + 1e-6, np.pi - 1e-6)
-    poses = mechanism.forward_kinematics(model, theta)
-    single = np.stack([mechanism.joint_angles(model, p) for p in poses])
+    poses = kinematics.forward_kinematics(model, theta)
+    single = np.stack([kinematics.joint_angles(model, p) for p in poses])
     err = abs(single - theta).max()
     assert err < 1e-12, f'{model.name}: joint_angles(FK(theta)) != theta: {err}'
 
@@ -206,15 +209,15 @@ def test_joint_angles_invert_forward_kinematics(model, rng):
 def test_joint_angles_unwrap_across_pi(acrobot):
     t = np.linspace(0.0, 2.0, 201)
     theta = np.stack([-np.pi + 4.0 * t ** 2, 3.0 * np.sin(3.0 * t)], axis=-1)
-    poses = mechanism.forward_kinematics(acrobot, theta)
-    got = mechanism.joint_angles(acrobot, poses, reference=theta[0])
+    poses = kinematics.forward_kinematics(acrobot, theta)
+    got = kinematics.joint_angles(acrobot, poses, reference=theta[0])
     err = abs(got - theta).max()
     assert err < 1e-10, f'unwrapped joint angles off by {err}'
-    free = mechanism.joint_angles(acrobot, poses)
+    free = kinematics.joint_angles(acrobot, poses)
     turns = (free - theta) / (2 * np.pi)
     assert np.allclose(turns, np.round(turns[0]), atol=1e-10), \
         'without a reference the angles must be continuous and off by whole turns'
-    rates = mechanism.joint_velocities(acrobot, got, t[1] - t[0])
+    rates = kinematics.joint_velocities(acrobot, got, t[1] - t[0])
     want = np.stack([8.0 * t, 9.0 * np.cos(3.0 * t)], axis=-1)
     h = t[1] - t[0]
     err_inner = abs(rates[1:-1] - want[1:-1]).max()
@@ -225,13 +228,13 @@ def test_joint_angles_unwrap_across_pi(acrobot):
 
 def test_pinocchio_q_round_trip(acrobot, chain5):
     theta = np.array([0.3, -2.5])
-    q = mechanism.to_pinocchio_q(acrobot, theta)
+    q = urdf.to_pinocchio_q(acrobot, theta)
     want = [math.cos(0.3), math.sin(0.3), math.cos(-2.5), math.sin(-2.5)]
     assert np.allclose(q, want, atol=TIGHT), f'continuous joints as (cos, sin): {q}'
-    back = mechanism.from_pinocchio_q(acrobot, q)
+    back = urdf.from_pinocchio_q(acrobot, q)
     assert np.allclose(back, theta, atol=TIGHT), f'from_pinocchio_q: {back}'
     theta5 = np.array([[0.1, 0.2, 0.3, 0.4, 0.5]] * 2)
-    q5 = mechanism.to_pinocchio_q(chain5, theta5)
+    q5 = urdf.to_pinocchio_q(chain5, theta5)
     assert q5.shape == (2, chain5.pin_model.nq), f'batched pinocchio q shape {q5.shape}'
 
 
@@ -302,8 +305,8 @@ def test_locked_prismatic_joint_is_merged(rng):
     want_p1 = [0.0, 0.0, 0.4 + 0.05 + 0.2 - lever_a]
     assert np.allclose(model.joint_p1[1], want_p1, atol=TIGHT), f'p1 {model.joint_p1[1]}'
     for theta in random_angles(model, rng, 4):
-        ours = mechanism.forward_kinematics(model, theta)
-        ref = mechanism.pinocchio_link_poses(model, theta)
+        ours = kinematics.forward_kinematics(model, theta)
+        ref = kinematics.pinocchio_link_poses(model, theta)
         assert abs(ours[:, :3] - ref[:, :3]).max() < PIN_TOL, 'locked model FK vs pinocchio'
 
 

@@ -16,6 +16,7 @@ pinocchio's RK4 solution (:mod:`.baseline`).
 import pathlib
 
 from mctraj_planner.core import baseline
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import minimal
 from mctraj_planner.core import nlp
@@ -56,7 +57,7 @@ def random_problem(model, orientation_goal, rng, weights=ALL_WEIGHTS):
     """Build a small minimal problem at a random start with random parameters and point."""
     problem = minimal.MinimalProblem(model, KNOTS, H, weights, orientation_goal)
     theta = model.start_positions + rng.uniform(-1.0, 1.0, (KNOTS, model.nj))
-    x = mechanism.forward_kinematics(model, theta)
+    x = kinematics.forward_kinematics(model, theta)
     q_ref = unit(x[..., 3:] + 0.1 * rng.normal(size=x[..., 3:].shape))
     problem.set_parameters(x[:2], rng.normal(scale=0.5, size=3), GOAL_TOL,
                            unit(rng.normal(size=4)) if orientation_goal else None, q_ref,
@@ -129,7 +130,7 @@ def test_pose_jacobians_against_central_differences(chain5, rng):
     theta = rng.uniform(-1.0, 1.0, (1, chain5.nj))
     _, dr, dq, _, _ = minimal.pose_jacobians(chain5, theta)
     numeric = numdiff.approx_jacobian(
-        lambda t: mechanism.forward_kinematics(chain5, t[None])[0].ravel(), theta[0])
+        lambda t: kinematics.forward_kinematics(chain5, t[None])[0].ravel(), theta[0])
     numeric = numeric.reshape(chain5.nb, 7, chain5.nj)
     numdiff.assert_derivative('d r / d theta', dr[0], numeric[:, :3], DERIV_TOL)
     numdiff.assert_derivative('d q / d theta', dq[0], numeric[:, 3:], DERIV_TOL)
@@ -141,7 +142,7 @@ def test_objective_is_the_maximal_problems(robot, acrobot, arm, rng):
     model = {'acrobot': acrobot, 'arm': arm}[robot]
     mini, z, theta, u = random_problem(model, False, rng)
     maxi = nlp.TrajectoryProblem(model, KNOTS, H, ALL_WEIGHTS)
-    x = mechanism.forward_kinematics(model, theta)
+    x = kinematics.forward_kinematics(model, theta)
     maxi.set_parameters(x[:2], mini.goal_position, GOAL_TOL, None, mini.q_ref, MAX_STEP)
     expected = maxi.objective(maxi.pack(x, u, np.zeros((KNOTS - 2, model.nj, 5))))
     got = mini.objective(z)
@@ -154,7 +155,7 @@ def test_simulation_satisfies_the_dynamics_rows(arm, rng):
     problem, _, theta, _ = random_problem(arm, False, rng)
     u = rng.normal(scale=2.0, size=(KNOTS - 1, arm.nu))
     x, _ = problem.simulate(arm, None, None, u, H)
-    angles = mechanism.joint_angles(arm, x, reference=problem.theta0)
+    angles = kinematics.joint_angles(arm, x, reference=problem.theta0)
     assert np.allclose(angles[0], problem.theta0, atol=1e-12), 'simulation must start at theta0'
     omega = np.empty_like(angles)
     omega[0] = problem.omega0
@@ -173,11 +174,11 @@ def test_integrator_converges_at_second_order(acrobot):
     for h in (0.02, 0.01, 0.005):
         knots = int(round(duration / h)) + 1
         problem = minimal.MinimalProblem(acrobot, knots, h, ALL_WEIGHTS)
-        x_start = mechanism.forward_kinematics(acrobot, np.stack([theta0, theta0 + h * omega0]))
+        x_start = kinematics.forward_kinematics(acrobot, np.stack([theta0, theta0 + h * omega0]))
         problem.set_parameters(x_start, np.zeros(3), GOAL_TOL)
         problem.omega0 = omega0
         x, _ = problem.simulate(acrobot, None, None, np.full((knots - 1, 1), torque), h)
-        angles = mechanism.joint_angles(acrobot, x, reference=theta0)
+        angles = kinematics.joint_angles(acrobot, x, reference=theta0)
         errors.append(float(np.max(np.abs(angles[-1] - ref[-1]))))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(orders > SIM_ORDER_MIN), f'errors {errors}, observed orders {orders}'

@@ -15,6 +15,7 @@ against the objective and constraints), symmetrised, lower triangle.
 import pathlib
 
 from mctraj_planner.core import constraints
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
 from mctraj_planner.core import numdiff
@@ -101,7 +102,7 @@ def random_problem(model, orientation_goal, rng):
     problem = nlp.TrajectoryProblem(model, DERIV_KNOTS, DERIV_H, ALL_WEIGHTS, orientation_goal)
     theta = model.start_positions + rng.uniform(-ANGLE_RANGE, ANGLE_RANGE,
                                                 (DERIV_KNOTS, model.nj))
-    x = mechanism.forward_kinematics(model, theta)
+    x = kinematics.forward_kinematics(model, theta)
     q_ref = unit(x[..., 3:] + 0.1 * rng.normal(size=x[..., 3:].shape))
     problem.set_parameters(
         x[:2], rng.normal(scale=0.5, size=3), GOAL_TOL,
@@ -345,11 +346,11 @@ def test_step_rows_bound_each_turn(acrobot, fraction, sign):
     knots = DERIV_KNOTS
     problem = nlp.TrajectoryProblem(acrobot, knots, DERIV_H, ALL_WEIGHTS)
     theta = np.tile(acrobot.start_positions, (knots, 1))
-    x = mechanism.forward_kinematics(acrobot, theta)
+    x = kinematics.forward_kinematics(acrobot, theta)
     problem.set_parameters(x[:2], np.zeros(3), GOAL_TOL, max_step=MAX_STEP)
     # Joint 1 turns both links by fraction * max_step between knots 1 and 2 (interval 0).
     theta[2:, 0] += fraction * MAX_STEP
-    x = mechanism.forward_kinematics(acrobot, theta)
+    x = kinematics.forward_kinematics(acrobot, theta)
     z = problem.pack(x, np.zeros((knots - 1, acrobot.nu)), np.zeros((knots - 2, acrobot.nj, 5)))
     c = problem.constraints(z)
     first = c[problem.row_step[0]]
@@ -378,7 +379,7 @@ def test_structure_is_built_once_and_cached(acrobot, rng):
     rows, cols = first.jacobianstructure()
     hrows, hcols = first.hessianstructure()
     theta = acrobot.start_positions + rng.uniform(-1, 1, (DERIV_KNOTS, acrobot.nj))
-    x = mechanism.forward_kinematics(acrobot, theta)
+    x = kinematics.forward_kinematics(acrobot, theta)
     first.set_parameters(x[:2], np.zeros(3), GOAL_TOL)
     z = first.pack(x, np.ones((DERIV_KNOTS - 1, acrobot.nu)),
                    np.ones((DERIV_KNOTS - 2, acrobot.nj, 5)))
@@ -404,7 +405,7 @@ def test_blocks_number_the_rows_in_registration_order(arm, rng, orientation_goal
     rows = np.concatenate([block.rows.ravel() for block in problem.blocks])
     np.testing.assert_array_equal(rows, np.arange(problem.m), 'blocks must tile the rows')
     theta = arm.start_positions + rng.uniform(-1, 1, (DERIV_KNOTS, arm.nj))
-    x = mechanism.forward_kinematics(arm, theta)
+    x = kinematics.forward_kinematics(arm, theta)
     goal_q = x[-1, arm.ee_body, 3:] if orientation_goal else None
     problem.set_parameters(x[:2], np.zeros(3), GOAL_TOL, goal_q)
     z = problem.pack(x, rng.normal(size=(DERIV_KNOTS - 1, arm.nu)),

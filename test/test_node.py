@@ -22,6 +22,7 @@ import sys
 import threading
 import time
 
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode
@@ -227,8 +228,8 @@ def default_goal(harness, robot):
 
 def ee_of_last_point(model, trajectory):
     angles = np.array(trajectory.points[-1].positions)
-    poses = mechanism.forward_kinematics(model, angles)
-    return mechanism.end_effector_position(model, poses)
+    poses = kinematics.forward_kinematics(model, angles)
+    return kinematics.end_effector_position(model, poses)
 
 
 # --------------------------------------------------------------------------- parameters
@@ -483,8 +484,8 @@ def test_topic_goal_reaches_the_goal(harness):
 def test_new_goal_preempts_the_running_goal(harness):
     model = harness.node.models['arm']
     goal_a = default_goal(harness, 'arm') * np.array([1.0, -1.0, 1.0])
-    goal_b = mechanism.end_effector_position(
-        model, mechanism.forward_kinematics(model, ARM_ANGLES_B))
+    goal_b = kinematics.end_effector_position(
+        model, kinematics.forward_kinematics(model, ARM_ANGLES_B))
     hold(harness.gate)
     try:
         sent_a = harness.publish_goal('arm', goal_a)

@@ -16,8 +16,9 @@ import statistics
 import threading
 import time
 
-from mctraj_planner.core import mechanism
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion
+from mctraj_planner.core import urdf
 import numpy as np
 import pytest
 from test_node import pose_stamped
@@ -167,15 +168,15 @@ def test_topic_goal_orientation_is_imposed_and_nothing_is_logged(promises):
     import pinocchio
 
     model = promises.node.models['arm']
-    poses = mechanism.forward_kinematics(model, np.deg2rad(model.settings['goal_angles_deg']))
-    goal = mechanism.end_effector_position(model, poses)
+    poses = kinematics.forward_kinematics(model, np.deg2rad(model.settings['goal_angles_deg']))
+    goal = kinematics.end_effector_position(model, poses)
     attitude = poses[model.ee_body, 3:]  # w, x, y, z
     since = time.monotonic()
     promises.goal.publish(pose_stamped(goal, 'world', (*attitude[1:], attitude[0])))
     assert promises.spin_until(lambda: promises.trajectories.messages(since), 90.0)
     final = np.array(promises.trajectories.messages(since)[-1].points[-1].positions)
     data = model.pin_model.createData()
-    pinocchio.forwardKinematics(model.pin_model, data, mechanism.to_pinocchio_q(model, final))
+    pinocchio.forwardKinematics(model.pin_model, data, urdf.to_pinocchio_q(model, final))
     gap = float(np.linalg.norm(pinocchio.log3(
         quaternion.rotmat(attitude).T @ data.oMi[model.ee_body + 1].rotation)))
     print(f'topic goal with constrain_goal_orientation: attitude {gap:.2e} rad off')
@@ -196,8 +197,8 @@ def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
     """
     model = promises.node.models['arm']
     assert promises.spin_until(promises.idle, 60.0)
-    goals = [mechanism.end_effector_position(
-        model, mechanism.forward_kinematics(model, np.deg2rad(angles)))
+    goals = [kinematics.end_effector_position(
+        model, kinematics.forward_kinematics(model, np.deg2rad(angles)))
         for angles in BURST_ANGLES]
     since, sent = time.monotonic(), time.time()
     for goal in goals:
@@ -206,8 +207,8 @@ def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
     def reached_last():
         for msg in promises.trajectories.messages(since):
             final = np.array(msg.points[-1].positions)
-            end = mechanism.end_effector_position(
-                model, mechanism.forward_kinematics(model, final))
+            end = kinematics.end_effector_position(
+                model, kinematics.forward_kinematics(model, final))
             if np.linalg.norm(end - goals[-1]) <= 1e-4:
                 return True
         return False

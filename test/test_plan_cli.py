@@ -18,6 +18,7 @@ import subprocess
 import sys
 
 from mctraj_planner import cli
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.log.reader import read_log
 import numpy as np
@@ -42,7 +43,7 @@ BENCH_KEYS = ('median_wall_time_s', 'factorizations_per_iteration', 'time_cyipop
 
 def goal_args(model, angles):
     theta = np.asarray(angles, dtype=float)
-    goal = mechanism.end_effector_position(model, mechanism.forward_kinematics(model, theta))
+    goal = kinematics.end_effector_position(model, kinematics.forward_kinematics(model, theta))
     return ['--goal', *(repr(float(v)) for v in goal)]
 
 

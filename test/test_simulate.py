@@ -13,8 +13,10 @@ compared with the reference at ``+h/2``.
 
 from mctraj_planner.core import baseline
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import simulate
+from mctraj_planner.core import urdf
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 import pinocchio
@@ -62,11 +64,11 @@ def robots():
 def _run(model, theta0, torques, h, duration):
     """Simulate from rest at theta0 with constant torques; (angles (N, nj), x, lam)."""
     n = int(round(duration / h)) + 1
-    x_start = mechanism.forward_kinematics(model, np.asarray(theta0, dtype=float))
+    x_start = kinematics.forward_kinematics(model, np.asarray(theta0, dtype=float))
     x, lam = simulate.simulate(model, x_start, x_start, np.tile(torques, (n - 1, 1)), h)
     assert x.shape == (n, model.nb, 7) and lam.shape == (n - 2, model.nj, 5), \
         f'simulate returned shapes {x.shape}, {lam.shape} for {n} knots'
-    return mechanism.joint_angles(model, x, reference=theta0), x, lam
+    return kinematics.joint_angles(model, x, reference=theta0), x, lam
 
 
 def _angle_errors(model, theta0, torques, steps):
@@ -146,7 +148,7 @@ def test_unactuated_acrobot_keeps_constraints_and_energy(robots):
 def test_gravity_compensation_holds_the_arm_at_rest(robots, rng, pose):
     arm = robots['arm']
     theta = np.zeros(arm.nj) if pose == 'zero' else rng.uniform(arm.lower, arm.upper)
-    x = mechanism.forward_kinematics(arm, theta)
+    x = kinematics.forward_kinematics(arm, theta)
     torques, lam = simulate.gravity_compensation(arm, x)
     static = baseline.static_torques(arm, theta)
     gap = np.abs(torques - static[arm.actuated]).max()
@@ -180,7 +182,7 @@ def test_newton_step_solves_del_and_constraints(robots):
                          ids=['h=10', 'h=1000', 'nan-torque', 'inf-torque'])
 def test_failed_step_raises_a_clear_error(robots, h, torque):
     acrobot = robots['acrobot']
-    x = mechanism.forward_kinematics(acrobot, ACROBOT_START)
+    x = kinematics.forward_kinematics(acrobot, ACROBOT_START)
     u = np.full(acrobot.nu, torque)
     with pytest.raises(MctrajError) as info:
         simulate.step(acrobot, x, x, u, u, h)
@@ -190,7 +192,7 @@ def test_failed_step_raises_a_clear_error(robots, h, torque):
 
 def test_zero_step_size_is_rejected(robots):
     acrobot = robots['acrobot']
-    x = mechanism.forward_kinematics(acrobot, ACROBOT_START)
+    x = kinematics.forward_kinematics(acrobot, ACROBOT_START)
     u = np.zeros(acrobot.nu)
     with pytest.raises(MctrajError) as info:
         simulate.step(acrobot, x, x, u, u, 0.0)
@@ -212,14 +214,14 @@ def test_newton_tolerance_scales_with_the_residual(robots, rng):
     for _ in range(3):
         theta = rng.uniform(-1.0, 1.0, arm.nj)
         rates = rng.normal(size=arm.nj)
-        x0 = mechanism.forward_kinematics(arm, theta)
-        x1 = mechanism.forward_kinematics(arm, theta + h * rates)
+        x0 = kinematics.forward_kinematics(arm, theta)
+        x1 = kinematics.forward_kinematics(arm, theta + h * rates)
         x2, lam = simulate.step(arm, x0, x1, np.zeros(arm.nu), np.zeros(arm.nu), h)
         assert np.abs(np.linalg.norm(x2[:, 3:], axis=1) - 1.0).max() < UNIT_NORM_TOL
         theta1 = theta + h * rates
-        theta2 = mechanism.joint_angles(arm, x2, reference=theta1)
+        theta2 = kinematics.joint_angles(arm, x2, reference=theta1)
         acceleration = (theta2 - 2.0 * theta1 + theta) / h ** 2
-        expected = pinocchio.aba(arm.pin_model, data, mechanism.to_pinocchio_q(arm, theta1),
+        expected = pinocchio.aba(arm.pin_model, data, urdf.to_pinocchio_q(arm, theta1),
                                  (theta2 - theta) / (2.0 * h), np.zeros(arm.nj))
         gap = np.abs(acceleration - expected).max()
         assert gap <= SMALL_STEP_ACCEL_RTOL * np.abs(expected).max(), (

@@ -13,10 +13,12 @@ import math
 import threading
 import time
 
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import solve
+from mctraj_planner.core import urdf
 from mctraj_planner.core.solve import Planner, validate_plan
 from mctraj_planner.core.types import IterationInfo, JointStart, PlanRequest, PlanResult
 from mctraj_planner.errors import ErrorCode, MctrajError
@@ -88,7 +90,7 @@ def arm_reach_gravity(planner):
 def short_goal(acrobot):
     """End-effector position of a small joint motion of the acrobot from its start."""
     theta = acrobot.start_positions + np.array(SHORT_MOTION)
-    return mechanism.end_effector_position(acrobot, mechanism.forward_kinematics(acrobot, theta))
+    return kinematics.end_effector_position(acrobot, kinematics.forward_kinematics(acrobot, theta))
 
 
 def short_request(goal, **fields):
@@ -420,8 +422,8 @@ def test_validate_plan_flags_tampered_plans(planner, short_result, short_goal, a
     theta = np.array(angles)
     theta[knot, 1] += FLIP_ANGLE
     flipped_x = np.array(x)
-    flipped_x[knot] = mechanism.forward_kinematics(acrobot, theta[knot])
-    flipped_angles = mechanism.joint_angles(acrobot, flipped_x)
+    flipped_x[knot] = kinematics.forward_kinematics(acrobot, theta[knot])
+    flipped_angles = kinematics.joint_angles(acrobot, flipped_x)
     flipped = validate_plan(acrobot, prep, flipped_x, u, flipped_angles, violation)
     print(f'joint 2 flipped by {FLIP_ANGLE} rad at knot {knot}: max step '
           f'{flipped.max_joint_step:.3f} rad (clean {clean.max_joint_step:.3f}); '
@@ -470,8 +472,8 @@ def test_orientation_goal_from_a_partial_start(planner, arm):
     import pinocchio
 
     angles = np.deg2rad(arm.settings['goal_angles_deg'])
-    poses = mechanism.forward_kinematics(arm, angles)
-    goal = mechanism.end_effector_position(arm, poses)
+    poses = kinematics.forward_kinematics(arm, angles)
+    goal = kinematics.end_effector_position(arm, poses)
     attitude = poses[arm.ee_body, 3:]
     start = _start(['joint1', 'joint5'], [0.2, 0.5])
     result = planner.plan(PlanRequest(robot='arm', goal_position=goal, goal_orientation=attitude,
@@ -484,14 +486,14 @@ def test_orientation_goal_from_a_partial_start(planner, arm):
     np.testing.assert_allclose(result.joint_velocities[0], 0.0, atol=1e-9)
     data = arm.pin_model.createData()
     pinocchio.forwardKinematics(arm.pin_model, data,
-                                mechanism.to_pinocchio_q(arm, result.joint_positions[-1]))
+                                urdf.to_pinocchio_q(arm, result.joint_positions[-1]))
     rotation = data.oMi[arm.ee_body + 1].rotation
     gap = float(np.linalg.norm(pinocchio.log3(quaternion.rotmat(attitude).T @ rotation)))
     # The goal rows box each component of vec(q_goal* q) in +-tol/sqrt(3): |vec| <= tol,
     # so the rotation angle is at most 2 asin(tol).
     attitude_tol = 2.0 * math.asin(float(arm.settings['goal_tolerance']))
-    end = mechanism.end_effector_position(
-        arm, mechanism.forward_kinematics(arm, result.joint_positions[-1]))
+    end = kinematics.end_effector_position(
+        arm, kinematics.forward_kinematics(arm, result.joint_positions[-1]))
     print(f'orientation goal: {describe(result)}, attitude gap {gap:.2e} rad, position gap '
           f'{np.linalg.norm(end - goal):.2e} m')
     assert np.linalg.norm(end - goal) <= GOAL_TOL

@@ -8,11 +8,11 @@ solver uses :func:`inverse_kinematics` for its initial guess and reach check.
 Dynamics are pinocchio's articulated-body algorithm (ABA) in joint
 coordinates, integrated with classic fourth-order Runge-Kutta; joint angles
 convert to pinocchio configurations only through
-:func:`mechanism.to_pinocchio_q`.
+:func:`urdf.to_pinocchio_q`.
 """
 
-from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion
+from mctraj_planner.core import urdf
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 import pinocchio
@@ -81,7 +81,7 @@ def simulate_minimal(model, theta0, dtheta0, torques, duration, h):
     tau_of = _torque_function(model, torques)
 
     def rate(t, theta, dtheta):
-        q = mechanism.to_pinocchio_q(model, theta)
+        q = urdf.to_pinocchio_q(model, theta)
         return dtheta, np.array(pinocchio.aba(pin_model, data, q, dtheta, tau_of(t)))
 
     times = np.arange(steps + 1) * h
@@ -124,7 +124,7 @@ def energy_minimal(model, theta, dtheta):
     data = pin_model.createData()
     theta = np.asarray(theta, dtype=float)
     dtheta = np.broadcast_to(np.asarray(dtheta, dtype=float), theta.shape)
-    q = mechanism.to_pinocchio_q(model, theta).reshape(-1, pin_model.nq)
+    q = urdf.to_pinocchio_q(model, theta).reshape(-1, pin_model.nq)
     v = dtheta.reshape(-1, model.nj)
     out = np.array([pinocchio.computeKineticEnergy(pin_model, data, qk, vk)
                     + pinocchio.computePotentialEnergy(pin_model, data, qk)
@@ -151,13 +151,13 @@ def static_torques(model, theta):
     """
     _set_gravity(model)
     data = model.pin_model.createData()
-    q = mechanism.to_pinocchio_q(model, theta)
+    q = urdf.to_pinocchio_q(model, theta)
     return np.array(pinocchio.computeGeneralizedGravity(model.pin_model, data, q))
 
 
 def _ee_error_and_jacobian(model, data, theta, target, target_rotation):
     pin_model = model.pin_model
-    q = mechanism.to_pinocchio_q(model, theta)
+    q = urdf.to_pinocchio_q(model, theta)
     jid = model.ee_body + 1
     pinocchio.computeJointJacobians(pin_model, data, q)
     placement = data.oMi[jid]

@@ -35,6 +35,7 @@ import statistics
 from typing import Optional
 
 from mctraj_planner.core import bench
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import JointStart, PlanRequest
@@ -319,7 +320,7 @@ def robustness_jobs(arm_goals=ROBUST_ARM_GOALS, acrobot_starts=ROBUST_ACROBOT_ST
     cases = []
     for i in range(arm_goals):
         theta = rng.uniform(-ROBUST_ARM_ANGLE, ROBUST_ARM_ANGLE, arm.nj)
-        goal = mechanism.end_effector_position(arm, mechanism.forward_kinematics(arm, theta))
+        goal = kinematics.end_effector_position(arm, kinematics.forward_kinematics(arm, theta))
         cases.append((f'arm_goal_{i:02d}', 'arm', tuple(float(v) for v in goal), None))
     goal = tuple(float(v) for v in mechanism.default_goal(acrobot))
     for i in range(acrobot_starts):
@@ -364,7 +365,7 @@ def scaling_jobs(links=SCALING_LINKS, knots=SCALING_KNOTS, base_links=SCALING_BA
     for n, k in shapes:
         model = chain_model(n, k)
         theta = np.full(n, SCALING_BEND / n)
-        goal = mechanism.end_effector_position(model, mechanism.forward_kinematics(model, theta))
+        goal = kinematics.end_effector_position(model, kinematics.forward_kinematics(model, theta))
         for form in formulations:
             jobs.append(Job(
                 suite='scaling', problem=f'chain{n}_N{k}', formulation=form, robot=model.name,

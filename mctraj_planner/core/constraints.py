@@ -13,7 +13,7 @@ or joints. Adding a block: one class here and one line in :data:`CONSTRAINTS`.
 """
 
 from mctraj_planner.core import dynamics
-from mctraj_planner.core import mechanism
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import T
 import numpy as np
@@ -306,7 +306,7 @@ class GoalPosition(Constraint):
         return (3,)
 
     def value(self, p, st):
-        return mechanism.end_effector_position(p.model, st['x'][-1]) - p.goal_position
+        return kinematics.end_effector_position(p.model, st['x'][-1]) - p.goal_position
 
     def jacobian_structure(self, p):
         return [(self.rows[None], p.idx_x[p.knots - 1, p.model.ee_body][None], _GOAL_PATTERN)]

@@ -26,7 +26,7 @@ plan satisfies its own discrete dynamics to ``constr_viol_tol``.
 import dataclasses
 
 from mctraj_planner.core import joint_limits
-from mctraj_planner.core import mechanism
+from mctraj_planner.core import urdf
 import numpy as np
 import pinocchio
 
@@ -75,7 +75,7 @@ def rnea_torques(model, theta, velocities, accelerations):
     pin_model = model.pin_model
     pin_model.gravity = pinocchio.Motion(np.asarray(model.gravity, dtype=float), np.zeros(3))
     data = pin_model.createData()
-    q = mechanism.to_pinocchio_q(model, theta)
+    q = urdf.to_pinocchio_q(model, theta)
     return np.array([pinocchio.rnea(pin_model, data, q[k], velocities[k], accelerations[k])
                      for k in range(q.shape[0])]).reshape(q.shape[0], model.nj)
 

@@ -80,10 +80,10 @@ import dataclasses
 import math
 import pathlib
 import types
-import xml.etree.ElementTree as ElementTree
 
-from mctraj_planner.core import pose as pose_ops
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion
+from mctraj_planner.core import urdf as urdf_io
 from mctraj_planner.core.types import DEFAULT_DURATION, DEFAULT_KNOTS, MAX_DURATION
 from mctraj_planner.core.types import MAX_KNOTS, MIN_KNOTS
 from mctraj_planner.errors import ErrorCode, invalid, MctrajError
@@ -108,13 +108,6 @@ TERMINAL_MODES = ('rest', 'free')
 DEFAULT_TERMINAL = 'rest'
 COST_KEYS = tuple(DEFAULT_COST)
 INITIAL_GUESS_KEYS = tuple(DEFAULT_INITIAL_GUESS)
-
-# pinocchio joint models accepted as revolute (bounded) or continuous (nq = 2: cos, sin).
-_REVOLUTE_MODELS = frozenset(
-    ['JointModelRX', 'JointModelRY', 'JointModelRZ', 'JointModelRevoluteUnaligned'])
-_CONTINUOUS_MODELS = frozenset(
-    ['JointModelRUBX', 'JointModelRUBY', 'JointModelRUBZ',
-     'JointModelRevoluteUnboundedUnaligned'])
 
 
 def _read_only(array, dtype=float):
@@ -161,182 +154,6 @@ def _hashable(value):
     if isinstance(value, tuple):
         return tuple(_hashable(v) for v in value)
     return value
-
-
-# --------------------------------------------------------------------------- URDF and pinocchio
-
-
-def _urdf_text(urdf):
-    """Return the XML text of ``urdf`` (a path or the XML itself)."""
-    if isinstance(urdf, pathlib.Path) or not str(urdf).lstrip().startswith('<'):
-        path = pathlib.Path(urdf)
-        try:
-            return path.read_text()
-        except OSError as exc:
-            raise invalid(f'cannot read URDF file {str(path)!r}: {exc}', path=str(path))
-    return str(urdf)
-
-
-def _urdf_tree(text):
-    """Robot name, root link and ``{joint: type}`` from the URDF XML."""
-    try:
-        root = ElementTree.fromstring(text)
-    except ElementTree.ParseError as exc:
-        raise invalid(f'the URDF is not valid XML: {exc}')
-    if root.tag != 'robot':
-        raise invalid(f'the URDF root element is <{root.tag}>, expected <robot>')
-    links = [link.get('name') for link in root.findall('link')]
-    joint_types = {}
-    children = set()
-    for joint in root.findall('joint'):
-        joint_types[joint.get('name')] = joint.get('type')
-        child = joint.find('child')
-        if child is not None:
-            if child.get('link') in children:
-                raise invalid(f'link {child.get("link")!r} has two parent joints '
-                              '(the URDF is not a tree)', link=child.get('link'))
-            children.add(child.get('link'))
-    roots = [name for name in links if name not in children]
-    if len(roots) != 1:
-        raise invalid(f'the URDF must have exactly one root link, found {roots}', roots=roots)
-    return root.get('name', ''), roots[0], joint_types
-
-
-def _build_pinocchio(text):
-    try:
-        return pinocchio.buildModelFromXML(text)
-    except (ValueError, RuntimeError) as exc:
-        raise invalid(f'pinocchio cannot parse the URDF: {exc}')
-
-
-def _joint_kind(pin_model, jid):
-    """``'revolute'``, ``'continuous'`` or None (any other joint model)."""
-    short = pin_model.joints[jid].shortname()
-    if short in _REVOLUTE_MODELS:
-        return 'revolute'
-    if short in _CONTINUOUS_MODELS:
-        return 'continuous'
-    return None
-
-
-def _child_link(pin_model, jid):
-    """Name of the URDF link attached to pinocchio joint ``jid`` (its BODY frame)."""
-    joint_frame = pin_model.getFrameId(pin_model.names[jid], pinocchio.FrameType.JOINT)
-    for frame in pin_model.frames:
-        if (frame.type == pinocchio.FrameType.BODY and frame.parentJoint == jid
-                and frame.parentFrame == joint_frame):
-            return frame.name
-    raise invalid(f'joint {pin_model.names[jid]!r} has no child link in pinocchio')
-
-
-def _lock_joints(pin_model, locked):
-    """Reduce the model by freezing ``locked`` ({joint: value}) joints."""
-    if not locked:
-        return pin_model
-    q_ref = pinocchio.neutral(pin_model)
-    ids = []
-    for name, value in locked.items():
-        jid = pin_model.getJointId(name) if pin_model.existJointName(name) else 0
-        if jid <= 0 or jid >= pin_model.njoints:
-            raise invalid(f'locked joint {name!r} is not a joint of the URDF', joint=name)
-        joint = pin_model.joints[jid]
-        values = np.atleast_1d(np.asarray(value, dtype=float))
-        if values.size == 1 and joint.nq == 2 and _joint_kind(pin_model, jid) == 'continuous':
-            values = np.array([math.cos(values[0]), math.sin(values[0])])
-        if values.size != joint.nq or not np.all(np.isfinite(values)):
-            raise invalid(f'locked joint {name!r} needs {joint.nq} finite value(s), '
-                          f'got {value!r}', joint=name, value=value)
-        q_ref[joint.idx_q:joint.idx_q + joint.nq] = values
-        ids.append(jid)
-    return pinocchio.buildReducedModel(pin_model, ids, q_ref)
-
-
-def to_pinocchio_q(model, theta):
-    """
-    Joint angles to a pinocchio configuration (continuous joints as cos, sin).
-
-    Parameters
-    ----------
-    model : MechanismModel or pinocchio.Model
-        A pinocchio model whose joints are all revolute or continuous.
-    theta : array_like, shape (..., nj)
-        Joint angles.
-
-    Returns
-    -------
-    ndarray, shape (..., nq)
-
-    """
-    pin_model = getattr(model, 'pin_model', model)
-    theta = np.asarray(theta, dtype=float)
-    out = np.zeros(theta.shape[:-1] + (pin_model.nq,))
-    for jid in range(1, pin_model.njoints):
-        joint = pin_model.joints[jid]
-        if joint.nq == 1:
-            out[..., joint.idx_q] = theta[..., joint.idx_v]
-        else:
-            out[..., joint.idx_q] = np.cos(theta[..., joint.idx_v])
-            out[..., joint.idx_q + 1] = np.sin(theta[..., joint.idx_v])
-    return out
-
-
-def from_pinocchio_q(model, q):
-    """
-    Inverse of :func:`to_pinocchio_q`; continuous angles in (-pi, pi].
-
-    Parameters
-    ----------
-    model : MechanismModel or pinocchio.Model
-        The robot.
-    q : array_like, shape (..., nq)
-        Pinocchio configurations.
-
-    Returns
-    -------
-    ndarray, shape (..., nj)
-
-    """
-    pin_model = getattr(model, 'pin_model', model)
-    q = np.asarray(q, dtype=float)
-    out = np.zeros(q.shape[:-1] + (pin_model.nv,))
-    for jid in range(1, pin_model.njoints):
-        joint = pin_model.joints[jid]
-        if joint.nq == 1:
-            out[..., joint.idx_v] = q[..., joint.idx_q]
-        else:
-            out[..., joint.idx_v] = np.arctan2(q[..., joint.idx_q + 1], q[..., joint.idx_q])
-    return out
-
-
-def pinocchio_link_poses(model, theta, data=None):
-    """
-    Body-frame poses from pinocchio's forward kinematics (the reference).
-
-    The one place where pinocchio placements become ``[r; q]`` poses:
-    ``r = oMi * lever`` (the centre of mass), ``q = from_rotmat(oMi.rotation)``.
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-    theta : array_like, shape (nj,)
-        Joint angles.
-    data : pinocchio.Data, optional
-        Workspace; a new one if None.
-
-    Returns
-    -------
-    ndarray, shape (nb, 7)
-
-    """
-    data = model.pin_model.createData() if data is None else data
-    pinocchio.forwardKinematics(model.pin_model, data, to_pinocchio_q(model, theta))
-    out = np.empty((model.nb, 7))
-    for b in range(model.nb):
-        placement = data.oMi[b + 1]
-        out[b, :3] = placement.act(model.pin_model.inertias[b + 1].lever)
-        out[b, 3:] = quaternion.from_rotmat(placement.rotation)
-    return out
 
 
 # --------------------------------------------------------------------------- settings
@@ -404,12 +221,12 @@ def default_settings(urdf_model):
     """
     pin_model = getattr(urdf_model, 'pin_model', urdf_model)
     if not isinstance(pin_model, pinocchio.Model):
-        pin_model = _build_pinocchio(_urdf_text(urdf_model))
+        pin_model = urdf_io.build_pinocchio(urdf_io.urdf_text(urdf_model))
     names = [pin_model.names[jid] for jid in range(1, pin_model.njoints)]
     efforts = [float(pin_model.upperEffortLimit[pin_model.joints[jid].idx_v])
                for jid in range(1, pin_model.njoints)]
     return {
-        'ee_link': _child_link(pin_model, pin_model.njoints - 1) if names else '',
+        'ee_link': urdf_io.child_link(pin_model, pin_model.njoints - 1) if names else '',
         'ee_offset': [0.0, 0.0, 0.0],
         'actuated_joints': [n for n, e in zip(names, efforts) if e != 0.0],
         'start': dict.fromkeys(names, 0.0),
@@ -560,16 +377,16 @@ class MechanismModel:
             an unknown settings key, joint or link name, or a bad value.
 
         """
-        text = _urdf_text(urdf)
-        robot_name, root_frame, joint_types = _urdf_tree(text)
+        text = urdf_io.urdf_text(urdf)
+        robot_name, root_frame, joint_types = urdf_io.urdf_tree(text)
         given = _check_keys(settings, SETTINGS_KEYS, 'settings')
         _check_keys(given.get('cost'), COST_KEYS, "settings['cost']")
         _check_keys(given.get('initial_guess'), INITIAL_GUESS_KEYS, "settings['initial_guess']")
         locked = _check_keys(given.get('locked_joints'), tuple(joint_types), 'locked_joints')
 
-        pin_model = _lock_joints(_build_pinocchio(text), locked)
+        pin_model = urdf_io.lock_joints(urdf_io.build_pinocchio(text), locked)
         for jid in range(1, pin_model.njoints):
-            if _joint_kind(pin_model, jid) is None:
+            if urdf_io.joint_kind(pin_model, jid) is None:
                 jname = pin_model.names[jid]
                 raise invalid(
                     f'joint {jname!r} is of type {joint_types.get(jname, "?")!r} '
@@ -589,7 +406,7 @@ class MechanismModel:
         index = {name: j for j, name in enumerate(joint_names)}
         inertias = [pin_model.inertias[jid] for jid in range(1, nj + 1)]
         levers = np.array([inertia.lever for inertia in inertias])
-        link_names = tuple(_child_link(pin_model, jid) for jid in range(1, nj + 1))
+        link_names = tuple(urdf_io.child_link(pin_model, jid) for jid in range(1, nj + 1))
         mass = np.array([inertia.mass for inertia in inertias])
         rot_inertia = np.array([inertia.inertia for inertia in inertias])
         for b, link in enumerate(link_names):
@@ -616,11 +433,11 @@ class MechanismModel:
             joint.calc(jdata, q_neutral)
             motion = np.asarray(jdata.S).reshape(6)
             axis[j] = motion[3:] / np.linalg.norm(motion[3:])
-            continuous[j] = _joint_kind(pin_model, jid) == 'continuous'
+            continuous[j] = urdf_io.joint_kind(pin_model, jid) == 'continuous'
             if not continuous[j]:
                 lower[j] = pin_model.lowerPositionLimit[joint.idx_q]
                 upper[j] = pin_model.upperPositionLimit[joint.idx_q]
-        perp = _perpendiculars(axis)
+        perp = urdf_io.perpendiculars(axis)
         velocity = np.array([pin_model.velocityLimit[pin_model.joints[jid].idx_v]
                              for jid in range(1, nj + 1)], dtype=float)
         velocity[~(velocity > 0.0)] = np.inf
@@ -705,20 +522,6 @@ def _rebuild(urdf, settings):
     return MechanismModel.from_urdf(urdf, settings)
 
 
-def _perpendiculars(axis):
-    """
-    Two unit vectors orthonormal to each axis; (nj, 2, 3), right-handed with it.
-
-    For a coordinate axis ``e_k`` they are ``(e_{k+1}, e_{k+2})`` (cyclic).
-    """
-    k = np.argmax(np.abs(axis), axis=-1)
-    seed = np.eye(3)[(k + 1) % 3]
-    perp1 = seed - np.sum(seed * axis, axis=-1, keepdims=True) * axis
-    perp1 /= np.linalg.norm(perp1, axis=-1, keepdims=True)
-    perp2 = np.cross(axis, perp1)
-    return np.stack([perp1, perp2], axis=-2)
-
-
 # --------------------------------------------------------------------------- robots on disk
 
 
@@ -797,149 +600,6 @@ def load_robot(name_or_path, overrides=None):
     return MechanismModel.from_urdf(urdf_path, settings)
 
 
-# --------------------------------------------------------------------------- kinematics
-
-
-def forward_kinematics(model, theta):
-    """
-    All body poses from joint angles (issue 3 item 6).
-
-    ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)`` and
-    ``r_child = r_parent + A(q_parent) p1 - A(q_child) p2``, joint by joint in
-    topological order (docs/method.md §5).
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-    theta : array_like, shape (..., nj)
-        Joint angles.
-
-    Returns
-    -------
-    ndarray, shape (..., nb, 7)
-
-    """
-    theta = np.asarray(theta, dtype=float)
-    batch = theta.shape[:-1]
-    r = np.zeros(batch + (model.nb, 3))
-    q = np.zeros(batch + (model.nb, 4))
-    for j in range(model.nj):
-        parent, child = model.joint_parent[j], model.joint_child[j]
-        if parent < 0:
-            q_parent = np.broadcast_to(quaternion.IDENTITY, batch + (4,))
-            r_parent = np.zeros(batch + (3,))
-        else:
-            q_parent, r_parent = q[..., parent, :], r[..., parent, :]
-        q_child = quaternion.mul(
-            q_parent, quaternion.mul(model.joint_q0[j],
-                                     quaternion.axis_angle(model.joint_axis[j], theta[..., j])))
-        q[..., child, :] = q_child
-        r[..., child, :] = (r_parent + quaternion.rotate(q_parent, model.joint_p1[j])
-                            - quaternion.rotate(q_child, model.joint_p2[j]))
-    return np.concatenate([r, q], axis=-1)
-
-
-def relative_quaternions(model, poses):
-    """
-    Return ``q_rel = q0* (x) q_parent* (x) q_child`` of every joint; (..., nj, 4).
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-    poses : array_like, shape (..., nb, 7)
-        Body poses.
-
-    """
-    poses = np.asarray(poses, dtype=float)
-    q = poses[..., 3:]
-    root = np.broadcast_to(quaternion.IDENTITY, q.shape[:-2] + (1, 4))
-    q_all = np.concatenate([root, q], axis=-2)
-    q_parent = q_all[..., model.joint_parent + 1, :]
-    q_child = q[..., model.joint_child, :]
-    return quaternion.mul(quaternion.conj(model.joint_q0),
-                          quaternion.mul(quaternion.conj(q_parent), q_child))
-
-
-def joint_angles(model, poses, reference=None):
-    """
-    Joint angles from link poses (issue 3 item 6).
-
-    ``theta = 2 atan2(a . vec(q_rel), s(q_rel))`` (see
-    :func:`relative_quaternions`), wrapped into [-pi, pi), then unwrapped along
-    axis 0 when poses is a trajectory.
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-    poses : array_like, shape (N, nb, 7) or (nb, 7)
-        Body poses along a trajectory, or at one knot.
-    reference : array_like, shape (nj,), optional
-        Shift each joint's first angle by a multiple of 2 pi to lie nearest to
-        it (e.g. ``model.start_positions``); None keeps [-pi, pi).
-
-    Returns
-    -------
-    ndarray, shape (N, nj) or (nj,)
-
-    """
-    q_rel = relative_quaternions(model, poses)
-    theta = 2.0 * np.arctan2(np.sum(model.joint_axis * q_rel[..., 1:], axis=-1), q_rel[..., 0])
-    theta = np.mod(theta + np.pi, 2.0 * np.pi) - np.pi
-    if theta.ndim > 1:
-        theta = np.unwrap(theta, axis=0)
-    if reference is not None:
-        first = theta[0] if theta.ndim > 1 else theta
-        turns = np.round((np.asarray(reference, dtype=float) - first) / (2.0 * np.pi))
-        theta = theta + 2.0 * np.pi * turns
-    return theta
-
-
-def joint_velocities(model, angles, h):
-    """
-    Joint rates from unwrapped joint angles at knots spaced h apart.
-
-    Central differences at the interior knots, one-sided (first-order)
-    differences at the first and last knot (``numpy.gradient``).
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-    angles : array_like, shape (N, nj)
-        From :func:`joint_angles` (unwrapped), N >= 2.
-    h : float
-        Time step.
-
-    Returns
-    -------
-    ndarray, shape (N, nj)
-
-    """
-    angles = np.asarray(angles, dtype=float)
-    if angles.ndim != 2 or angles.shape[1] != model.nj or angles.shape[0] < 2:
-        raise invalid(f'angles must be shaped (N >= 2, {model.nj}), got {angles.shape}')
-    return np.gradient(angles, h, axis=0)
-
-
-def end_effector_position(model, poses):
-    """
-    Return the end-effector point ``r + A(q) ee_offset`` of the ee body; (..., 3).
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-    poses : array_like, shape (..., nb, 7)
-        Body poses.
-
-    """
-    poses = np.asarray(poses, dtype=float)
-    return pose_ops.transform_point(poses[..., model.ee_body, :], model.ee_offset)
-
-
 def default_goal(model):
     """
     Return the settings' default end-effector goal, or None.
@@ -960,5 +620,6 @@ def default_goal(model):
         return np.array(model.settings['goal'], dtype=float)
     if model.settings.get('goal_angles_deg') is not None:
         angles = np.deg2rad(np.array(model.settings['goal_angles_deg'], dtype=float))
-        return end_effector_position(model, forward_kinematics(model, angles))
+        poses = kinematics.forward_kinematics(model, angles)
+        return kinematics.end_effector_position(model, poses)
     return None

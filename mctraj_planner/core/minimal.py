@@ -35,7 +35,7 @@ Constraints, in this order:
 Bounds: URDF effort limits on the torques, URDF position limits on the angles.
 
 The objective is the maximal problem's (docs/method.md §16-§17), evaluated on the link
-poses of the forward kinematics ``x(theta)`` (:func:`mechanism.forward_kinematics`):
+poses of the forward kinematics ``x(theta)`` (:func:`kinematics.forward_kinematics`):
 ``sum_k 1/2 w_ee |r_ee,k - r_goal|^2`` and ``w_att (1 - q . q_ref)`` over the
 knots k = 2..N-1, the link midpoint velocity terms over every interval, and
 ``1/2 w_u |u_k|^2``. On the same trajectory both formulations give the same
@@ -52,8 +52,9 @@ so the dynamics rows and their Jacobian call pinocchio's C++ once per interval
 in a loop (the one loop over knots in a callback of this formulation).
 """
 
-from mctraj_planner.core import mechanism
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core import urdf
 from mctraj_planner.core.quaternion import T
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
@@ -111,7 +112,7 @@ def pose_jacobians(model, theta, anc=None):
     Returns
     -------
     x : ndarray, shape (K, nb, 7)
-        Body poses (:func:`mechanism.forward_kinematics`).
+        Body poses (:func:`kinematics.forward_kinematics`).
     dr_dtheta : ndarray, shape (K, nb, 3, nj)
     dq_dtheta : ndarray, shape (K, nb, 4, nj)
     axis_w : ndarray, shape (K, nj, 3)
@@ -121,7 +122,7 @@ def pose_jacobians(model, theta, anc=None):
 
     """
     anc = ancestors(model) if anc is None else anc
-    x = mechanism.forward_kinematics(model, theta)
+    x = kinematics.forward_kinematics(model, theta)
     r, q = x[..., :3], x[..., 3:]
     q_child = q[:, model.joint_child]
     axis_w = quat.rotate(q_child, model.joint_axis)
@@ -280,7 +281,7 @@ class MinimalProblem:
 
         """
         self.x_start = np.array(x_start, dtype=float)
-        angles = mechanism.joint_angles(self.model, self.x_start)
+        angles = kinematics.joint_angles(self.model, self.x_start)
         self.theta0 = angles[0]
         self.omega0 = (angles[1] - angles[0]) / self.h
         self.goal_position = np.array(goal_position, dtype=float)
@@ -348,7 +349,7 @@ class MinimalProblem:
         ----------
         x : ndarray, shape (N, nb, 7)
             Link poses; the joint angles are read from them, the rates are
-            their differences (``mechanism.joint_velocities``).
+            their differences (``kinematics.joint_velocities``).
         u : ndarray, shape (N-1, nu)
             Torques.
         lam : ndarray, optional
@@ -359,8 +360,8 @@ class MinimalProblem:
         ndarray, shape (n,)
 
         """
-        theta = mechanism.joint_angles(self.model, x, reference=self.theta0)
-        omega = mechanism.joint_velocities(self.model, theta, self.h)
+        theta = kinematics.joint_angles(self.model, x, reference=self.theta0)
+        omega = kinematics.joint_velocities(self.model, theta, self.h)
         return self.pack_states(theta, omega, u)
 
     def pack_states(self, theta, omega, u):
@@ -389,7 +390,7 @@ class MinimalProblem:
         third value is an all-NaN array of the maximal shape (N-2, nj, 5).
         """
         theta, _, u = self.unpack_states(z)
-        x = mechanism.forward_kinematics(self.model, theta)
+        x = kinematics.forward_kinematics(self.model, theta)
         return x, u, np.full((self.knots - 2, self.nj, 5), np.nan)
 
     def _state(self, z):
@@ -407,14 +408,14 @@ class MinimalProblem:
         theta, omega = st['theta'], st['omega']
         tau = np.zeros((self.knots - 1, self.model.pin_model.nv))
         tau[:, self.act] = st['u']
-        q_mid = mechanism.to_pinocchio_q(self.model, 0.5 * (theta[:-1] + theta[1:]))
+        q_mid = urdf.to_pinocchio_q(self.model, 0.5 * (theta[:-1] + theta[1:]))
         return q_mid, 0.5 * (omega[:-1] + omega[1:]), tau
 
     # ------------------------------------------------------------------ functions
 
     def _ee(self, st):
         """End-effector points at every knot; (N, 3)."""
-        return mechanism.end_effector_position(self.model, st['x'])
+        return kinematics.end_effector_position(self.model, st['x'])
 
     def objective(self, z):
         """Objective value (a float): the maximal problem's, on ``x(theta)``."""
@@ -576,7 +577,7 @@ class MinimalProblem:
             th, om = theta[-1], omega[-1]
             th1, om1 = th + h * om, om.copy()
             for _ in range(NEWTON_MAX_ITER):
-                q_mid = mechanism.to_pinocchio_q(self.model, 0.5 * (th + th1))
+                q_mid = urdf.to_pinocchio_q(self.model, 0.5 * (th + th1))
                 v_mid = 0.5 * (om + om1)
                 da_dq, da_dv, _ = pinocchio.computeABADerivatives(
                     pin_model, data, q_mid, v_mid, tau)
@@ -595,7 +596,7 @@ class MinimalProblem:
                                   f'(residual {np.max(np.abs(res)):.2e})')
             theta.append(th1)
             omega.append(om1)
-        return mechanism.forward_kinematics(self.model, np.array(theta)), None
+        return kinematics.forward_kinematics(self.model, np.array(theta)), None
 
     def hessianstructure(self):
         """Empty: this formulation has no exact Hessian (module docstring)."""

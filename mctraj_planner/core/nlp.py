@@ -49,7 +49,7 @@ callbacks loop over the pieces (a dozen), never over knots or bodies.
 import dataclasses
 
 from mctraj_planner.core import dynamics
-from mctraj_planner.core import mechanism
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.constraints import CONSTRAINTS
 from mctraj_planner.core.constraints import INF
@@ -353,7 +353,7 @@ class TrajectoryProblem:
 
     def ee_error(self, x):
         """End-effector error of the free knots 2..N-1; (N-2, 3)."""
-        return mechanism.end_effector_position(self.model, x[2:]) - self.goal_position
+        return kinematics.end_effector_position(self.model, x[2:]) - self.goal_position
 
     def _active_costs(self):
         """Return the cost terms with a non-zero weight, with their weights."""

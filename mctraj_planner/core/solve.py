@@ -39,6 +39,7 @@ import time
 
 import cyipopt
 from mctraj_planner.core import ipopt_options
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import minimal
 from mctraj_planner.core import nlp
@@ -267,7 +268,7 @@ class Planner:
                           field='hessian')
         _check_reach(model, goal, orientation, theta0)
         h = duration / (knots - 1)
-        x_start = mechanism.forward_kinematics(model, np.stack([theta0, theta0 + h * dtheta0]))
+        x_start = kinematics.forward_kinematics(model, np.stack([theta0, theta0 + h * dtheta0]))
         options = load_solver_options(settings['solver'])
         options.update(ipopt_options.check(request.options))
         return _Prepared(model, knots, h, theta0, dtheta0, x_start, goal, orientation,
@@ -395,8 +396,8 @@ class Planner:
         lb, ub, cl, cu = problem.bounds(model.effort_limit)
         violation = float(max(np.max(np.maximum(cl - c, 0.0)), np.max(np.maximum(c - cu, 0.0)),
                               np.max(np.maximum(lb - z, 0.0)), np.max(np.maximum(z - ub, 0.0))))
-        angles = mechanism.joint_angles(model, x)
-        ee = mechanism.end_effector_position(model, x)
+        angles = kinematics.joint_angles(model, x)
+        ee = kinematics.end_effector_position(model, x)
         validation = validate_plan(model, prep, x, u, angles, violation,
                                    getattr(problem, 'simulate', simulate.simulate))
         stats = SolveStats(
@@ -437,7 +438,7 @@ class Planner:
             code=code, message=message, times=np.arange(prep.knots) * prep.h,
             link_names=model.link_names, link_poses=x, joint_names=model.joint_names,
             joint_positions=angles,
-            joint_velocities=mechanism.joint_velocities(model, angles, prep.h),
+            joint_velocities=kinematics.joint_velocities(model, angles, prep.h),
             actuated_joint_names=model.actuated_names, torques=u, joint_forces=lam,
             ee_positions=ee, stats=stats, validation=validation,
             solution={'z': z, 'mult_g': info['mult_g'], 'mult_x_l': info['mult_x_L'],
@@ -530,14 +531,14 @@ def _initial_guess(prep, problem, request, sim_cache):
                                         prev.joint_positions[:, j]) for j in range(model.nj)],
                              axis=-1)
             theta[0] = prep.theta0
-            x = mechanism.forward_kinematics(model, theta)
+            x = kinematics.forward_kinematics(model, theta)
             u, lam = _static_guess(model, x[1:-1])
             u = np.concatenate([u, u[-1:]])
     elif prep.guess == 'interpolation':
         theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
         s = np.linspace(0.0, 1.0, n)[:, None]
         ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
-        x = mechanism.forward_kinematics(model, ref_theta)
+        x = kinematics.forward_kinematics(model, ref_theta)
         x[:2] = prep.x_start
         u, lam = _static_guess(model, x[1:-1])
         u = np.concatenate([u, u[-1:]])
@@ -567,7 +568,7 @@ def _initial_guess(prep, problem, request, sim_cache):
             theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
             s = np.linspace(0.0, 1.0, n)[:, None]
             ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
-        q_ref = mechanism.forward_kinematics(model, ref_theta)[..., 3:]
+        q_ref = kinematics.forward_kinematics(model, ref_theta)[..., 3:]
         q_ref *= np.where(np.sum(q_ref * x[..., 3:], axis=-1, keepdims=True) < 0, -1.0, 1.0)
     return x, u, lam, q_ref, warm
 
@@ -588,7 +589,7 @@ def validate_plan(model, prep, x, u, angles, violation, simulator=simulate.simul
     coordinates, ``MinimalProblem.simulate`` (implicit midpoint) for minimal ones.
     """
     failures = []
-    ee_error = float(np.linalg.norm(mechanism.end_effector_position(model, x[-1]) - prep.goal))
+    ee_error = float(np.linalg.norm(kinematics.end_effector_position(model, x[-1]) - prep.goal))
     if not ee_error <= prep.tolerance:
         failures.append(f'end-effector error {ee_error:.3e} m exceeds the goal tolerance '
                         f'{prep.tolerance:.1e} m')
@@ -606,7 +607,7 @@ def validate_plan(model, prep, x, u, angles, violation, simulator=simulate.simul
     k = max(3, int(np.ceil(SIM_CHECK_FRACTION * (prep.knots - 1))) + 1)
     try:
         xs, _ = simulator(model, x[0], x[1], u[:k - 1], prep.h)
-        sim_error = float(np.max(np.abs(mechanism.joint_angles(model, xs) - angles[:k])))
+        sim_error = float(np.max(np.abs(kinematics.joint_angles(model, xs) - angles[:k])))
     except MctrajError as exc:
         sim_error = float('inf')
         failures.append(f'forward simulation of the plan failed: {exc.message}')

@@ -30,7 +30,7 @@ from mctraj_msgs.msg import PlanRequest as PlanRequestMsg
 from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.msg import SolveSummary
 from mctraj_planner.core import ipopt_options
-from mctraj_planner.core import pose as pose_ops
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import types as core_types
 from mctraj_planner.core.types import JointStart
 from mctraj_planner.core.types import PlanRequest
@@ -517,34 +517,6 @@ def result_to_joint_trajectory(result, stamp=None, frame_id=''):
     return msg
 
 
-def link_frame_poses(result, model=None):
-    """
-    Return the URDF link-frame poses of a plan; (N, nb, 7), quaternion w first.
-
-    The core's poses are of the body frames (the link frame moved to the
-    centre of mass, not rotated); the link frame's origin is the body's joint
-    point ``joint_p2``.
-
-    Parameters
-    ----------
-    result : PlanResult
-        A finished plan.
-    model : MechanismModel, optional
-        The robot; without it the body-frame poses are returned.
-
-    Returns
-    -------
-    ndarray, shape (N, nb, 7)
-
-    """
-    poses = np.array(result.link_poses, dtype=float)
-    if model is None or not poses.size:
-        return poses
-    offsets = np.asarray(model.joint_p2)[np.argsort(model.joint_child)]
-    poses[..., :3] = pose_ops.transform_point(poses, offsets)
-    return poses
-
-
 def result_to_link_trajectory(result, frame_id, stamp=None, model=None):
     """
     Return the ``mctraj_msgs/LinkTrajectory`` of a plan (knot-major poses).
@@ -571,7 +543,9 @@ def result_to_link_trajectory(result, frame_id, stamp=None, model=None):
     msg.header.frame_id = frame_id
     msg.link_names = list(result.link_names)
     msg.time_from_start = [duration_from_seconds(t) for t in np.asarray(result.times)]
-    poses = link_frame_poses(result, model)
+    poses = np.asarray(result.link_poses, dtype=float)
+    if model is not None:
+        poses = kinematics.link_frame_poses(model, poses)
     msg.poses = [pose_to_msg(x) for x in poses.reshape(-1, 7)]
     return msg
 

@@ -3,13 +3,14 @@
 """
 The ``visualization_msgs/MarkerArray`` of a plan, for RViz and Foxglove.
 
-Drawn from the URDF link frames of every knot (:func:`.convert.link_frame_poses`)
+Drawn from the URDF link frames of every knot
+(:func:`mctraj_planner.core.kinematics.link_frame_poses`)
 and the end-effector path; the node publishes it on ``~/<robot>/markers`` and
 the log writer records it beside the plan.
 """
 
 from geometry_msgs.msg import Point
-from mctraj_planner.ros.convert import link_frame_poses
+from mctraj_planner.core.kinematics import link_frame_poses
 from mctraj_planner.ros.convert import stamp_from_seconds
 import numpy as np
 from std_msgs.msg import ColorRGBA
@@ -74,7 +75,7 @@ def result_to_markers(result, model, frame_id, stamp=None, max_knots=DEFAULT_MAR
     if not n_knots:
         return array
     poses = np.asarray(result.link_poses, dtype=float)
-    origins = link_frame_poses(result, model)[..., :3]
+    origins = (poses if model is None else link_frame_poses(model, poses))[..., :3]
     ee = np.asarray(result.ee_positions, dtype=float)
     tips = origins + 2.0 * (poses[..., :3] - origins)
     anchors = np.concatenate([origins, ee[:, None, :], tips], axis=1)

@@ -1,0 +1,217 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+Kinematics of the maximal-coordinate model: joint angles <-> link poses.
+
+Forward kinematics (joint angles to the body poses the NLP works with), the
+joint angles and rates of a pose trajectory, the end-effector path, the URDF
+link frames of the body poses, and pinocchio's forward kinematics as the
+reference. Batched over leading axes (knots); poses are ``(..., nb, 7)``,
+quaternions scalar first.
+"""
+
+from mctraj_planner.core import pose as pose_ops
+from mctraj_planner.core import quaternion
+from mctraj_planner.core.urdf import to_pinocchio_q
+from mctraj_planner.errors import invalid
+import numpy as np
+import pinocchio
+
+
+def forward_kinematics(model, theta):
+    """
+    All body poses from joint angles (issue 3 item 6).
+
+    ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)`` and
+    ``r_child = r_parent + A(q_parent) p1 - A(q_child) p2``, joint by joint in
+    topological order (docs/method.md §5).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    theta : array_like, shape (..., nj)
+        Joint angles.
+
+    Returns
+    -------
+    ndarray, shape (..., nb, 7)
+
+    """
+    theta = np.asarray(theta, dtype=float)
+    batch = theta.shape[:-1]
+    r = np.zeros(batch + (model.nb, 3))
+    q = np.zeros(batch + (model.nb, 4))
+    for j in range(model.nj):
+        parent, child = model.joint_parent[j], model.joint_child[j]
+        if parent < 0:
+            q_parent = np.broadcast_to(quaternion.IDENTITY, batch + (4,))
+            r_parent = np.zeros(batch + (3,))
+        else:
+            q_parent, r_parent = q[..., parent, :], r[..., parent, :]
+        q_child = quaternion.mul(
+            q_parent, quaternion.mul(model.joint_q0[j],
+                                     quaternion.axis_angle(model.joint_axis[j], theta[..., j])))
+        q[..., child, :] = q_child
+        r[..., child, :] = (r_parent + quaternion.rotate(q_parent, model.joint_p1[j])
+                            - quaternion.rotate(q_child, model.joint_p2[j]))
+    return np.concatenate([r, q], axis=-1)
+
+
+def relative_quaternions(model, poses):
+    """
+    Return ``q_rel = q0* (x) q_parent* (x) q_child`` of every joint; (..., nj, 4).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    poses : array_like, shape (..., nb, 7)
+        Body poses.
+
+    """
+    poses = np.asarray(poses, dtype=float)
+    q = poses[..., 3:]
+    root = np.broadcast_to(quaternion.IDENTITY, q.shape[:-2] + (1, 4))
+    q_all = np.concatenate([root, q], axis=-2)
+    q_parent = q_all[..., model.joint_parent + 1, :]
+    q_child = q[..., model.joint_child, :]
+    return quaternion.mul(quaternion.conj(model.joint_q0),
+                          quaternion.mul(quaternion.conj(q_parent), q_child))
+
+
+def joint_angles(model, poses, reference=None):
+    """
+    Joint angles from link poses (issue 3 item 6).
+
+    ``theta = 2 atan2(a . vec(q_rel), s(q_rel))`` (see
+    :func:`relative_quaternions`), wrapped into [-pi, pi), then unwrapped along
+    axis 0 when poses is a trajectory.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    poses : array_like, shape (N, nb, 7) or (nb, 7)
+        Body poses along a trajectory, or at one knot.
+    reference : array_like, shape (nj,), optional
+        Shift each joint's first angle by a multiple of 2 pi to lie nearest to
+        it (e.g. ``model.start_positions``); None keeps [-pi, pi).
+
+    Returns
+    -------
+    ndarray, shape (N, nj) or (nj,)
+
+    """
+    q_rel = relative_quaternions(model, poses)
+    theta = 2.0 * np.arctan2(np.sum(model.joint_axis * q_rel[..., 1:], axis=-1), q_rel[..., 0])
+    theta = np.mod(theta + np.pi, 2.0 * np.pi) - np.pi
+    if theta.ndim > 1:
+        theta = np.unwrap(theta, axis=0)
+    if reference is not None:
+        first = theta[0] if theta.ndim > 1 else theta
+        turns = np.round((np.asarray(reference, dtype=float) - first) / (2.0 * np.pi))
+        theta = theta + 2.0 * np.pi * turns
+    return theta
+
+
+def joint_velocities(model, angles, h):
+    """
+    Joint rates from unwrapped joint angles at knots spaced h apart.
+
+    Central differences at the interior knots, one-sided (first-order)
+    differences at the first and last knot (``numpy.gradient``).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    angles : array_like, shape (N, nj)
+        From :func:`joint_angles` (unwrapped), N >= 2.
+    h : float
+        Time step.
+
+    Returns
+    -------
+    ndarray, shape (N, nj)
+
+    """
+    angles = np.asarray(angles, dtype=float)
+    if angles.ndim != 2 or angles.shape[1] != model.nj or angles.shape[0] < 2:
+        raise invalid(f'angles must be shaped (N >= 2, {model.nj}), got {angles.shape}')
+    return np.gradient(angles, h, axis=0)
+
+
+def end_effector_position(model, poses):
+    """
+    Return the end-effector point ``r + A(q) ee_offset`` of the ee body; (..., 3).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    poses : array_like, shape (..., nb, 7)
+        Body poses.
+
+    """
+    poses = np.asarray(poses, dtype=float)
+    return pose_ops.transform_point(poses[..., model.ee_body, :], model.ee_offset)
+
+
+def pinocchio_link_poses(model, theta, data=None):
+    """
+    Body-frame poses from pinocchio's forward kinematics (the reference).
+
+    The one place where pinocchio placements become ``[r; q]`` poses:
+    ``r = oMi * lever`` (the centre of mass), ``q = from_rotmat(oMi.rotation)``.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    theta : array_like, shape (nj,)
+        Joint angles.
+    data : pinocchio.Data, optional
+        Workspace; a new one if None.
+
+    Returns
+    -------
+    ndarray, shape (nb, 7)
+
+    """
+    data = model.pin_model.createData() if data is None else data
+    pinocchio.forwardKinematics(model.pin_model, data, to_pinocchio_q(model, theta))
+    out = np.empty((model.nb, 7))
+    for b in range(model.nb):
+        placement = data.oMi[b + 1]
+        out[b, :3] = placement.act(model.pin_model.inertias[b + 1].lever)
+        out[b, 3:] = quaternion.from_rotmat(placement.rotation)
+    return out
+
+
+def link_frame_poses(model, poses):
+    """
+    Return the URDF link-frame poses of body poses; (..., nb, 7), quaternion w first.
+
+    The core's poses are of the body frames (the link frame moved to the
+    centre of mass, not rotated); the link frame's origin is the body's joint
+    point ``joint_p2``.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    poses : array_like, shape (..., nb, 7)
+        Body-frame poses.
+
+    Returns
+    -------
+    ndarray, shape (..., nb, 7)
+
+    """
+    poses = np.array(poses, dtype=float)
+    if not poses.size:
+        return poses
+    offsets = np.asarray(model.joint_p2)[np.argsort(model.joint_child)]
+    poses[..., :3] = pose_ops.transform_point(poses, offsets)
+    return poses

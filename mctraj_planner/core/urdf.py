@@ -1,0 +1,183 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+URDF to pinocchio: parsing, checks of the tree, locked joints, configurations.
+
+The first half of building a :class:`~mctraj_planner.core.mechanism.MechanismModel`
+(which assembles the model's arrays from what these functions return): the
+URDF text from a path or XML, its tree (one root link, one parent per link),
+the pinocchio model with locked joints frozen, the revolute/continuous
+classification of pinocchio's joint models, and the map between joint angles
+and pinocchio configurations (continuous joints as cos, sin).
+"""
+
+import math
+import pathlib
+import xml.etree.ElementTree as ElementTree
+
+from mctraj_planner.errors import invalid
+import numpy as np
+import pinocchio
+
+# pinocchio joint models accepted as revolute (bounded) or continuous (nq = 2: cos, sin).
+_REVOLUTE_MODELS = frozenset(
+    ['JointModelRX', 'JointModelRY', 'JointModelRZ', 'JointModelRevoluteUnaligned'])
+_CONTINUOUS_MODELS = frozenset(
+    ['JointModelRUBX', 'JointModelRUBY', 'JointModelRUBZ',
+     'JointModelRevoluteUnboundedUnaligned'])
+
+
+def urdf_text(urdf) -> str:
+    """Return the XML text of ``urdf`` (a path or the XML itself)."""
+    if isinstance(urdf, pathlib.Path) or not str(urdf).lstrip().startswith('<'):
+        path = pathlib.Path(urdf)
+        try:
+            return path.read_text()
+        except OSError as exc:
+            raise invalid(f'cannot read URDF file {str(path)!r}: {exc}', path=str(path))
+    return str(urdf)
+
+
+def urdf_tree(text):
+    """Robot name, root link and ``{joint: type}`` from the URDF XML."""
+    try:
+        root = ElementTree.fromstring(text)
+    except ElementTree.ParseError as exc:
+        raise invalid(f'the URDF is not valid XML: {exc}')
+    if root.tag != 'robot':
+        raise invalid(f'the URDF root element is <{root.tag}>, expected <robot>')
+    links = [link.get('name') for link in root.findall('link')]
+    joint_types = {}
+    children = set()
+    for joint in root.findall('joint'):
+        joint_types[joint.get('name')] = joint.get('type')
+        child = joint.find('child')
+        if child is not None:
+            if child.get('link') in children:
+                raise invalid(f'link {child.get("link")!r} has two parent joints '
+                              '(the URDF is not a tree)', link=child.get('link'))
+            children.add(child.get('link'))
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1:
+        raise invalid(f'the URDF must have exactly one root link, found {roots}', roots=roots)
+    return root.get('name', ''), roots[0], joint_types
+
+
+def build_pinocchio(text):
+    try:
+        return pinocchio.buildModelFromXML(text)
+    except (ValueError, RuntimeError) as exc:
+        raise invalid(f'pinocchio cannot parse the URDF: {exc}')
+
+
+def joint_kind(pin_model, jid):
+    """``'revolute'``, ``'continuous'`` or None (any other joint model)."""
+    short = pin_model.joints[jid].shortname()
+    if short in _REVOLUTE_MODELS:
+        return 'revolute'
+    if short in _CONTINUOUS_MODELS:
+        return 'continuous'
+    return None
+
+
+def child_link(pin_model, jid):
+    """Name of the URDF link attached to pinocchio joint ``jid`` (its BODY frame)."""
+    joint_frame = pin_model.getFrameId(pin_model.names[jid], pinocchio.FrameType.JOINT)
+    for frame in pin_model.frames:
+        if (frame.type == pinocchio.FrameType.BODY and frame.parentJoint == jid
+                and frame.parentFrame == joint_frame):
+            return frame.name
+    raise invalid(f'joint {pin_model.names[jid]!r} has no child link in pinocchio')
+
+
+def lock_joints(pin_model, locked):
+    """Reduce the model by freezing ``locked`` ({joint: value}) joints."""
+    if not locked:
+        return pin_model
+    q_ref = pinocchio.neutral(pin_model)
+    ids = []
+    for name, value in locked.items():
+        jid = pin_model.getJointId(name) if pin_model.existJointName(name) else 0
+        if jid <= 0 or jid >= pin_model.njoints:
+            raise invalid(f'locked joint {name!r} is not a joint of the URDF', joint=name)
+        joint = pin_model.joints[jid]
+        values = np.atleast_1d(np.asarray(value, dtype=float))
+        if values.size == 1 and joint.nq == 2 and joint_kind(pin_model, jid) == 'continuous':
+            values = np.array([math.cos(values[0]), math.sin(values[0])])
+        if values.size != joint.nq or not np.all(np.isfinite(values)):
+            raise invalid(f'locked joint {name!r} needs {joint.nq} finite value(s), '
+                          f'got {value!r}', joint=name, value=value)
+        q_ref[joint.idx_q:joint.idx_q + joint.nq] = values
+        ids.append(jid)
+    return pinocchio.buildReducedModel(pin_model, ids, q_ref)
+
+
+def to_pinocchio_q(model, theta):
+    """
+    Joint angles to a pinocchio configuration (continuous joints as cos, sin).
+
+    Parameters
+    ----------
+    model : MechanismModel or pinocchio.Model
+        A pinocchio model whose joints are all revolute or continuous.
+    theta : array_like, shape (..., nj)
+        Joint angles.
+
+    Returns
+    -------
+    ndarray, shape (..., nq)
+
+    """
+    pin_model = getattr(model, 'pin_model', model)
+    theta = np.asarray(theta, dtype=float)
+    out = np.zeros(theta.shape[:-1] + (pin_model.nq,))
+    for jid in range(1, pin_model.njoints):
+        joint = pin_model.joints[jid]
+        if joint.nq == 1:
+            out[..., joint.idx_q] = theta[..., joint.idx_v]
+        else:
+            out[..., joint.idx_q] = np.cos(theta[..., joint.idx_v])
+            out[..., joint.idx_q + 1] = np.sin(theta[..., joint.idx_v])
+    return out
+
+
+def from_pinocchio_q(model, q):
+    """
+    Inverse of :func:`to_pinocchio_q`; continuous angles in (-pi, pi].
+
+    Parameters
+    ----------
+    model : MechanismModel or pinocchio.Model
+        The robot.
+    q : array_like, shape (..., nq)
+        Pinocchio configurations.
+
+    Returns
+    -------
+    ndarray, shape (..., nj)
+
+    """
+    pin_model = getattr(model, 'pin_model', model)
+    q = np.asarray(q, dtype=float)
+    out = np.zeros(q.shape[:-1] + (pin_model.nv,))
+    for jid in range(1, pin_model.njoints):
+        joint = pin_model.joints[jid]
+        if joint.nq == 1:
+            out[..., joint.idx_v] = q[..., joint.idx_q]
+        else:
+            out[..., joint.idx_v] = np.arctan2(q[..., joint.idx_q + 1], q[..., joint.idx_q])
+    return out
+
+
+def perpendiculars(axis):
+    """
+    Two unit vectors orthonormal to each axis; (nj, 2, 3), right-handed with it.
+
+    For a coordinate axis ``e_k`` they are ``(e_{k+1}, e_{k+2})`` (cyclic).
+    """
+    k = np.argmax(np.abs(axis), axis=-1)
+    seed = np.eye(3)[(k + 1) % 3]
+    perp1 = seed - np.sum(seed * axis, axis=-1, keepdims=True) * axis
+    perp1 /= np.linalg.norm(perp1, axis=-1, keepdims=True)
+    perp2 = np.cross(axis, perp1)
+    return np.stack([perp1, perp2], axis=-2)

@@ -218,6 +218,7 @@ def test_bench_json(capsys):
     assert code == 0, f'exit {code}; stderr: {err}'
     assert list(report) == ['arm'], f'problems {list(report)}'
     entry = report['arm']
+    check_summary_keys(entry)
     missing = [k for k in BENCH_KEYS if k not in entry]
     assert not missing, f'bench lacks {missing}: {sorted(entry)}'
     for key in BENCH_KEYS:

@@ -23,6 +23,7 @@ from mctraj_planner.log.schema import topic_name
 from mctraj_planner.log.writer import SolveLog
 import pytest
 import strict_mcap
+from test_cli import check_summary_keys
 
 TEST_DIR = Path(__file__).resolve().parent
 ROOT = TEST_DIR.parent
@@ -90,6 +91,7 @@ def test_listing_json(capsys, log_dir, samples):
     for row, sample in zip(report['solves'], samples):
         summary = sample['summary']
         goal = sample['request'].goal.pose.position
+        check_summary_keys(row)
         assert row['robot'] == 'arm' and row['status'] == 'ok' and row['success'] is True
         assert row['iterations'] == summary.iterations
         assert row['wall_time_s'] == pytest.approx(summary.wall_time)

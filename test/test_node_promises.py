@@ -223,3 +223,45 @@ def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
     assert len(started) == 2, f'solves started for 4 goals: {started}'
     second = sorted(started.values())[1]
     assert second >= sent + 1.0 / MAX_GOAL_RATE, (second - sent)
+
+
+class DyingPlanner:
+    """A planner whose process dies while it starts (before the worker is ready)."""
+
+    def __init__(self):
+        os._exit(3)
+
+
+# Restart delays the README promises after children that die before they are ready.
+FIRST_DELAYS = (0.5, 1.0, 2.0)
+
+
+def test_restarts_back_off_after_children_that_die_at_start():
+    """
+    Each restart waits at least twice as long as the one before: 0.5, 1, 2 s, ...
+
+    The times are when this test sees the worker's restart count go up; each
+    interval holds the back-off delay plus a child's start (about 3 s on the
+    shared development machine), so the delays are checked as lower bounds
+    only: the doubling itself and the 10 s cap are not isolated here.
+    """
+    from mctraj_planner.ros.worker import RobotWorker
+
+    worker = RobotWorker(mechanism.load_robot('acrobot'), lambda *args: None,
+                         planner_spec=DyingPlanner)
+    seen = []
+    wake = threading.Event()
+    worker.start()
+    try:
+        deadline = time.monotonic() + 120.0
+        while len(seen) < len(FIRST_DELAYS) + 1 and time.monotonic() < deadline:
+            if worker.restarts > len(seen):
+                seen.extend([time.monotonic()] * (worker.restarts - len(seen)))
+            wake.wait(0.005)
+        assert worker.wait_ready(0.0) is False
+    finally:
+        worker.stop()
+    intervals = np.diff(seen)
+    print(f'restart intervals: {np.round(intervals, 3).tolist()} s')
+    assert len(intervals) == len(FIRST_DELAYS), f'restarts seen at {seen}'
+    assert all(got >= want for got, want in zip(intervals, FIRST_DELAYS)), intervals

@@ -17,6 +17,7 @@ import threading
 import time
 
 from mctraj_planner.core import kinematics
+from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import urdf
 import numpy as np
@@ -38,6 +39,15 @@ BURST_ANGLES = ([10, 40, 70, -50, 60, 20], [20, 30, 80, -60, 70, 30],
 
 def stamp_seconds(msg):
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def solve_starts(statuses):
+    """Return solve id -> stamp of the first status that shows it running."""
+    started = {}
+    for msg in statuses:
+        if msg.current_solve_id and msg.current_solve_id not in started:
+            started[msg.current_solve_id] = stamp_seconds(msg)
+    return started
 
 
 class Promises:
@@ -189,19 +199,25 @@ def test_topic_goal_orientation_is_imposed_and_nothing_is_logged(promises):
 
 def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
     """
-    Four goals at once: the first starts, the next two are dropped, the last starts later.
+    A goal starts; three more at once: the middle two are dropped, the last starts later.
 
-    The second solve starts no earlier than 1 / max_goal_rate after the goals
-    were sent (status stamps, node wall clock, against this process's
+    The second solve starts no earlier than 1 / max_goal_rate after the first
+    goal was sent (status stamps, node wall clock, against this process's
     wall clock at publishing) and its plan reaches the last goal.
     """
     model = promises.node.models['arm']
     assert promises.spin_until(promises.idle, 60.0)
+    # A goal that started a solve less than 1 / max_goal_rate ago (another test's) would
+    # hold back the first goal too: wait until the last start is older.
+    last = max(solve_starts(promises.status.messages()).values(), default=0.0)
+    assert promises.spin_until(lambda: time.time() > last + 1.0 / MAX_GOAL_RATE, 10.0)
     goals = [kinematics.end_effector_position(
         model, kinematics.forward_kinematics(model, np.deg2rad(angles)))
         for angles in BURST_ANGLES]
     since, sent = time.monotonic(), time.time()
-    for goal in goals:
+    promises.goal.publish(pose_stamped(goals[0]))
+    assert promises.spin_until(lambda: solve_starts(promises.status.messages(since)), 30.0)
+    for goal in goals[1:]:
         promises.goal.publish(pose_stamped(goal))
 
     def reached_last():
@@ -215,10 +231,7 @@ def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
 
     assert promises.spin_until(reached_last, 120.0), 'no plan to the last goal'
     assert promises.spin_until(promises.idle, 30.0)
-    started = {}
-    for msg in promises.status.messages(since):
-        if msg.current_solve_id and msg.current_solve_id not in started:
-            started[msg.current_solve_id] = stamp_seconds(msg)
+    started = solve_starts(promises.status.messages(since))
     print(f'goal burst: solves started at {[t - sent for t in started.values()]} s')
     assert len(started) == 2, f'solves started for 4 goals: {started}'
     second = sorted(started.values())[1]

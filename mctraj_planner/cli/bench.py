@@ -225,7 +225,16 @@ def run_suite(args: argparse.Namespace) -> int:
         output.say(f'mctraj bench: error: {exc}')
         return output.EXIT_USAGE
     output.say(f'mctraj bench --suite {args.suite}: {len(jobs)} jobs on {workers} processes')
-    rows = comparison.run_jobs(jobs, workers)
+    total = len(jobs)
+
+    def progress(row):
+        progress.done += 1
+        output.say(f'[{progress.done}/{total}] {row["problem"]} {row["formulation"]}: '
+                   f'{row["status"]}, {row.get("iterations", "-")} iterations, '
+                   f'{row.get("wall_time_s", float("nan")):.3g} s')
+
+    progress.done = 0
+    rows = comparison.run_jobs(jobs, workers, on_result=progress)
     machine = (f'Machine: {os.cpu_count()} cores, shared with other users while measured '
                f'(--jobs {workers}); compare figures within one run.')
     if args.suite == 'paper':

@@ -156,7 +156,8 @@ class Job:
     repeat : int
         Timed solves; the figures are their medians.
     instrument : bool
-        Also one solve with Ipopt's timing statistics (factorizations, split).
+        Also one solve with Ipopt's timing statistics (factorizations, split);
+        with ``repeat`` 1 and no ``trace`` that one solve gives every figure.
     trace : bool
         Keep the iteration history and trajectory of the first solve (plots).
     timeout : float
@@ -433,11 +434,17 @@ def run_job(job):
     iterations = []
     results = []
     try:
-        for i in range(max(1, job.repeat)):
-            results.append(planner.plan(_request(job, planner),
-                                        on_iteration=iterations.append if i == 0 else None))
-        split = bench.instrumented_split(planner, _request(job, planner))[1] if (
-            job.instrument) else {}
+        split = {}
+        if job.instrument and job.repeat <= 1 and not job.trace:
+            # One solve gives every figure (its timings include Ipopt's output file).
+            result, split = bench.instrumented_split(planner, _request(job, planner))
+            results.append(result)
+        else:
+            for i in range(max(1, job.repeat)):
+                results.append(planner.plan(
+                    _request(job, planner), on_iteration=iterations.append if i == 0 else None))
+            if job.instrument:
+                split = bench.instrumented_split(planner, _request(job, planner))[1]
     except MctrajError as exc:
         out.update({'status': exc.code.name.lower(), 'success': False, 'message': exc.message})
         return out
@@ -481,7 +488,7 @@ def default_jobs_count():
         return max(1, os.cpu_count() or 1)
 
 
-def run_jobs(jobs, workers=1):
+def run_jobs(jobs, workers=1, on_result=None):
     """
     Run jobs serially (``workers`` 1) or over a process pool; results in job order.
 
@@ -494,6 +501,8 @@ def run_jobs(jobs, workers=1):
         What to solve.
     workers : int
         Processes (>= 1).
+    on_result : callable, optional
+        Called with each result as it is collected, in job order (progress).
 
     Returns
     -------
@@ -506,10 +515,18 @@ def run_jobs(jobs, workers=1):
     if workers < 1:
         raise MctrajError(ErrorCode.INVALID_REQUEST, f'jobs must be >= 1, got {workers}',
                           field='jobs')
+    report = on_result or (lambda row: None)
+    rows = []
     if workers == 1 or len(jobs) <= 1:
-        return [run_job(job) for job in jobs]
+        for job in jobs:
+            rows.append(run_job(job))
+            report(rows[-1])
+        return rows
     with concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-        return list(pool.map(run_job, jobs))
+        for row in pool.map(run_job, jobs):
+            rows.append(row)
+            report(row)
+    return rows
 
 
 # --------------------------------------------------------------------------- summaries

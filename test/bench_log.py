@@ -70,6 +70,7 @@ def iteration_writes(repeat):
 def solve_overhead(repeat):
     """Print a real acrobot solve with the iteration callback logging off and on."""
     from mctraj_planner.core import mechanism
+    from mctraj_planner.core import settings as robot_settings
     from mctraj_planner.core.solve import Planner
     from mctraj_planner.core.types import PlanRequest
     from mctraj_planner.log.writer import SolveLog
@@ -80,7 +81,7 @@ def solve_overhead(repeat):
     results = {'off': [], 'on': []}
     with tempfile.TemporaryDirectory() as directory:
         log = SolveLog(directory, max_solves=0)
-        log.add_robot(model.name, model.urdf, mechanism.thaw(model.settings))
+        log.add_robot(model.name, model.urdf, robot_settings.thaw(model.settings))
         for k in range(repeat):
             for mode in ('off', 'on'):
                 request = PlanRequest(robot='acrobot',

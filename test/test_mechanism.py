@@ -10,6 +10,7 @@ import pickle
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import urdf
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
@@ -256,7 +257,8 @@ def test_model_equality_pickle_and_xml_source(acrobot):
     clone = pickle.loads(pickle.dumps(acrobot))
     assert clone == acrobot, 'pickle round trip must give an equal model'
     assert np.array_equal(clone.inertia, acrobot.inertia), 'pickled inertia differs'
-    from_xml = mechanism.MechanismModel.from_urdf(acrobot.urdf, mechanism.thaw(acrobot.settings))
+    from_xml = mechanism.MechanismModel.from_urdf(acrobot.urdf,
+                                                  robot_settings.thaw(acrobot.settings))
     assert from_xml == acrobot, 'model from the XML string must equal the model from the file'
     other = mechanism.load_robot('acrobot', {'gravity': [0.0, 0.0, 0.0]})
     assert other != acrobot, 'different settings must compare unequal'
@@ -266,14 +268,14 @@ def test_model_equality_pickle_and_xml_source(acrobot):
 
 def test_default_settings_for_an_arbitrary_urdf():
     path = DATA / 'chain5.urdf'
-    settings = mechanism.default_settings(path)
+    settings = robot_settings.default_settings(path)
     assert settings['ee_link'] == 'link5', f'default ee link {settings["ee_link"]!r}'
     assert settings['knots'] == 51 and settings['duration'] == 2.0, 'default horizon'
     assert settings['gravity'] == [0.0, 0.0, -9.81], 'default gravity'
     model = mechanism.MechanismModel.from_urdf(path)
     assert model.nu == 5 and model.name == 'chain5', f'default model {model}'
     assert np.allclose(model.start_positions, 0.0), 'default start is zero'
-    acro = mechanism.default_settings(mechanism.config_dir() / 'robots' / 'acrobot.urdf')
+    acro = robot_settings.default_settings(mechanism.config_dir() / 'robots' / 'acrobot.urdf')
     assert acro['actuated_joints'] == ['joint2'], \
         f'an explicit effort 0 means passive: {acro["actuated_joints"]}'
 
@@ -345,3 +347,33 @@ def test_unknown_robot():
         mechanism.load_robot('no_such_robot')
     assert info.value.code == ErrorCode.UNKNOWN_ROBOT, f'code {info.value.code}'
     assert {'acrobot', 'arm'} <= set(mechanism.available_robots()), 'shipped robots missing'
+
+
+def test_planning_settings_reuse_the_physical_model(acrobot):
+    """A cost weight or the horizon changes the settings only: same pinocchio model and arrays."""
+    settings = robot_settings.thaw(acrobot.settings)
+    settings['cost']['control'] = 0.5
+    settings['knots'] = 31
+    planning = mechanism.MechanismModel.from_urdf(acrobot.urdf, settings)
+    assert planning.settings['cost']['control'] == 0.5 and planning.settings['knots'] == 31
+    assert planning != acrobot, 'other settings, other model'
+    assert planning.pin_model is acrobot.pin_model, 'a cost weight rebuilt the pinocchio model'
+    assert planning.inertia is acrobot.inertia and planning.joint_axis is acrobot.joint_axis
+    settings['gravity'] = [0.0, 0.0, -1.0]
+    lighter = mechanism.MechanismModel.from_urdf(acrobot.urdf, settings)
+    assert lighter.pin_model is not acrobot.pin_model, 'gravity is physics: a new model'
+    np.testing.assert_array_equal(lighter.pin_model.gravity.linear, [0.0, 0.0, -1.0])
+    np.testing.assert_array_equal(acrobot.pin_model.gravity.linear, acrobot.gravity)
+    np.testing.assert_array_equal(lighter.inertia, acrobot.inertia)
+
+
+def test_settings_file_is_read_in_one_place(tmp_path):
+    path = tmp_path / 'bad.yaml'
+    path.write_text('[1, 2]\n')
+    with pytest.raises(MctrajError, match='must hold a mapping'):
+        robot_settings.read_settings_file(path)
+    with pytest.raises(MctrajError, match='cannot read settings'):
+        robot_settings.read_settings_file(tmp_path / 'missing.yaml')
+    path.write_text('knots: 21\ncost: {control: 0.2}\n')
+    assert robot_settings.read_settings_file(path, {'cost': {'ee': 2.0}}) == {
+        'knots': 21, 'cost': {'control': 0.2, 'ee': 2.0}}

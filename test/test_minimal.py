@@ -21,6 +21,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import minimal
 from mctraj_planner.core import nlp
 from mctraj_planner.core import numdiff
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
@@ -48,7 +49,7 @@ def unit(v):
 def chain5():
     """Return test/data/chain5.urdf with default settings, end effector on its tool link."""
     path = DATA / 'chain5.urdf'
-    settings = mechanism.default_settings(path)
+    settings = robot_settings.default_settings(path)
     settings['ee_link'] = 'tool'
     return mechanism.MechanismModel.from_urdf(path, settings)
 

@@ -19,6 +19,7 @@ from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
 from mctraj_planner.core import numdiff
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.solve import Planner
 import numpy as np
 import pytest
@@ -51,7 +52,7 @@ PAPER_SIZES = {'acrobot': (2514, 2391), 'arm': (3942, 3567)}
 def chain5():
     """Return test/data/chain5.urdf with default settings, end effector on its tool link."""
     path = DATA / 'chain5.urdf'
-    settings = mechanism.default_settings(path)
+    settings = robot_settings.default_settings(path)
     settings['ee_link'] = CHAIN5_EE_LINK
     return mechanism.MechanismModel.from_urdf(path, settings)
 

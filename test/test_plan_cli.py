@@ -20,6 +20,7 @@ import sys
 from mctraj_planner import cli
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.log.reader import read_log
 import numpy as np
 import pytest
@@ -54,7 +55,7 @@ def acrobot_goal(acrobot):
 
 @pytest.fixture(scope='module')
 def chain5_goal():
-    settings = mechanism.default_settings(CHAIN5)
+    settings = robot_settings.default_settings(CHAIN5)
     settings['ee_link'] = CHAIN5_EE_LINK
     return goal_args(mechanism.MechanismModel.from_urdf(CHAIN5, settings), CHAIN5_ANGLES)
 

@@ -232,6 +232,7 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
 def real_solve(tmp_path_factory):
     """Solve the arm on 21 knots for real and log it as ``mctraj plan --mcap`` does."""
     from mctraj_planner.core import mechanism
+    from mctraj_planner.core import settings as robot_settings
     from mctraj_planner.core.solve import Planner
     from mctraj_planner.core.types import PlanRequest
 
@@ -243,7 +244,7 @@ def real_solve(tmp_path_factory):
     assert result.success, result.message
     path = tmp_path_factory.mktemp('real') / 'real.mcap'
     log = SolveLog.to_file(path)
-    log.add_robot(model.name, model.urdf, mechanism.thaw(model.settings))
+    log.add_robot(model.name, model.urdf, robot_settings.thaw(model.settings))
     assert log.record_plan(request, result, model=model, iterations=infos), log.last_error
     assert log.close()
     (solve,) = read_log(path).solves
@@ -255,10 +256,10 @@ def real_solve(tmp_path_factory):
 
 
 def write_single(path, model, records):
-    from mctraj_planner.core import mechanism
+    from mctraj_planner.core import settings as robot_settings
 
     log = SolveLog.to_file(path)
-    log.add_robot(model.name, model.urdf, mechanism.thaw(model.settings))
+    log.add_robot(model.name, model.urdf, robot_settings.thaw(model.settings))
     assert log_samples.write_solve(log, records), log.last_error
     assert log.close()
 

@@ -57,11 +57,12 @@ def load_model(planner, robot: Optional[str], urdf: Optional[str], ee_link: Opti
 
     """
     from mctraj_planner.core import mechanism
+    from mctraj_planner.core import settings as robot_settings
 
     if urdf:
         if not ee_link:
             raise MctrajError(ErrorCode.INVALID_REQUEST, '--urdf needs --ee-link')
-        settings = mechanism.default_settings(urdf)
+        settings = robot_settings.default_settings(urdf)
         settings['ee_link'] = ee_link
         if ee_offset is not None:
             settings['ee_offset'] = list(ee_offset)
@@ -118,12 +119,12 @@ def _print_iteration(info):
 
 def write_mcap(path: str, request, outcome, model, iterations) -> int:
     """Write one solve's log to ``path``; return 0, or 3 after saying why not."""
-    from mctraj_planner.core import mechanism
+    from mctraj_planner.core import settings as robot_settings
     from mctraj_planner.log.writer import SolveLog
 
     try:
         with SolveLog.to_file(path) as log:
-            log.add_robot(model.name, model.urdf, mechanism.thaw(model.settings))
+            log.add_robot(model.name, model.urdf, robot_settings.thaw(model.settings))
             log.record_plan(request, outcome, model=model, iterations=iterations)
             if log.last_error:
                 raise OSError(log.last_error)

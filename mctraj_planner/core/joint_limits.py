@@ -33,15 +33,15 @@ linear. Everything is batched over knots, shapes ``(..., nj)``.
 """
 
 from mctraj_planner.core import dynamics
-from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.quaternion import T
 from mctraj_planner.errors import invalid
 import numpy as np
 
 WINDING_STEP = 0.5 * np.pi
-TERMINAL_MODES = mechanism.TERMINAL_MODES
-DEFAULT_TERMINAL = mechanism.DEFAULT_TERMINAL
+TERMINAL_MODES = robot_settings.TERMINAL_MODES
+DEFAULT_TERMINAL = robot_settings.DEFAULT_TERMINAL
 
 
 def joint_frame_attitude(model, qp, qc):

@@ -28,221 +28,36 @@ Frames and conventions (Jackson, section II; docs/method.md §5 generalised):
   and ``r_parent + A(q_parent) p1 = r_child + A(q_child) p2``; its rotation rows
   are ``perp . vec(q0* (x) q_parent* (x) q_child) = 0`` (eq. 22, docs/method.md §5).
 
-Settings schema (a mapping, usually a ``config/robots/<name>.yaml``; any key not
-listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
-:func:`default_settings`):
-
-``name`` (str)
-    Robot name; default the URDF ``<robot name>``.
-``urdf`` (str)
-    The URDF file, relative to the YAML (used by :func:`load_robot` only).
-``ee_link`` (str), ``ee_offset`` (3 floats, m)
-    End-effector point in the URDF *link* frame of ``ee_link``, which may be a
-    fixed child of a moving link. Default: the child link of the last joint,
-    offset 0.
-``actuated_joints`` (list of str)
-    Joints with a motor. Default: every joint whose URDF effort limit is not an
-    explicit 0.
-``start`` (mapping joint -> rad)
-    Start angles (at rest); joints not named start at 0.
-``gravity`` (3 floats, m/s^2)
-    Gravity in the planning frame; default ``[0, 0, -9.81]``.
-``duration`` (float > 0, s), ``knots`` (int >= 3)
-    Default horizon and number of knots; defaults 2.0 and 51.
-``goal`` (3 floats, m) or ``goal_angles_deg`` (nj floats, degrees)
-    Default end-effector goal, given directly or as the end-effector position
-    at those joint angles (see :func:`default_goal`); default none.
-``goal_tolerance`` (float > 0, m)
-    Half-width of the goal box per component (eq. 29, docs/method.md §15); default 1e-4.
-``max_joint_step`` (float > 0, rad)
-    Largest joint-angle change between knots accepted by plan validation;
-    default 0.5.
-``cost`` (mapping)
-    Weights ``ee``, ``velocity_linear``, ``velocity_angular``, ``control``,
-    ``attitude`` (each >= 0); defaults 1.0, 0, 0, 0.1, 0 (docs/method.md §16-§17).
-``solver`` (str)
-    Name of an Ipopt option set (``config/solver/``); default ``'default'``.
-``initial_guess`` (mapping)
-    ``method`` (str; default ``'gravity_compensation'``) and ``torque_slope``
-    (float, N m/s, for ``method: paper``; default 5.0).
-``terminal`` (str)
-    ``'rest'`` (default): the goal is reached at rest, every link's pose equal
-    at the last two knots; ``'free'``: the final velocity is free (the paper's
-    problems). A request may choose either.
-``locked_joints`` (mapping joint -> value)
-    Joints frozen at a value (``pinocchio.buildReducedModel``); the only way to
-    accept prismatic, floating, planar or spherical joints. The value is a
-    number for one-coordinate joints, else a list of the joint's pinocchio
-    configuration (e.g. 7 numbers x, y, z, qx, qy, qz, qw for floating).
+Settings (the schema, defaults and checks) are in :mod:`.settings`; the
+model keeps them, frozen, as :attr:`MechanismModel.settings`. The physical
+part of a model (what the URDF, the locked and actuated joints, the end
+effector and gravity determine) is cached per process under exactly those
+inputs, so that a model whose planning settings alone differ (a cost weight,
+the horizon) is made without reading the URDF again.
 """
 
 import dataclasses
-import math
 import pathlib
+import threading
 import types
 
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import urdf as urdf_io
-from mctraj_planner.core.types import DEFAULT_DURATION, DEFAULT_KNOTS, MAX_DURATION
-from mctraj_planner.core.types import MAX_KNOTS, MIN_KNOTS
 from mctraj_planner.errors import ErrorCode, invalid, MctrajError
 import numpy as np
 import pinocchio
-import yaml
 
 PACKAGE_NAME = 'mctraj_planner'
-DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
-DEFAULT_GOAL_TOLERANCE = 1e-4
-DEFAULT_MAX_JOINT_STEP = 0.5
-DEFAULT_COST = {'ee': 1.0, 'velocity_linear': 0.0, 'velocity_angular': 0.0,
-                'control': 0.1, 'attitude': 0.0}
-DEFAULT_SOLVER = 'default'
-DEFAULT_INITIAL_GUESS = {'method': 'gravity_compensation', 'torque_slope': 5.0}
-
-SETTINGS_KEYS = ('name', 'urdf', 'ee_link', 'ee_offset', 'actuated_joints', 'start', 'gravity',
-                 'duration', 'knots', 'goal', 'goal_angles_deg', 'goal_tolerance',
-                 'max_joint_step', 'cost', 'solver', 'initial_guess', 'locked_joints',
-                 'terminal')
-TERMINAL_MODES = ('rest', 'free')
-DEFAULT_TERMINAL = 'rest'
-COST_KEYS = tuple(DEFAULT_COST)
-INITIAL_GUESS_KEYS = tuple(DEFAULT_INITIAL_GUESS)
+# Parsed URDFs and physical models kept per process (see _physics); the oldest are dropped.
+PHYSICS_CACHE_SIZE = 64
 
 
 def _read_only(array, dtype=float):
     out = np.array(array, dtype=dtype)
     out.setflags(write=False)
     return out
-
-
-def _freeze(value):
-    """Nested read-only view of plain settings (mappings and lists)."""
-    if isinstance(value, (dict, types.MappingProxyType)):
-        return types.MappingProxyType({str(k): _freeze(v) for k, v in value.items()})
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return tuple(_freeze(v) for v in value)
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
-def thaw(value):
-    """
-    Plain, mutable copy (dicts and lists) of frozen settings.
-
-    Parameters
-    ----------
-    value : mapping, sequence or scalar
-        E.g. ``model.settings``.
-
-    Returns
-    -------
-    dict, list or scalar
-
-    """
-    if isinstance(value, (dict, types.MappingProxyType)):
-        return {k: thaw(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [thaw(v) for v in value]
-    return value
-
-
-def _hashable(value):
-    if isinstance(value, types.MappingProxyType):
-        return tuple(sorted((k, _hashable(v)) for k, v in value.items()))
-    if isinstance(value, tuple):
-        return tuple(_hashable(v) for v in value)
-    return value
-
-
-# --------------------------------------------------------------------------- settings
-
-
-def _vector(settings, key, size):
-    value = np.asarray(settings[key], dtype=float)
-    if value.shape != (size,) or not np.all(np.isfinite(value)):
-        raise invalid(f'settings[{key!r}] must be {size} finite numbers, got {settings[key]!r}',
-                      field=key, value=settings[key])
-    return value
-
-
-def _positive(settings, key):
-    value = settings[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 \
-            or not math.isfinite(value):
-        raise invalid(f'settings[{key!r}] must be a positive number, got {value!r}',
-                      field=key, value=value)
-    return float(value)
-
-
-def _check_keys(mapping, allowed, where):
-    if mapping is None:
-        return {}
-    if not isinstance(mapping, (dict, types.MappingProxyType)):
-        raise invalid(f'{where} must be a mapping, got {mapping!r}', field=where)
-    for key in mapping:
-        if key not in allowed:
-            raise invalid(f'unknown key {key!r} in {where} (allowed: {", ".join(allowed)})',
-                          field=where, key=key)
-    return dict(mapping)
-
-
-def _merge(base, override):
-    """Recursive dict merge: mappings merge, anything else replaces."""
-    out = dict(base)
-    for key, value in (override or {}).items():
-        if isinstance(value, (dict, types.MappingProxyType)) and isinstance(out.get(key), dict):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = thaw(value)
-    return out
-
-
-def default_settings(urdf_model):
-    """
-    Planning settings for an arbitrary URDF (``mctraj plan --urdf FILE``).
-
-    Gravity 9.81 m/s^2 along -z; every joint actuated within its URDF effort
-    limit (a joint whose limit is an explicit 0 counts as passive); start at
-    rest at the zero configuration; horizon 2 s with 51 knots; end effector at
-    the origin of the last joint's child link; see the module docstring.
-
-    Parameters
-    ----------
-    urdf_model : MechanismModel, pinocchio.Model, str or pathlib.Path
-        The robot: a model, or a URDF path or XML text.
-
-    Returns
-    -------
-    dict
-        Plain, mutable settings (a complete instance of the schema).
-
-    """
-    pin_model = getattr(urdf_model, 'pin_model', urdf_model)
-    if not isinstance(pin_model, pinocchio.Model):
-        pin_model = urdf_io.build_pinocchio(urdf_io.urdf_text(urdf_model))
-    names = [pin_model.names[jid] for jid in range(1, pin_model.njoints)]
-    efforts = [float(pin_model.upperEffortLimit[pin_model.joints[jid].idx_v])
-               for jid in range(1, pin_model.njoints)]
-    return {
-        'ee_link': urdf_io.child_link(pin_model, pin_model.njoints - 1) if names else '',
-        'ee_offset': [0.0, 0.0, 0.0],
-        'actuated_joints': [n for n, e in zip(names, efforts) if e != 0.0],
-        'start': dict.fromkeys(names, 0.0),
-        'gravity': list(DEFAULT_GRAVITY),
-        'duration': DEFAULT_DURATION,
-        'knots': DEFAULT_KNOTS,
-        'goal': None,
-        'goal_angles_deg': None,
-        'goal_tolerance': DEFAULT_GOAL_TOLERANCE,
-        'max_joint_step': DEFAULT_MAX_JOINT_STEP,
-        'cost': dict(DEFAULT_COST),
-        'solver': DEFAULT_SOLVER,
-        'initial_guess': dict(DEFAULT_INITIAL_GUESS),
-        'locked_joints': {},
-        'terminal': DEFAULT_TERMINAL,
-    }
 
 
 # --------------------------------------------------------------------------- the model
@@ -341,7 +156,7 @@ class MechanismModel:
 
     def __hash__(self):
         """Hash of the name, URDF text and settings."""
-        return hash((self.name, self.urdf, _hashable(self.settings)))
+        return hash((self.name, self.urdf, robot_settings.hashable(self.settings)))
 
     def __repr__(self):
         """Short summary (the URDF text is left out)."""
@@ -350,7 +165,7 @@ class MechanismModel:
 
     def __reduce__(self):
         """Pickle as the URDF text and settings (the worker process rebuilds it)."""
-        return (_rebuild, (self.urdf, thaw(self.settings)))
+        return (_rebuild, (self.urdf, robot_settings.thaw(self.settings)))
 
     @classmethod
     def from_urdf(cls, urdf, settings=None):
@@ -378,144 +193,192 @@ class MechanismModel:
 
         """
         text = urdf_io.urdf_text(urdf)
-        robot_name, root_frame, joint_types = urdf_io.urdf_tree(text)
-        given = _check_keys(settings, SETTINGS_KEYS, 'settings')
-        _check_keys(given.get('cost'), COST_KEYS, "settings['cost']")
-        _check_keys(given.get('initial_guess'), INITIAL_GUESS_KEYS, "settings['initial_guess']")
-        locked = _check_keys(given.get('locked_joints'), tuple(joint_types), 'locked_joints')
+        given = robot_settings.check_keys(settings, robot_settings.SETTINGS_KEYS, 'settings')
+        robot_settings.check_keys(given.get('cost'), robot_settings.COST_KEYS,
+                                  "settings['cost']")
+        robot_settings.check_keys(given.get('initial_guess'), robot_settings.INITIAL_GUESS_KEYS,
+                                  "settings['initial_guess']")
+        physics = _physics(text, {key: given[key] for key in robot_settings.PHYSICS_KEYS
+                                  if key in given})
+        full = robot_settings.complete(physics.defaults, given)
+        full['locked_joints'] = robot_settings.thaw(physics.locked)
+        arrays = physics.arrays
+        start = robot_settings.check_planning(full, arrays['joint_names'], arrays['lower'],
+                                              arrays['upper'])
+        name = full.get('name') or physics.robot_name
+        return cls(name=str(name), urdf=text, settings=robot_settings.freeze(full),
+                   start_positions=_read_only(start), **arrays)
 
-        pin_model = urdf_io.lock_joints(urdf_io.build_pinocchio(text), locked)
-        for jid in range(1, pin_model.njoints):
-            if urdf_io.joint_kind(pin_model, jid) is None:
-                jname = pin_model.names[jid]
-                raise invalid(
-                    f'joint {jname!r} is of type {joint_types.get(jname, "?")!r} '
-                    f'({pin_model.joints[jid].shortname()}); only revolute and continuous '
-                    f'joints are supported, or lock it with settings locked_joints: '
-                    f'{{{jname}: value}}', joint=jname, type=joint_types.get(jname))
-        full = _merge(default_settings(pin_model), given)
-        full['locked_joints'] = locked
-        return cls._assemble(text, root_frame, robot_name, pin_model, full)
 
-    @classmethod
-    def _assemble(cls, text, root_frame, robot_name, pin_model, full):
-        nj = pin_model.njoints - 1
-        if nj == 0:
-            raise invalid('the URDF has no revolute or continuous joint')
-        joint_names = tuple(pin_model.names[jid] for jid in range(1, nj + 1))
-        index = {name: j for j, name in enumerate(joint_names)}
-        inertias = [pin_model.inertias[jid] for jid in range(1, nj + 1)]
-        levers = np.array([inertia.lever for inertia in inertias])
-        link_names = tuple(urdf_io.child_link(pin_model, jid) for jid in range(1, nj + 1))
-        mass = np.array([inertia.mass for inertia in inertias])
-        rot_inertia = np.array([inertia.inertia for inertia in inertias])
-        for b, link in enumerate(link_names):
-            if not mass[b] > 0 or np.linalg.eigvalsh(rot_inertia[b]).min() <= 0:
-                raise invalid(f'link {link!r} (with its fixed children) has mass {mass[b]} and '
-                              'a singular inertia; every moving body needs mass and inertia',
-                              link=link)
+@dataclasses.dataclass(frozen=True)
+class _Urdf:
+    """A parsed URDF with its locked joints: pinocchio model (gravity unset) and defaults."""
 
-        parent = np.array([pin_model.parents[jid] - 1 for jid in range(1, nj + 1)], dtype=int)
-        p1 = np.empty((nj, 3))
-        q0 = np.empty((nj, 4))
-        axis = np.empty((nj, 3))
-        continuous = np.zeros(nj, dtype=bool)
-        lower = np.full(nj, -np.inf)
-        upper = np.full(nj, np.inf)
-        q_neutral = pinocchio.neutral(pin_model)
-        for j in range(nj):
-            jid = j + 1
-            placement = pin_model.jointPlacements[jid]
-            p1[j] = placement.translation - (levers[parent[j]] if parent[j] >= 0 else 0.0)
-            q0[j] = quaternion.from_rotmat(placement.rotation)
-            joint = pin_model.joints[jid]
-            jdata = joint.createData()
-            joint.calc(jdata, q_neutral)
-            motion = np.asarray(jdata.S).reshape(6)
-            axis[j] = motion[3:] / np.linalg.norm(motion[3:])
-            continuous[j] = urdf_io.joint_kind(pin_model, jid) == 'continuous'
-            if not continuous[j]:
-                lower[j] = pin_model.lowerPositionLimit[joint.idx_q]
-                upper[j] = pin_model.upperPositionLimit[joint.idx_q]
-        perp = urdf_io.perpendiculars(axis)
-        velocity = np.array([pin_model.velocityLimit[pin_model.joints[jid].idx_v]
-                             for jid in range(1, nj + 1)], dtype=float)
-        velocity[~(velocity > 0.0)] = np.inf
-        if full['terminal'] not in TERMINAL_MODES:
-            raise invalid(f'settings terminal must be one of {", ".join(TERMINAL_MODES)}, got '
-                          f'{full["terminal"]!r}', field='terminal', value=full['terminal'])
+    robot_name: str
+    root_frame: str
+    locked: dict
+    pin_model: pinocchio.Model
+    defaults: dict
 
-        actuated_names = tuple(full['actuated_joints'])
-        for name in actuated_names:
-            if name not in index:
-                raise invalid(f'actuated joint {name!r} is not a revolute/continuous joint of '
-                              f'the URDF (joints: {", ".join(joint_names)})', joint=name)
-        if len(set(actuated_names)) != len(actuated_names):
-            raise invalid(f'actuated_joints repeats a joint: {list(actuated_names)}')
-        actuated = np.array([index[name] for name in actuated_names], dtype=int)
-        effort = np.array([pin_model.upperEffortLimit[pin_model.joints[int(j) + 1].idx_v]
-                           for j in actuated], dtype=float)
-        effort[effort == 0.0] = np.inf
 
-        start = np.zeros(nj)
-        for name, value in (full['start'] or {}).items():
-            if name not in index:
-                raise invalid(f'start names unknown joint {name!r}', joint=name)
-            start[index[name]] = float(value)
-            if not lower[index[name]] <= start[index[name]] <= upper[index[name]]:
-                raise invalid(f'start angle {value} of joint {name!r} is outside its limits '
-                              f'[{lower[index[name]]}, {upper[index[name]]}]', joint=name)
+@dataclasses.dataclass(frozen=True)
+class _Physics:
+    """What a URDF and the settings' PHYSICS_KEYS determine: built once, shared by models."""
 
-        ee_link = full['ee_link']
-        if not pin_model.existFrame(ee_link, pinocchio.FrameType.BODY):
-            raise invalid(f'ee_link {ee_link!r} is not a link of the URDF', field='ee_link',
-                          value=ee_link)
-        frame = pin_model.frames[pin_model.getFrameId(ee_link, pinocchio.FrameType.BODY)]
-        if frame.parentJoint == 0:
-            raise invalid(f'ee_link {ee_link!r} does not move (it is fixed to the root)',
-                          field='ee_link', value=ee_link)
-        ee_body = frame.parentJoint - 1
-        ee_offset = frame.placement.act(_vector(full, 'ee_offset', 3)) - levers[ee_body]
+    robot_name: str
+    locked: types.MappingProxyType
+    defaults: dict
+    arrays: dict
 
-        gravity = _vector(full, 'gravity', 3)
-        pin_model.gravity = pinocchio.Motion(gravity, np.zeros(3))
-        for key in ('duration', 'goal_tolerance', 'max_joint_step'):
-            full[key] = _positive(full, key)
-        if full['duration'] > MAX_DURATION:
-            raise invalid(f'settings duration must be > 0 and <= {MAX_DURATION:g} s, got '
-                          f'{full["duration"]!r}', field='duration', value=full['duration'])
-        knots = full['knots']
-        if (isinstance(knots, bool) or not isinstance(knots, int)
-                or not MIN_KNOTS <= knots <= MAX_KNOTS):
-            raise invalid(f'settings knots must be an integer >= {MIN_KNOTS} and <= {MAX_KNOTS}, '
-                          f'got {knots!r}', field='knots', value=knots)
-        if full.get('goal') is not None:
-            full['goal'] = _vector(full, 'goal', 3).tolist()
-        if full.get('goal_angles_deg') is not None:
-            full['goal_angles_deg'] = _vector(full, 'goal_angles_deg', nj).tolist()
-        for key, weight in full['cost'].items():
-            if isinstance(weight, bool) or not isinstance(weight, (int, float)) \
-                    or not weight >= 0 or not math.isfinite(weight):
-                raise invalid(f'cost weight {key!r} must be a number >= 0, got {weight!r}',
-                              field=f'cost.{key}', value=weight)
-        if not isinstance(full['solver'], str):
-            raise invalid(f'settings solver must be a name, got {full["solver"]!r}')
-        name = full.get('name') or robot_name
 
-        return cls(
-            name=str(name), urdf=text, root_frame=root_frame, settings=_freeze(full),
-            nb=nj, nj=nj, nu=len(actuated), link_names=link_names,
-            mass=_read_only(mass), inertia=_read_only(rot_inertia),
-            joint_names=joint_names,
-            joint_parent=_read_only(parent, int), joint_child=_read_only(np.arange(nj), int),
-            joint_p1=_read_only(p1), joint_p2=_read_only(0.0 - levers), joint_q0=_read_only(q0),
-            joint_axis=_read_only(axis), joint_perp=_read_only(perp),
-            joint_continuous=_read_only(continuous, bool),
-            actuated=_read_only(actuated, int), actuated_names=actuated_names,
-            effort_limit=_read_only(effort), lower=_read_only(lower), upper=_read_only(upper),
-            velocity_limit=_read_only(velocity),
-            ee_body=int(ee_body), ee_offset=_read_only(ee_offset), gravity=_read_only(gravity),
-            start_positions=_read_only(start), pin_model=pin_model)
+_CACHE = {}
+_CACHE_LOCK = threading.Lock()
+
+
+def _cached(key, build):
+    """Return ``_CACHE[key]``, building it with ``build()`` on a miss (oldest entries go)."""
+    with _CACHE_LOCK:
+        if key in _CACHE:
+            return _CACHE[key]
+    value = build()
+    with _CACHE_LOCK:
+        while len(_CACHE) >= PHYSICS_CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = value
+    return value
+
+
+def _physics(text, given):
+    """
+    Return the physical model of a URDF text under the given physics settings (cached).
+
+    ``given`` holds the :data:`~.settings.PHYSICS_KEYS` the settings set. The
+    cache keys on the URDF text and those keys completed with the URDF's
+    defaults, so settings that differ in their planning part alone share one
+    pinocchio model and one set of arrays, whether they spell the defaults out
+    or not.
+    """
+    locked = dict(given.get('locked_joints') or {})
+    parsed = _cached(('urdf', text, robot_settings.hashable(robot_settings.freeze(locked))),
+                     lambda: _parse(text, locked))
+    full = robot_settings.complete(parsed.defaults, given)
+    full['locked_joints'] = parsed.locked
+    physics = {key: full[key] for key in robot_settings.PHYSICS_KEYS}
+    return _cached(('physics', text, robot_settings.hashable(robot_settings.freeze(physics))),
+                   lambda: _build_physics(parsed, full))
+
+
+def _parse(text, locked):
+    """Parse the URDF, lock the ``locked`` joints and check the others' kinds."""
+    robot_name, root_frame, joint_types = urdf_io.urdf_tree(text)
+    locked = robot_settings.check_keys(locked, tuple(joint_types), 'locked_joints')
+    pin_model = urdf_io.lock_joints(urdf_io.build_pinocchio(text), locked)
+    for jid in range(1, pin_model.njoints):
+        if urdf_io.joint_kind(pin_model, jid) is None:
+            jname = pin_model.names[jid]
+            raise invalid(
+                f'joint {jname!r} is of type {joint_types.get(jname, "?")!r} '
+                f'({pin_model.joints[jid].shortname()}); only revolute and continuous '
+                f'joints are supported, or lock it with settings locked_joints: '
+                f'{{{jname}: value}}', joint=jname, type=joint_types.get(jname))
+    return _Urdf(robot_name=robot_name, root_frame=root_frame, locked=locked,
+                 pin_model=pin_model, defaults=robot_settings.default_settings(pin_model))
+
+
+def _build_physics(parsed, full):
+    """
+    Build the model's read-only arrays from a parsed URDF; see :func:`_physics`.
+
+    One pass over the URDF's joints in pinocchio's order: bodies, joint
+    frames and axes, limits, actuation, end effector and gravity. It stays in
+    one function (about 90 lines) because every array comes from the same
+    pinocchio model and joint loop.
+    """
+    pin_model = parsed.pin_model.copy()
+    root_frame = parsed.root_frame
+    nj = pin_model.njoints - 1
+    if nj == 0:
+        raise invalid('the URDF has no revolute or continuous joint')
+    joint_names = tuple(pin_model.names[jid] for jid in range(1, nj + 1))
+    index = {name: j for j, name in enumerate(joint_names)}
+    inertias = [pin_model.inertias[jid] for jid in range(1, nj + 1)]
+    levers = np.array([inertia.lever for inertia in inertias])
+    link_names = tuple(urdf_io.child_link(pin_model, jid) for jid in range(1, nj + 1))
+    mass = np.array([inertia.mass for inertia in inertias])
+    rot_inertia = np.array([inertia.inertia for inertia in inertias])
+    for b, link in enumerate(link_names):
+        if not mass[b] > 0 or np.linalg.eigvalsh(rot_inertia[b]).min() <= 0:
+            raise invalid(f'link {link!r} (with its fixed children) has mass {mass[b]} and '
+                          'a singular inertia; every moving body needs mass and inertia',
+                          link=link)
+
+    parent = np.array([pin_model.parents[jid] - 1 for jid in range(1, nj + 1)], dtype=int)
+    p1 = np.empty((nj, 3))
+    q0 = np.empty((nj, 4))
+    axis = np.empty((nj, 3))
+    continuous = np.zeros(nj, dtype=bool)
+    lower = np.full(nj, -np.inf)
+    upper = np.full(nj, np.inf)
+    q_neutral = pinocchio.neutral(pin_model)
+    for j in range(nj):
+        jid = j + 1
+        placement = pin_model.jointPlacements[jid]
+        p1[j] = placement.translation - (levers[parent[j]] if parent[j] >= 0 else 0.0)
+        q0[j] = quaternion.from_rotmat(placement.rotation)
+        joint = pin_model.joints[jid]
+        jdata = joint.createData()
+        joint.calc(jdata, q_neutral)
+        motion = np.asarray(jdata.S).reshape(6)
+        axis[j] = motion[3:] / np.linalg.norm(motion[3:])
+        continuous[j] = urdf_io.joint_kind(pin_model, jid) == 'continuous'
+        if not continuous[j]:
+            lower[j] = pin_model.lowerPositionLimit[joint.idx_q]
+            upper[j] = pin_model.upperPositionLimit[joint.idx_q]
+    perp = urdf_io.perpendiculars(axis)
+    velocity = np.array([pin_model.velocityLimit[pin_model.joints[jid].idx_v]
+                         for jid in range(1, nj + 1)], dtype=float)
+    velocity[~(velocity > 0.0)] = np.inf
+
+    actuated_names = tuple(full['actuated_joints'])
+    for name in actuated_names:
+        if name not in index:
+            raise invalid(f'actuated joint {name!r} is not a revolute/continuous joint of '
+                          f'the URDF (joints: {", ".join(joint_names)})', joint=name)
+    if len(set(actuated_names)) != len(actuated_names):
+        raise invalid(f'actuated_joints repeats a joint: {list(actuated_names)}')
+    actuated = np.array([index[name] for name in actuated_names], dtype=int)
+    effort = np.array([pin_model.upperEffortLimit[pin_model.joints[int(j) + 1].idx_v]
+                       for j in actuated], dtype=float)
+    effort[effort == 0.0] = np.inf
+
+    ee_link = full['ee_link']
+    if not pin_model.existFrame(ee_link, pinocchio.FrameType.BODY):
+        raise invalid(f'ee_link {ee_link!r} is not a link of the URDF', field='ee_link',
+                      value=ee_link)
+    frame = pin_model.frames[pin_model.getFrameId(ee_link, pinocchio.FrameType.BODY)]
+    if frame.parentJoint == 0:
+        raise invalid(f'ee_link {ee_link!r} does not move (it is fixed to the root)',
+                      field='ee_link', value=ee_link)
+    ee_body = frame.parentJoint - 1
+    ee_offset = frame.placement.act(robot_settings.vector(full, 'ee_offset', 3)) - levers[ee_body]
+
+    gravity = robot_settings.vector(full, 'gravity', 3)
+    pin_model.gravity = pinocchio.Motion(gravity, np.zeros(3))
+    arrays = {
+        'root_frame': root_frame, 'nb': nj, 'nj': nj, 'nu': len(actuated),
+        'link_names': link_names, 'mass': _read_only(mass), 'inertia': _read_only(rot_inertia),
+        'joint_names': joint_names, 'joint_parent': _read_only(parent, int),
+        'joint_child': _read_only(np.arange(nj), int), 'joint_p1': _read_only(p1),
+        'joint_p2': _read_only(0.0 - levers), 'joint_q0': _read_only(q0),
+        'joint_axis': _read_only(axis), 'joint_perp': _read_only(perp),
+        'joint_continuous': _read_only(continuous, bool), 'actuated': _read_only(actuated, int),
+        'actuated_names': actuated_names, 'effort_limit': _read_only(effort),
+        'lower': _read_only(lower), 'upper': _read_only(upper),
+        'velocity_limit': _read_only(velocity), 'ee_body': int(ee_body),
+        'ee_offset': _read_only(ee_offset), 'gravity': _read_only(gravity),
+        'pin_model': pin_model}
+    return _Physics(robot_name=parsed.robot_name, locked=robot_settings.freeze(parsed.locked),
+                    defaults=parsed.defaults, arrays=arrays)
 
 
 def _rebuild(urdf, settings):
@@ -586,13 +449,7 @@ def load_robot(name_or_path, overrides=None):
         raise MctrajError(ErrorCode.UNKNOWN_ROBOT,
                           f'unknown robot {text!r} (known: {", ".join(available_robots())})',
                           robot=text)
-    try:
-        settings = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise invalid(f'cannot parse {str(path)!r}: {exc}', path=str(path))
-    if not isinstance(settings, dict):
-        raise invalid(f'{str(path)!r} must hold a mapping of settings', path=str(path))
-    settings = _merge(settings, overrides)
+    settings = robot_settings.read_settings_file(path, overrides)
     if 'urdf' not in settings:
         raise invalid(f'{str(path)!r} does not name its urdf', path=str(path))
     urdf_path = (path.parent / settings['urdf']).resolve()

@@ -44,6 +44,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import minimal
 from mctraj_planner.core import nlp
 from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import simulate
 from mctraj_planner.core import types
 from mctraj_planner.core.baseline import inverse_kinematics
@@ -277,7 +278,7 @@ class Planner:
     def _with_gravity(self, model, g):
         key = (model.name, 'gravity', g)
         if key not in self._problems:
-            settings = mechanism.thaw(model.settings)
+            settings = robot_settings.thaw(model.settings)
             settings['gravity'] = [0.0, 0.0, -g]
             self._problems[key] = mechanism.MechanismModel.from_urdf(model.urdf, settings)
         return self._problems[key]

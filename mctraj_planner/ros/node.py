@@ -32,6 +32,7 @@ from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.srv import PlanTrajectory
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.types import PlanResult
 from mctraj_planner.errors import ErrorCode
@@ -58,7 +59,6 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
-import yaml
 
 NODE_NAME = 'mctraj_planner'
 EXIT_PARAMETERS = 2
@@ -222,17 +222,8 @@ class PlannerNode(Node):
         overrides = dict(overrides, name=name)
         if not urdf:
             return mechanism.load_robot(settings_path or name, overrides)
-        settings = {}
-        if settings_path:
-            try:
-                settings = yaml.safe_load(pathlib.Path(settings_path).read_text()) or {}
-            except (OSError, yaml.YAMLError) as exc:
-                raise MctrajError(ErrorCode.INVALID_REQUEST,
-                                  f'cannot read settings {settings_path!r}: {exc}')
-            if not isinstance(settings, dict):
-                raise MctrajError(ErrorCode.INVALID_REQUEST,
-                                  f'settings {settings_path!r} must hold a mapping')
-            settings.pop('urdf', None)
+        settings = robot_settings.read_settings_file(settings_path) if settings_path else {}
+        settings.pop('urdf', None)
         settings.update(overrides)
         return mechanism.MechanismModel.from_urdf(urdf, settings)
 
@@ -272,7 +263,7 @@ class PlannerNode(Node):
                 max_solves=self._config['log.max_solves'],
                 namespace=self.get_fully_qualified_name())
             for name, model in self._models.items():
-                log.add_robot(name, model.urdf, mechanism.thaw(model.settings))
+                log.add_robot(name, model.urdf, robot_settings.thaw(model.settings))
         except (OSError, MctrajError) as exc:
             reason = exc.message if isinstance(exc, MctrajError) else str(exc)
             raise ParameterError('log_directory', directory,

@@ -96,6 +96,18 @@ def arm():
     return mechanism.load_robot('arm')
 
 
+_CHECKED = set()
+
+
+def _check_logs(root):
+    import strict_mcap
+
+    for path in sorted(root.rglob('*.mcap')):
+        if path not in _CHECKED:
+            strict_mcap.check_log(path)
+            _CHECKED.add(path)
+
+
 @pytest.fixture(autouse=True)
 def strict_logs(request):
     """
@@ -107,9 +119,12 @@ def strict_logs(request):
     """
     root = request.getfixturevalue('tmp_path') if 'tmp_path' in request.fixturenames else None
     yield
-    if root is None:
-        return
-    import strict_mcap
+    if root is not None:
+        _check_logs(root)
 
-    for path in sorted(root.rglob('*.mcap')):
-        strict_mcap.check_log(path)
+
+@pytest.fixture(scope='session', autouse=True)
+def strict_logs_of_the_session(tmp_path_factory):
+    """At the end of the session, check the logs of module fixtures too (the same way)."""
+    yield
+    _check_logs(tmp_path_factory.getbasetemp())

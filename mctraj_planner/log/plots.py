@@ -141,11 +141,8 @@ def plot_solve(solve, directory):
         ax = fig.subplots()
         for j in active or range(len(names)):
             ax.step(times, efforts[:, j], where='post', label=names[j])
-        ax.set_xlabel('time [s]')
-        ax.set_ylabel('torque [N m]')
         ax.grid(True, alpha=0.3)
-        ax.legend()
-        ax.set_title(f'torques: {title}')
+        _label(ax, f'torques: {title}', x='time [s]', y='torque [N m]')
         written.append(_save(fig, directory / f'{stem}_torques.png'))
     path = ee_path(solve.markers)
     if path is not None:
@@ -157,14 +154,18 @@ def plot_solve(solve, directory):
         if solve.request is not None:
             p = solve.request.goal.pose.position
             ax.scatter([p.x], [p.y], [p.z], marker='*', s=120, label='goal')
-        ax.set_xlabel('x [m]')
-        ax.set_ylabel('y [m]')
-        ax.set_zlabel('z [m]')
         ax.set_box_aspect(None, zoom=0.85)
-        ax.legend()
-        ax.set_title(f'end-effector path: {title}')
+        _label(ax, f'end-effector path: {title}', x='x [m]', y='y [m]', z='z [m]')
         written.append(_save(fig, directory / f'{stem}_ee_path.png'))
     return written
+
+
+def _label(ax, title, **labels):
+    """Label the axes (``x='time [s]'``, ...), add the legend and the title."""
+    for axis, text in labels.items():
+        getattr(ax, f'set_{axis}label')(text)
+    ax.legend()
+    ax.set_title(title)
 
 
 def _save(fig, path):

@@ -80,24 +80,13 @@ import time
 import types
 
 from mcap.exceptions import McapError
-from mcap.well_known import MessageEncoding
-from mcap.well_known import Profile
-from mcap.well_known import SchemaEncoding
-from mcap.writer import __version__ as MCAP_VERSION
-from mcap.writer import CompressionType
-from mcap.writer import Writer
 import mctraj_planner
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.log import cdr
+from mctraj_planner.log.mcap_file import LogFile
+from mctraj_planner.log.mcap_file import stamp_ns
 from mctraj_planner.log.schema import DEFAULT_NAMESPACE
-from mctraj_planner.log.schema import KIND_TYPES
-from mctraj_planner.log.schema import message_definition
-from mctraj_planner.log.schema import qos_profile_entry
-from mctraj_planner.log.schema import qos_profile_yaml
-from mctraj_planner.log.schema import topic_name
-from mctraj_planner.log.schema import TOPIC_QOS
-from mctraj_planner.log.schema import type_hash
 import numpy as np
 import yaml
 
@@ -105,15 +94,11 @@ LOG = logging.getLogger(__name__)
 
 DEFAULT_MAX_BYTES = 64 * 2**20
 DEFAULT_MAX_SOLVES = 500
-CHUNK_SIZE = 2**20
 FILE_PREFIX = 'mctraj_'
 FILE_SUFFIX = '.mcap'
 FORMAT = 'mctraj_planner solve log 1'
-LIBRARY = f'mctraj_planner/{mctraj_planner.__version__} mcap-python/{MCAP_VERSION}'
 METADATA_FILE = 'mctraj_planner'
 METADATA_ROBOT_PREFIX = 'mctraj_planner.robot.'
-METADATA_ROSBAG2 = 'rosbag2'
-ROSBAG2_METADATA_VERSION = 9
 
 
 def _internal(message, **fields):
@@ -181,31 +166,9 @@ def settings_yaml(settings):
                           f'robot settings cannot be written as YAML: {exc}') from exc
 
 
-def _stamp_ns(msg):
-    header = getattr(msg, 'header', None)
-    if header is None:
-        markers = getattr(msg, 'markers', None)
-        header = markers[0].header if markers else None
-    if header is None:
-        return 0
-    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
-
-
-def _ros_distro():
-    return os.environ.get('ROS_DISTRO') or 'jazzy'
-
-
 def _open_stream(path, exclusive):
     """Open a log file for writing (a seam the tests replace to inject disk errors)."""
     return open(path, 'xb' if exclusive else 'wb')
-
-
-def _fsync(stream):
-    try:
-        fileno = stream.fileno()
-    except (AttributeError, OSError, ValueError):
-        return  # an in-memory stream (io.BytesIO) has nothing to sync
-    os.fsync(fileno)
 
 
 def _fsync_directory(directory):
@@ -225,114 +188,6 @@ def _describe(exc):
     if isinstance(exc, OSError) and exc.strerror:
         return f'{exc.strerror} (errno {exc.errno})'
     return f'{type(exc).__name__}: {exc}'
-
-
-# --------------------------------------------------------------------------- one file
-
-
-class _LogFile:
-    """One open MCAP file: the low-level writer, its ids, open solves and counts."""
-
-    def __init__(self, path, stream, owns_stream, namespace):
-        self.path = path
-        self.stream = stream
-        self.owns_stream = owns_stream
-        self.namespace = namespace
-        self.solves = 0
-        self.open_solves = {}
-        self.descriptions = set()
-        self.schemas = {}
-        self.channels = {}
-        self.topics = {}
-        self.sequences = {}
-        self.first_time = None
-        self.last_time = None
-        self.writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD,
-                             enable_crcs=True, enable_data_crcs=True)
-        self.writer.start(profile=Profile.ROS2, library=LIBRARY)
-
-    @property
-    def size(self):
-        return self.stream.tell()
-
-    def channel(self, kind, robot):
-        topic = topic_name(kind, robot, self.namespace)
-        channel_id = self.channels.get(topic)
-        if channel_id is None:
-            type_name = KIND_TYPES[kind]
-            schema_id = self.schemas.get(type_name)
-            if schema_id is None:
-                schema_id = self.writer.register_schema(
-                    name=type_name, encoding=SchemaEncoding.ROS2,
-                    data=message_definition(type_name).encode('utf-8'))
-                self.schemas[type_name] = schema_id
-            metadata = {'offered_qos_profiles': qos_profile_yaml(TOPIC_QOS[kind])}
-            digest = type_hash(type_name)
-            if digest:
-                metadata['topic_type_hash'] = digest
-            channel_id = self.writer.register_channel(
-                topic=topic, message_encoding=MessageEncoding.CDR, schema_id=schema_id,
-                metadata=metadata)
-            self.channels[topic] = channel_id
-            self.topics[channel_id] = (topic, kind, digest)
-        return channel_id
-
-    def add_message(self, channel_id, data, log_time, publish_time):
-        sequence = self.sequences.get(channel_id, 0) + 1
-        self.sequences[channel_id] = sequence
-        self.writer.add_message(channel_id=channel_id, log_time=log_time, data=data,
-                                publish_time=publish_time, sequence=sequence)
-        self.first_time = log_time if self.first_time is None else min(self.first_time,
-                                                                       log_time)
-        self.last_time = log_time if self.last_time is None else max(self.last_time, log_time)
-
-    def rosbag2_metadata(self):
-        """Return rosbag2's ``serialized_metadata`` YAML of this file (BagMetadata v9)."""
-        start = self.first_time or 0
-        duration = (self.last_time or 0) - start
-        count = sum(self.sequences.values())
-        name = self.path.name if self.path is not None else ''
-        topics = [{
-            'topic_metadata': {
-                'name': topic, 'type': KIND_TYPES[kind], 'serialization_format': 'cdr',
-                'offered_qos_profiles': [qos_profile_entry(TOPIC_QOS[kind])],
-                'type_description_hash': digest},
-            'message_count': self.sequences.get(channel_id, 0),
-        } for channel_id, (topic, kind, digest) in sorted(self.topics.items())]
-        metadata = {
-            'version': ROSBAG2_METADATA_VERSION, 'storage_identifier': 'mcap',
-            'duration': {'nanoseconds': duration},
-            'starting_time': {'nanoseconds_since_epoch': start},
-            'message_count': count, 'topics_with_message_count': topics,
-            'compression_format': '', 'compression_mode': '',
-            'relative_file_paths': [name] if name else [],
-            'files': [{'path': name, 'starting_time': {'nanoseconds_since_epoch': start},
-                       'duration': {'nanoseconds': duration}, 'message_count': count}]
-            if name else [],
-            'custom_data': {}, 'ros_distro': _ros_distro(),
-        }
-        return yaml.safe_dump(metadata, sort_keys=False, default_flow_style=False)
-
-    def flush(self, sync):
-        self.writer.flush()
-        if sync:
-            _fsync(self.stream)
-
-    def finish(self):
-        self.writer.add_metadata(METADATA_ROSBAG2,
-                                 {'serialized_metadata': self.rosbag2_metadata()})
-        self.writer.finish()
-        self.stream.flush()
-        _fsync(self.stream)
-        if self.owns_stream:
-            self.stream.close()
-
-    def abandon(self):
-        if self.owns_stream:
-            try:
-                self.stream.close()
-            except (OSError, ValueError):
-                pass
 
 
 # --------------------------------------------------------------------------- the log
@@ -773,7 +628,7 @@ class SolveLog:
                         continue
                 else:
                     raise FileExistsError(f'no free file name in {self._directory}')
-            current = _LogFile(path, stream, owns, self._namespace)
+            current = LogFile(path, stream, owns, self._namespace)
             current.writer.add_metadata(METADATA_FILE, self._file_metadata())
             for name, record in self._robots.items():
                 current.writer.add_metadata(METADATA_ROBOT_PREFIX + name, record)
@@ -839,7 +694,7 @@ class SolveLog:
             return self._error(f'solve log: cannot serialise the {kind} record '
                                f'({type(msg).__name__}): {_describe(exc)}')
         log_time = int(self._clock()) if log_time is None else int(log_time)
-        publish_time = _stamp_ns(msg) or log_time
+        publish_time = stamp_ns(msg) or log_time
 
         def write(current):
             current.add_message(current.channel(kind, robot), data, log_time, publish_time)

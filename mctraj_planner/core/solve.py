@@ -11,7 +11,8 @@ quasi-Newton, the paper's setting), streams iterations to a callback, stops on
 cancel or timeout within one iteration, and validates the plan before calling
 it a success.
 
-Initial guesses (:data:`INITIAL_GUESSES`; ``auto`` takes the robot setting):
+Initial guesses (:data:`mctraj_planner.core.guess.INITIAL_GUESSES`, built in that
+module; ``auto`` takes the robot setting):
 
 ``paper``
     The paper's: the start pose at every knot, ``u(t) = torque_slope * t`` and
@@ -38,6 +39,7 @@ import threading
 import time
 
 import cyipopt
+from mctraj_planner.core import guess as guesses
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
@@ -47,7 +49,6 @@ from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import simulate
 from mctraj_planner.core import types
-from mctraj_planner.core.baseline import inverse_kinematics
 from mctraj_planner.core.types import IterationInfo, PlanResult, SolveStats, Validation
 from mctraj_planner.errors import clip_text, ErrorCode, invalid, MctrajError
 import numpy as np
@@ -55,14 +56,10 @@ import yaml
 
 LOG = logging.getLogger(__name__)
 
-INITIAL_GUESSES = ('paper', 'gravity_compensation', 'interpolation', 'warm')
 MAX_VIOLATION = 1e-6
 SIM_CHECK_TOL = 1e-2
 SIM_CHECK_FRACTION = 0.25
 STEP_ACTIVE_TOL = 1e-6
-IK_REACH_TOL = 1e-4
-IK_RESTARTS = 8
-IK_SEED = 7
 
 IPOPT_STATUS = {
     0: 'Solve_Succeeded', 1: 'Solved_To_Acceptable_Level', 2: 'Infeasible_Problem_Detected',
@@ -252,9 +249,9 @@ class Planner:
         if guess == 'auto':
             guess = 'warm' if request.warm_start is not None else (
                 settings['initial_guess']['method'])
-        if guess not in INITIAL_GUESSES:
+        if guess not in guesses.INITIAL_GUESSES:
             raise invalid(f'unknown initial guess {clip_text(guess)!r} (one of auto, '
-                          f'{", ".join(INITIAL_GUESSES)})', field='initial_guess')
+                          f'{", ".join(guesses.INITIAL_GUESSES)})', field='initial_guess')
         if guess == 'warm' and request.warm_start is None:
             raise invalid('initial guess "warm" needs a previous result', field='warm_start')
         if request.hessian not in ('exact', 'lbfgs'):
@@ -267,7 +264,7 @@ class Planner:
             raise invalid('the minimal-coordinate formulation has no exact Hessian (pinocchio '
                           'binds no second-order dynamics derivatives): use hessian lbfgs',
                           field='hessian')
-        _check_reach(model, goal, orientation, theta0)
+        guesses.check_reach(model, goal, orientation, theta0)
         h = duration / (knots - 1)
         x_start = kinematics.forward_kinematics(model, np.stack([theta0, theta0 + h * dtheta0]))
         options = load_solver_options(settings['solver'])
@@ -348,38 +345,24 @@ class Planner:
                                     request.coordinates)
         t_build = time.perf_counter() - t_build
         t_guess = time.perf_counter()
-        x0, u0, lam0, q_ref, warm = _initial_guess(prep, problem, request, self._guesses)
+        x0, u0, lam0, q_ref, warm = guesses.initial_guess(prep, problem, request, self._guesses)
         t_guess = time.perf_counter() - t_guess
         problem.set_parameters(prep.x_start, prep.goal, prep.tolerance, prep.orientation, q_ref,
                                # A joint turns by at most its parent's plus its child's turn.
                                max_step=0.5 * float(model.settings['max_joint_step']),
                                constr_viol_tol=float(prep.options['constr_viol_tol']))
-        lb, ub, cl, cu = problem.bounds(model.effort_limit)
         z0 = problem.pack(x0, u0, lam0)
-        exact = request.hessian == 'exact'
         options = dict(prep.options)
-        options['hessian_approximation'] = 'exact' if exact else 'limited-memory'
+        options['hessian_approximation'] = ('exact' if request.hessian == 'exact'
+                                            else 'limited-memory')
         options.setdefault('max_wall_time', float(prep.timeout))
-        adapter = _IpoptAdapter(problem, on_iteration, cancel, t_start + prep.timeout, exact)
-        t_ipopt_setup = time.perf_counter()
-        ipopt = cyipopt.Problem(n=problem.n, m=problem.m, problem_obj=adapter,
-                                lb=lb, ub=ub, cl=cl, cu=cu)
-        ipopt_options.apply(ipopt, options)
-        # Ipopt applies these only with nlp_scaling_method user-scaling (our default).
-        ipopt.set_problem_scaling(1.0, problem.variable_scaling(), None)
-        solve_kwargs = {}
-        if warm is not None:
-            ipopt.add_option('warm_start_init_point', 'yes')
-            solve_kwargs = {'lagrange': warm['mult_g'], 'zl': warm['mult_x_l'],
-                            'zu': warm['mult_x_u']}
-        t_build += time.perf_counter() - t_ipopt_setup
-        t_solve = time.perf_counter()
-        z, info = ipopt.solve(z0, **solve_kwargs)
-        t_solve = time.perf_counter() - t_solve
-        ipopt.close()
+        adapter = _IpoptAdapter(problem, on_iteration, cancel, t_start + prep.timeout,
+                                request.hessian == 'exact')
+        z, info, t_setup, t_solve = _run_ipopt(problem, adapter, options, z0, warm,
+                                               model.effort_limit)
         result = self._result(request, prep, problem, key, z, info, adapter, options)
         stats = result.stats
-        stats.time_build = t_build
+        stats.time_build = t_build + t_setup
         stats.time_guess = t_guess
         stats.time_callbacks = adapter.time_callbacks
         stats.time_ipopt = t_solve - adapter.time_callbacks
@@ -446,139 +429,34 @@ class Planner:
                       'mult_x_u': info['mult_x_U'], 'shape': key})
 
 
-def _reach_bound(model):
-    """Upper bound on the distance from the first joint to the end effector along the tree."""
-    child_joint = {int(c): j for j, c in enumerate(model.joint_child)}
-    body = model.ee_body
-    point = np.asarray(model.ee_offset)
-    total = 0.0
-    while True:
-        j = child_joint[body]
-        total += float(np.linalg.norm(point - model.joint_p2[j]))
-        parent = int(model.joint_parent[j])
-        if parent < 0:
-            return total, np.asarray(model.joint_p1[j])
-        point = model.joint_p1[j]
-        body = parent
-
-
-def _check_reach(model, goal, orientation, theta0):
-    """Raise ``UNREACHABLE`` for a goal outside the workspace (bound, then IK)."""
-    bound, base = _reach_bound(model)
-    distance = float(np.linalg.norm(goal - base))
-    if distance > bound * (1.0 + 1e-9):
-        raise MctrajError(ErrorCode.UNREACHABLE,
-                          f'goal {goal.tolist()} is {distance:.4g} m from the base, beyond the '
-                          f'reach of {bound:.4g} m', goal=goal.tolist())
-    _, residual = goal_configuration(model, goal, orientation, theta0)
-    if residual > IK_REACH_TOL:
-        raise MctrajError(ErrorCode.UNREACHABLE,
-                          f'goal {goal.tolist()} is outside the workspace: the closest '
-                          f'configuration found misses it by {residual:.3g}', goal=goal.tolist())
-
-
-def goal_configuration(model, goal, orientation, theta0):
+def _run_ipopt(problem, adapter, options, z0, warm, effort_limit):
     """
-    Solve inverse kinematics for the goal; returns ``(theta, residual)``.
+    Run Ipopt on ``problem`` through ``adapter``; return ``(z, info, t_setup, t_solve)``.
 
-    Starts from the request's start, then the configured start and the zero
-    configuration, then seeded random restarts (damped least squares stalls
-    in local minima, more often with an orientation goal); the first seed
-    that reaches the goal wins, else the closest.
+    ``options`` are checked (:func:`ipopt_options.check`); ``warm`` holds the
+    duals of a warm start (or None). Times are wall seconds of setting the
+    problem up and of the solve itself.
     """
-    lo = np.where(np.isfinite(model.lower), model.lower, -np.pi)
-    hi = np.where(np.isfinite(model.upper), model.upper, np.pi)
-    rng = np.random.default_rng(IK_SEED)
-    restarts = IK_RESTARTS * (2 if orientation is not None else 1)
-    seeds = [np.asarray(theta0, dtype=float), np.asarray(model.start_positions, dtype=float),
-             np.clip(np.zeros(model.nj), lo, hi)]
-    seeds += [rng.uniform(lo, hi) for _ in range(restarts)]
-    best = None
-    for seed in seeds:
-        cand = inverse_kinematics(model, goal, seed, orientation)
-        if best is None or cand[1] < best[1]:
-            best = cand
-        if best[1] <= IK_REACH_TOL:
-            break
-    return best
-
-
-def _static_guess(model, x):
-    """Gravity-compensating torques and multipliers for each pose; (K, nu), (K, nj, 5)."""
-    pairs = [simulate.gravity_compensation(model, xk) for xk in x]
-    return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
-
-
-def _initial_guess(prep, problem, request, sim_cache):
-    """
-    Build poses, torques, multipliers, reference attitudes and warm-start duals.
-
-    ``sim_cache`` keeps the paper guess's forward simulations (deterministic
-    in robot, shape, start and torque slope), so a repeat solve redoes none.
-    """
-    model, n, h = prep.model, prep.knots, prep.h
-    lim = np.where(np.isfinite(model.effort_limit), model.effort_limit, np.inf)
-    warm = None
-    ref_theta = None
-    if prep.guess == 'warm':
-        prev = request.warm_start
-        if prev.solution.get('shape') == problem_key(problem) and 'z' in prev.solution:
-            x, u, lam = problem.unpack(prev.solution['z'])
-            x[:2] = prep.x_start
-            warm = prev.solution
-        else:
-            t = np.arange(n) * h
-            theta = np.stack([np.interp(t * prev.times[-1] / t[-1], prev.times,
-                                        prev.joint_positions[:, j]) for j in range(model.nj)],
-                             axis=-1)
-            theta[0] = prep.theta0
-            x = kinematics.forward_kinematics(model, theta)
-            u, lam = _static_guess(model, x[1:-1])
-            u = np.concatenate([u, u[-1:]])
-    elif prep.guess == 'interpolation':
-        theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
-        s = np.linspace(0.0, 1.0, n)[:, None]
-        ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
-        x = kinematics.forward_kinematics(model, ref_theta)
-        x[:2] = prep.x_start
-        u, lam = _static_guess(model, x[1:-1])
-        u = np.concatenate([u, u[-1:]])
-    else:
-        x = np.broadcast_to(prep.x_start[0], (n, model.nb, 7)).copy()
-        x[1] = prep.x_start[1]
-        if prep.guess == 'paper':
-            slope = float(model.settings['initial_guess']['torque_slope'])
-            u = slope * np.arange(n - 1)[:, None] * h * np.ones(model.nu)
-            key = (problem_key(problem), prep.x_start.tobytes(), slope)
-            if key not in sim_cache:
-                try:
-                    sim_cache[key] = simulate.simulate(
-                        model, prep.x_start[0], prep.x_start[1], u, h)[1]
-                except MctrajError:
-                    sim_cache[key] = np.broadcast_to(
-                        simulate.gravity_compensation(model, x[1])[1], (n - 2, model.nj, 5))
-            lam = sim_cache[key].copy()
-        else:
-            ug, lg = simulate.gravity_compensation(model, x[1])
-            u = np.broadcast_to(ug, (n - 1, model.nu)).copy()
-            lam = np.broadcast_to(lg, (n - 2, model.nj, 5)).copy()
-    u = np.clip(u, -lim, lim)
-    q_ref = None
-    if problem.weights.attitude:
-        if ref_theta is None:
-            theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
-            s = np.linspace(0.0, 1.0, n)[:, None]
-            ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
-        q_ref = kinematics.forward_kinematics(model, ref_theta)[..., 3:]
-        q_ref *= np.where(np.sum(q_ref * x[..., 3:], axis=-1, keepdims=True) < 0, -1.0, 1.0)
-    return x, u, lam, q_ref, warm
-
-
-def problem_key(problem):
-    """Return the cache key of a problem (robot, gravity, knots, h, orientation goal, kind)."""
-    return (problem.model.name, tuple(problem.model.gravity), problem.knots,
-            round(problem.h, 12), problem.orientation_goal,
-            getattr(problem, 'coordinates', 'maximal'))
+    t_setup = time.perf_counter()
+    lb, ub, cl, cu = problem.bounds(effort_limit)
+    ipopt = cyipopt.Problem(n=problem.n, m=problem.m, problem_obj=adapter,
+                            lb=lb, ub=ub, cl=cl, cu=cu)
+    ipopt_options.apply(ipopt, options)
+    # Ipopt applies these only with nlp_scaling_method user-scaling (our default).
+    ipopt.set_problem_scaling(1.0, problem.variable_scaling(), None)
+    solve_kwargs = {}
+    if warm is not None:
+        ipopt.add_option('warm_start_init_point', 'yes')
+        solve_kwargs = {'lagrange': warm['mult_g'], 'zl': warm['mult_x_l'],
+                        'zu': warm['mult_x_u']}
+    t_setup = time.perf_counter() - t_setup
+    t_solve = time.perf_counter()
+    try:
+        z, info = ipopt.solve(z0, **solve_kwargs)
+    finally:
+        t_solve = time.perf_counter() - t_solve
+        ipopt.close()
+    return z, info, t_setup, t_solve
 
 
 def validate_plan(model, prep, x, u, angles, violation, simulator=simulate.simulate):

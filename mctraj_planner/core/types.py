@@ -89,7 +89,7 @@ class PlanRequest:
         ``'maximal'`` (default, :mod:`.nlp`) or ``'minimal'`` (joint angles,
         :mod:`.minimal`, the paper's baseline; limited-memory Hessian only).
     initial_guess : str
-        ``'auto'`` or a name from :data:`mctraj_planner.core.solve.INITIAL_GUESSES`.
+        ``'auto'`` or a name from :data:`mctraj_planner.core.guess.INITIAL_GUESSES`.
     gravity : float or None
         Override of the gravity magnitude (m/s^2, along -z); None keeps the
         robot's setting.

@@ -11,9 +11,12 @@ the workspace before any solve, with a bound on the reach and then inverse
 kinematics (:func:`goal_configuration`).
 """
 
+from typing import Optional, Tuple
+
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import simulate
 from mctraj_planner.core.baseline import inverse_kinematics
+from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 
@@ -23,7 +26,7 @@ IK_RESTARTS = 8
 IK_SEED = 7
 
 
-def reach_bound(model):
+def reach_bound(model) -> Tuple[float, np.ndarray]:
     """Upper bound on the distance from the first joint to the end effector along the tree."""
     child_joint = {int(c): j for j, c in enumerate(model.joint_child)}
     body = model.ee_body
@@ -39,7 +42,8 @@ def reach_bound(model):
         body = parent
 
 
-def check_reach(model, goal, orientation, theta0):
+def check_reach(model, goal: np.ndarray, orientation: Optional[np.ndarray],
+                theta0: np.ndarray) -> None:
     """Raise ``UNREACHABLE`` for a goal outside the workspace (bound, then IK)."""
     bound, base = reach_bound(model)
     distance = float(np.linalg.norm(goal - base))
@@ -54,7 +58,8 @@ def check_reach(model, goal, orientation, theta0):
                           f'configuration found misses it by {residual:.3g}', goal=goal.tolist())
 
 
-def goal_configuration(model, goal, orientation, theta0):
+def goal_configuration(model, goal: np.ndarray, orientation: Optional[np.ndarray],
+                       theta0: np.ndarray) -> Tuple[np.ndarray, float]:
     """
     Solve inverse kinematics for the goal; returns ``(theta, residual)``.
 
@@ -80,13 +85,13 @@ def goal_configuration(model, goal, orientation, theta0):
     return best
 
 
-def static_guess(model, x):
+def static_guess(model, x: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Gravity-compensating torques and multipliers for each pose; (K, nu), (K, nj, 5)."""
     pairs = [simulate.gravity_compensation(model, xk) for xk in x]
     return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
 
-def initial_guess(prep, problem, request, sim_cache):
+def initial_guess(prep, problem, request: PlanRequest, sim_cache: dict) -> tuple:
     """
     Build poses, torques, multipliers, reference attitudes and warm-start duals.
 
@@ -162,7 +167,7 @@ def _reference_attitudes(prep, x, ref_theta=None):
     return q_ref
 
 
-def problem_key(problem):
+def problem_key(problem) -> tuple:
     """Return the cache key of a problem (robot, gravity, knots, h, orientation goal, kind)."""
     return (problem.model.name, tuple(problem.model.gravity), problem.knots,
             round(problem.h, 12), problem.orientation_goal,

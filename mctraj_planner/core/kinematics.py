@@ -10,15 +10,18 @@ reference. Batched over leading axes (knots); poses are ``(..., nb, 7)``,
 quaternions scalar first.
 """
 
+from typing import Optional
+
 from mctraj_planner.core import pose as pose_ops
 from mctraj_planner.core import quaternion
 from mctraj_planner.core.urdf import to_pinocchio_q
 from mctraj_planner.errors import invalid
 import numpy as np
+from numpy.typing import ArrayLike
 import pinocchio
 
 
-def forward_kinematics(model, theta):
+def forward_kinematics(model, theta: ArrayLike) -> np.ndarray:
     """
     All body poses from joint angles (issue 3 item 6).
 
@@ -58,7 +61,7 @@ def forward_kinematics(model, theta):
     return np.concatenate([r, q], axis=-1)
 
 
-def relative_quaternions(model, poses):
+def relative_quaternions(model, poses: ArrayLike) -> np.ndarray:
     """
     Return ``q_rel = q0* (x) q_parent* (x) q_child`` of every joint; (..., nj, 4).
 
@@ -80,7 +83,7 @@ def relative_quaternions(model, poses):
                           quaternion.mul(quaternion.conj(q_parent), q_child))
 
 
-def joint_angles(model, poses, reference=None):
+def joint_angles(model, poses: ArrayLike, reference: Optional[ArrayLike] = None) -> np.ndarray:
     """
     Joint angles from link poses (issue 3 item 6).
 
@@ -115,7 +118,7 @@ def joint_angles(model, poses, reference=None):
     return theta
 
 
-def joint_velocities(model, angles, h):
+def joint_velocities(model, angles: ArrayLike, h: float) -> np.ndarray:
     """
     Joint rates from unwrapped joint angles at knots spaced h apart.
 
@@ -142,7 +145,7 @@ def joint_velocities(model, angles, h):
     return np.gradient(angles, h, axis=0)
 
 
-def end_effector_position(model, poses):
+def end_effector_position(model, poses: ArrayLike) -> np.ndarray:
     """
     Return the end-effector point ``r + A(q) ee_offset`` of the ee body; (..., 3).
 
@@ -158,7 +161,8 @@ def end_effector_position(model, poses):
     return pose_ops.transform_point(poses[..., model.ee_body, :], model.ee_offset)
 
 
-def pinocchio_link_poses(model, theta, data=None):
+def pinocchio_link_poses(model, theta: ArrayLike,
+                         data: Optional[pinocchio.Data] = None) -> np.ndarray:
     """
     Body-frame poses from pinocchio's forward kinematics (the reference).
 
@@ -189,7 +193,7 @@ def pinocchio_link_poses(model, theta, data=None):
     return out
 
 
-def link_frame_poses(model, poses):
+def link_frame_poses(model, poses: ArrayLike) -> np.ndarray:
     """
     Return the URDF link-frame poses of body poses; (..., nb, 7), quaternion w first.
 

@@ -40,6 +40,7 @@ import dataclasses
 import pathlib
 import threading
 import types
+from typing import Mapping, Optional, Tuple, Union
 
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion
@@ -168,7 +169,8 @@ class MechanismModel:
         return (_rebuild, (self.urdf, robot_settings.thaw(self.settings)))
 
     @classmethod
-    def from_urdf(cls, urdf, settings=None):
+    def from_urdf(cls, urdf: Union[str, pathlib.Path],
+                  settings: Optional[Mapping] = None) -> 'MechanismModel':
         """
         Build the model from a URDF and planning settings.
 
@@ -388,7 +390,7 @@ def _rebuild(urdf, settings):
 # --------------------------------------------------------------------------- robots on disk
 
 
-def config_dir():
+def config_dir() -> pathlib.Path:
     """
     Find the package's ``config/`` folder: installed share first, else the source tree.
 
@@ -412,12 +414,13 @@ def config_dir():
     return pathlib.Path(__file__).resolve().parents[2] / 'config'
 
 
-def available_robots():
+def available_robots() -> Tuple[str, ...]:
     """Names of the robots shipped in ``config/robots/*.yaml``; sorted tuple."""
     return tuple(sorted(path.stem for path in (config_dir() / 'robots').glob('*.yaml')))
 
 
-def load_robot(name_or_path, overrides=None):
+def load_robot(name_or_path: Union[str, pathlib.Path],
+               overrides: Optional[Mapping] = None) -> MechanismModel:
     """
     Load a robot: its YAML settings and the URDF the YAML names.
 
@@ -457,7 +460,7 @@ def load_robot(name_or_path, overrides=None):
     return MechanismModel.from_urdf(urdf_path, settings)
 
 
-def default_goal(model):
+def default_goal(model: MechanismModel) -> Optional[np.ndarray]:
     """
     Return the settings' default end-effector goal, or None.
 

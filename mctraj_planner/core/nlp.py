@@ -47,6 +47,7 @@ callbacks loop over the pieces (a dozen), never over knots or bodies.
 """
 
 import dataclasses
+from typing import Tuple
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import kinematics
@@ -198,12 +199,12 @@ class TrajectoryProblem:
 
     # ------------------------------------------------------------------ structure
 
-    def parent_idx(self, knots):
+    def parent_idx(self, knots: np.ndarray) -> np.ndarray:
         """Pose columns of each joint's parent (-1 for the world); (len, nj, 7)."""
         pad = np.concatenate([self.idx_x[knots], np.full((len(knots), 1, 7), -1)], axis=1)
         return pad[:, self.model.joint_parent]
 
-    def parent_rows(self, rows):
+    def parent_rows(self, rows: np.ndarray) -> np.ndarray:
         """Rows (K, nb, c) of each joint's parent body (-1 for the world); (K, nj, c)."""
         pad = np.concatenate([rows, np.full(rows.shape[:1] + (1,) + rows.shape[2:], -1)],
                              axis=1)
@@ -285,7 +286,7 @@ class TrajectoryProblem:
                       else np.array(q_ref, dtype=float))
         self._cache_key = None
 
-    def bounds(self, effort_limit):
+    def bounds(self, effort_limit: np.ndarray) -> Tuple[np.ndarray, ...]:
         """
         Variable and constraint bounds ``(lb, ub, cl, cu)``.
 
@@ -307,7 +308,7 @@ class TrajectoryProblem:
             cl[block.rows], cu[block.rows] = block.bounds(self)
         return lb, ub, cl, cu
 
-    def variable_scaling(self):
+    def variable_scaling(self) -> np.ndarray:
         """
         Ipopt's variable scaling, shape (n,): torques and forces as impulses.
 
@@ -324,7 +325,7 @@ class TrajectoryProblem:
 
     # ------------------------------------------------------------------ packing
 
-    def pack(self, x, u, lam):
+    def pack(self, x: np.ndarray, u: np.ndarray, lam: np.ndarray) -> np.ndarray:
         """Decision vector from poses (N, nb, 7), torques (N-1, nu), forces (N-2, nj, 5)."""
         z = np.empty(self.n)
         z[self.idx_x[2:].ravel()] = np.asarray(x)[2:].ravel()
@@ -332,7 +333,7 @@ class TrajectoryProblem:
         z[self.idx_lam.ravel()] = np.asarray(lam).ravel()
         return z
 
-    def unpack(self, z):
+    def unpack(self, z: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Inverse of :meth:`pack`; the poses include the fixed start knots."""
         x = np.empty((self.knots, self.nb, 7))
         x[:2] = self.x_start
@@ -351,7 +352,7 @@ class TrajectoryProblem:
 
     # ------------------------------------------------------------------ functions
 
-    def ee_error(self, x):
+    def ee_error(self, x: np.ndarray) -> np.ndarray:
         """End-effector error of the free knots 2..N-1; (N-2, 3)."""
         return kinematics.end_effector_position(self.model, x[2:]) - self.goal_position
 
@@ -360,7 +361,7 @@ class TrajectoryProblem:
         return [(term, float(getattr(self.weights, term.weight))) for term in self.terms
                 if getattr(self.weights, term.weight)]
 
-    def objective(self, z):
+    def objective(self, z: np.ndarray) -> float:
         """Objective value (a float)."""
         st = self._state(z)
         f = 0.0
@@ -368,7 +369,7 @@ class TrajectoryProblem:
             f += term.value(self, st, w)
         return float(f)
 
-    def gradient(self, z):
+    def gradient(self, z: np.ndarray) -> np.ndarray:
         """Objective gradient, shape (n,)."""
         st = self._state(z)
         gx = np.zeros_like(st['x'])
@@ -380,7 +381,7 @@ class TrajectoryProblem:
         g[self.idx_u.ravel()] = gu.ravel()
         return g
 
-    def constraints(self, z):
+    def constraints(self, z: np.ndarray) -> np.ndarray:
         """Constraint values, shape (m,), in row order."""
         st = self._state(z)
         c = np.empty(self.m)
@@ -388,21 +389,21 @@ class TrajectoryProblem:
             c[block.rows.ravel()] = np.ravel(block.value(self, st))
         return c
 
-    def jacobianstructure(self):
+    def jacobianstructure(self) -> Tuple[np.ndarray, np.ndarray]:
         """``(rows, cols)`` of the constraint Jacobian, computed once."""
         return self.jac.rows, self.jac.cols
 
-    def jacobian(self, z):
+    def jacobian(self, z: np.ndarray) -> np.ndarray:
         """Constraint Jacobian values in :meth:`jacobianstructure` order."""
         st = self._state(z)
         return self.jac.assemble([value for block in self.blocks
                                   for value in block.jacobian(self, st)])
 
-    def hessianstructure(self):
+    def hessianstructure(self) -> Tuple[np.ndarray, np.ndarray]:
         """``(rows, cols)`` of the lower triangle of the Lagrangian Hessian."""
         return self.hess.rows, self.hess.cols
 
-    def hessian(self, z, lagrange, obj_factor):
+    def hessian(self, z: np.ndarray, lagrange: np.ndarray, obj_factor: float) -> np.ndarray:
         """Lower-triangle values of ``obj_factor * d2f + sum lagrange_i d2c_i``."""
         st = self._state(z)
         values = []

@@ -64,6 +64,7 @@ import copy
 import math
 import pathlib
 import types
+from typing import Any, Mapping, Optional, Sequence, Union
 
 from mctraj_planner.core import urdf as urdf_io
 from mctraj_planner.core.types import DEFAULT_DURATION, DEFAULT_KNOTS, MAX_DURATION
@@ -93,7 +94,7 @@ INITIAL_GUESS_KEYS = tuple(DEFAULT_INITIAL_GUESS)
 PHYSICS_KEYS = ('locked_joints', 'actuated_joints', 'ee_link', 'ee_offset', 'gravity')
 
 
-def freeze(value):
+def freeze(value: Any) -> Any:
     """Return a nested read-only view of plain settings (mappings and lists)."""
     if isinstance(value, (dict, types.MappingProxyType)):
         return types.MappingProxyType({str(k): freeze(v) for k, v in value.items()})
@@ -104,7 +105,7 @@ def freeze(value):
     return value
 
 
-def thaw(value):
+def thaw(value: Any) -> Any:
     """
     Return a plain, mutable copy (dicts and lists) of frozen settings.
 
@@ -125,7 +126,7 @@ def thaw(value):
     return value
 
 
-def hashable(value):
+def hashable(value: Any) -> Any:
     """Return a hashable form of frozen settings (nested tuples)."""
     if isinstance(value, types.MappingProxyType):
         return tuple(sorted((k, hashable(v)) for k, v in value.items()))
@@ -134,7 +135,7 @@ def hashable(value):
     return value
 
 
-def vector(settings, key, size):
+def vector(settings: Mapping, key: str, size: int) -> np.ndarray:
     """Return ``settings[key]`` as ``size`` finite floats; raise naming the key."""
     value = np.asarray(settings[key], dtype=float)
     if value.shape != (size,) or not np.all(np.isfinite(value)):
@@ -143,7 +144,7 @@ def vector(settings, key, size):
     return value
 
 
-def positive(settings, key):
+def positive(settings: Mapping, key: str) -> float:
     """Return ``settings[key]`` as a positive finite float; raise naming the key."""
     value = settings[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 \
@@ -153,7 +154,7 @@ def positive(settings, key):
     return float(value)
 
 
-def check_keys(mapping, allowed, where):
+def check_keys(mapping: Optional[Mapping], allowed: Sequence[str], where: str) -> dict:
     """Return ``mapping`` as a dict (None: empty); raise for a key not in ``allowed``."""
     if mapping is None:
         return {}
@@ -166,7 +167,7 @@ def check_keys(mapping, allowed, where):
     return dict(mapping)
 
 
-def merge(base, override):
+def merge(base: Mapping, override: Optional[Mapping]) -> dict:
     """Return ``base`` with ``override`` merged in: mappings merge, anything else replaces."""
     out = dict(base)
     for key, value in (override or {}).items():
@@ -177,7 +178,7 @@ def merge(base, override):
     return out
 
 
-def default_settings(urdf_model):
+def default_settings(urdf_model: Any) -> dict:
     """
     Return the planning settings for an arbitrary URDF (``mctraj plan --urdf FILE``).
 
@@ -223,7 +224,8 @@ def default_settings(urdf_model):
     }
 
 
-def read_settings_file(path, overrides=None) -> dict:
+def read_settings_file(path: Union[str, pathlib.Path],
+                       overrides: Optional[Mapping] = None) -> dict:
     """
     Read a settings YAML file; merge ``overrides`` over it.
 
@@ -258,7 +260,8 @@ def read_settings_file(path, overrides=None) -> dict:
     return merge(settings, overrides)
 
 
-def check_planning(full, joint_names, lower, upper):
+def check_planning(full: dict, joint_names: Sequence[str], lower: np.ndarray,
+                   upper: np.ndarray) -> np.ndarray:
     """
     Check the planning part of complete settings; return the start angles.
 
@@ -321,6 +324,6 @@ def check_planning(full, joint_names, lower, upper):
     return start
 
 
-def complete(defaults, given):
+def complete(defaults: Mapping, given: Mapping) -> dict:
     """Return the complete settings: ``given`` merged over a deep copy of ``defaults``."""
     return merge(copy.deepcopy(defaults), given)

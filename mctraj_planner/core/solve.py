@@ -37,6 +37,7 @@ import dataclasses
 import logging
 import threading
 import time
+from typing import Any, Callable, Optional, Tuple
 
 import cyipopt
 from mctraj_planner.core import guess as guesses
@@ -49,7 +50,8 @@ from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import simulate
 from mctraj_planner.core import types
-from mctraj_planner.core.types import IterationInfo, PlanResult, SolveStats, Validation
+from mctraj_planner.core.types import IterationInfo, PlanRequest, PlanResult, SolveStats
+from mctraj_planner.core.types import Validation
 from mctraj_planner.errors import clip_text, ErrorCode, invalid, MctrajError
 import numpy as np
 import yaml
@@ -72,7 +74,7 @@ IPOPT_STATUS = {
     -102: 'Insufficient_Memory', -199: 'Internal_Error'}
 
 
-def load_solver_options(name):
+def load_solver_options(name: str) -> dict:
     """
     Ipopt options of a named set: ``config/solver/default.yaml`` merged with ``<name>.yaml``.
 
@@ -202,18 +204,18 @@ class Planner:
         for model in robots:
             self.add_robot(model)
 
-    def add_robot(self, model):
+    def add_robot(self, model: mechanism.MechanismModel) -> None:
         """Make ``model`` plannable under ``model.name`` (replacing any robot of that name)."""
         self._robots[model.name] = model
         self._problems = {k: v for k, v in self._problems.items() if k[0] != model.name}
         self._guesses = {k: v for k, v in self._guesses.items() if k[0][0] != model.name}
 
     @property
-    def robot_names(self):
+    def robot_names(self) -> Tuple[str, ...]:
         """Names of the robots added so far (shipped ones load on first use)."""
         return tuple(self._robots)
 
-    def robot(self, name):
+    def robot(self, name: str) -> mechanism.MechanismModel:
         """Return the model of robot ``name``; raises ``MctrajError(UNKNOWN_ROBOT)``."""
         if name not in self._robots:
             if not isinstance(name, str) or name not in mechanism.available_robots():
@@ -226,7 +228,7 @@ class Planner:
 
     # ------------------------------------------------------------------ validation
 
-    def validate(self, request):
+    def validate(self, request: PlanRequest) -> None:
         """Check a request without solving; raises :class:`MctrajError`."""
         self._prepare(request)
 
@@ -295,7 +297,8 @@ class Planner:
 
     # ------------------------------------------------------------------ solving
 
-    def problem(self, model, knots, h, orientation_goal, coordinates='maximal'):
+    def problem(self, model: mechanism.MechanismModel, knots: int, h: float,
+                orientation_goal: bool, coordinates: str = 'maximal') -> tuple:
         """
         Return the cached problem of a robot, shape and formulation.
 
@@ -313,7 +316,8 @@ class Planner:
                 self._problems[key] = kind(model, knots, h, weights, orientation_goal)
             return self._problems[key], key
 
-    def plan(self, request, on_iteration=None, cancel=None):
+    def plan(self, request: PlanRequest, on_iteration: Optional[Callable] = None,
+             cancel: Any = None) -> PlanResult:
         """
         Plan a trajectory.
 
@@ -459,7 +463,9 @@ def _run_ipopt(problem, adapter, options, z0, warm, effort_limit):
     return z, info, t_setup, t_solve
 
 
-def validate_plan(model, prep, x, u, angles, violation, simulator=simulate.simulate):
+def validate_plan(model: mechanism.MechanismModel, prep: _Prepared, x: np.ndarray,
+                  u: np.ndarray, angles: np.ndarray, violation: float,
+                  simulator: Callable = simulate.simulate) -> Validation:
     """
     Run the checks of issue 4 item 7; returns a :class:`Validation`.
 
@@ -500,7 +506,8 @@ def validate_plan(model, prep, x, u, angles, violation, simulator=simulate.simul
 _DEFAULT = None
 
 
-def plan(request, on_iteration=None, cancel=None):
+def plan(request: PlanRequest, on_iteration: Optional[Callable] = None,
+         cancel: Any = None) -> PlanResult:
     """Plan with a process-wide default :class:`Planner` (shipped robots)."""
     global _DEFAULT
     if _DEFAULT is None:

@@ -13,10 +13,12 @@ and pinocchio configurations (continuous joints as cos, sin).
 
 import math
 import pathlib
+from typing import Dict, Mapping, Optional, Tuple, Union
 import xml.etree.ElementTree as ElementTree
 
 from mctraj_planner.errors import invalid
 import numpy as np
+from numpy.typing import ArrayLike
 import pinocchio
 
 # pinocchio joint models accepted as revolute (bounded) or continuous (nq = 2: cos, sin).
@@ -27,7 +29,7 @@ _CONTINUOUS_MODELS = frozenset(
      'JointModelRevoluteUnboundedUnaligned'])
 
 
-def urdf_text(urdf) -> str:
+def urdf_text(urdf: Union[str, pathlib.Path]) -> str:
     """Return the XML text of ``urdf`` (a path or the XML itself)."""
     if isinstance(urdf, pathlib.Path) or not str(urdf).lstrip().startswith('<'):
         path = pathlib.Path(urdf)
@@ -38,7 +40,7 @@ def urdf_text(urdf) -> str:
     return str(urdf)
 
 
-def urdf_tree(text):
+def urdf_tree(text: str) -> Tuple[str, str, Dict[str, str]]:
     """Robot name, root link and ``{joint: type}`` from the URDF XML."""
     try:
         root = ElementTree.fromstring(text)
@@ -63,14 +65,14 @@ def urdf_tree(text):
     return root.get('name', ''), roots[0], joint_types
 
 
-def build_pinocchio(text):
+def build_pinocchio(text: str) -> pinocchio.Model:
     try:
         return pinocchio.buildModelFromXML(text)
     except (ValueError, RuntimeError) as exc:
         raise invalid(f'pinocchio cannot parse the URDF: {exc}')
 
 
-def joint_kind(pin_model, jid):
+def joint_kind(pin_model: pinocchio.Model, jid: int) -> Optional[str]:
     """``'revolute'``, ``'continuous'`` or None (any other joint model)."""
     short = pin_model.joints[jid].shortname()
     if short in _REVOLUTE_MODELS:
@@ -80,7 +82,7 @@ def joint_kind(pin_model, jid):
     return None
 
 
-def child_link(pin_model, jid):
+def child_link(pin_model: pinocchio.Model, jid: int) -> str:
     """Name of the URDF link attached to pinocchio joint ``jid`` (its BODY frame)."""
     joint_frame = pin_model.getFrameId(pin_model.names[jid], pinocchio.FrameType.JOINT)
     for frame in pin_model.frames:
@@ -90,7 +92,7 @@ def child_link(pin_model, jid):
     raise invalid(f'joint {pin_model.names[jid]!r} has no child link in pinocchio')
 
 
-def lock_joints(pin_model, locked):
+def lock_joints(pin_model: pinocchio.Model, locked: Mapping) -> pinocchio.Model:
     """Reduce the model by freezing ``locked`` ({joint: value}) joints."""
     if not locked:
         return pin_model
@@ -112,7 +114,7 @@ def lock_joints(pin_model, locked):
     return pinocchio.buildReducedModel(pin_model, ids, q_ref)
 
 
-def to_pinocchio_q(model, theta):
+def to_pinocchio_q(model, theta: ArrayLike) -> np.ndarray:
     """
     Joint angles to a pinocchio configuration (continuous joints as cos, sin).
 
@@ -141,7 +143,7 @@ def to_pinocchio_q(model, theta):
     return out
 
 
-def from_pinocchio_q(model, q):
+def from_pinocchio_q(model, q: ArrayLike) -> np.ndarray:
     """
     Inverse of :func:`to_pinocchio_q`; continuous angles in (-pi, pi].
 
@@ -169,7 +171,7 @@ def from_pinocchio_q(model, q):
     return out
 
 
-def perpendiculars(axis):
+def perpendiculars(axis: np.ndarray) -> np.ndarray:
     """
     Two unit vectors orthonormal to each axis; (nj, 2, 3), right-handed with it.
 

@@ -34,6 +34,8 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-lxml</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>
+  <!-- The strict log reader of the tests, rosbags (pip, pinned in requirements.txt),
+       has no rosdep key either. -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -14,7 +14,6 @@ import os
 from pathlib import Path
 import subprocess
 import sys
-import time
 
 import log_samples
 from mctraj_planner.cli import main
@@ -194,7 +193,7 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
                              lambda msg: received['joint_trajectory'].append(msg), latched)
     node.create_subscription(
         SolverIteration, topic_name('iterations', namespace=NAMESPACE),
-        lambda msg: received['iterations'].append((time.monotonic(), msg)),
+        lambda msg, info: received['iterations'].append((info['source_timestamp'] * 1e-9, msg)),
         QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
     env = dict(os.environ)
     proc = subprocess.Popen(
@@ -219,7 +218,9 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
     assert received['joint_trajectory'] == [sample['joint_trajectory'] for sample in samples]
     iterations = [msg for _, msg in received['iterations']]
     assert iterations == [msg for sample in samples for msg in sample['iterations']]
-    # Logged 10 ms apart, replayed at --rate 2: about 5 ms apart (never faster).
+    # Logged 10 ms apart, replayed at --rate 2: about 5 ms apart (never faster). The
+    # publisher's own write times (DDS source timestamps), not when this test's
+    # executor got round to the callbacks.
     stamps = [t for t, _ in received['iterations'][:8]]
     assert stamps[-1] - stamps[0] >= 7 * TICK_NS * 1e-9 / 2 * 0.8
     assert report['published']['duration'] >= (n_messages - 3) * TICK_NS * 1e-9 / 2 * 0.8

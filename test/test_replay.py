@@ -209,7 +209,7 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
             proc.kill()
         executor.shutdown()
         node.destroy_node()
-    assert done, f'received {[(k, len(v)) for k, v in received.items()]}; {err}'
+    assert done, f'received {[(k, len(v)) for k, v in received.items()]}; {out}; {err}'
     assert proc.returncode == 0, err
     report = json.loads(out)
     n_messages = sum(len(s['iterations']) + 5 for s in samples)

@@ -134,3 +134,53 @@ def test_readme_documents_the_summary_keys():
     documented = tuple(re.findall(r'^\| `(\w+)` \|', section, flags=re.M))
     assert documented == SUMMARY_KEYS
     assert output.SUMMARY_KEYS == SUMMARY_KEYS
+
+
+def _cli_functions():
+    import ast
+
+    for path in sorted((ROOT / 'mctraj_planner' / 'cli').glob('*.py')):
+        tree = ast.parse(path.read_text())
+        for node in tree.body:
+            if isinstance(node, ast.FunctionDef):
+                yield path, node
+
+
+MAX_MODULE_LINES = 500
+MAX_FUNCTION_LINES = 60
+
+
+def test_cli_modules_and_functions_stay_small():
+    """No cli module over 500 lines; no function over 60 without its docstring saying why."""
+    long_modules = [path.name for path in (ROOT / 'mctraj_planner' / 'cli').glob('*.py')
+                    if len(path.read_text().splitlines()) > MAX_MODULE_LINES]
+    assert not long_modules, long_modules
+    import ast
+    long_functions = [
+        f'{path.name}:{node.name} ({node.end_lineno - node.lineno + 1} lines)'
+        for path, node in _cli_functions()
+        if node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES
+        and 'long because' not in (ast.get_docstring(node) or '')]
+    assert not long_functions, long_functions
+
+
+def test_public_cli_functions_have_type_hints():
+    missing = [f'{path.name}:{node.name}' for path, node in _cli_functions()
+               if not node.name.startswith('_')
+               and (node.returns is None or any(arg.annotation is None for arg in
+                                                node.args.args + node.args.kwonlyargs))]
+    assert not missing, missing
+
+
+def test_python_dash_m_runs_the_same_command():
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, '-m', 'mctraj_planner', '--help'], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    for verb in cli.VERBS:
+        assert verb in proc.stdout, proc.stdout
+    proc = subprocess.run([sys.executable, '-m', 'mctraj_planner', 'bench', '--robot', 'x'],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "unknown problem 'x'" in proc.stderr, proc.stderr

@@ -16,6 +16,7 @@ stderr); ``--plots DIR`` writes the PNGs of :mod:`.figures`.
 import argparse
 import math
 import os
+from typing import Any, List
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_json_argument
@@ -125,7 +126,7 @@ def _table(header, rows):
     return '\n'.join(lines)
 
 
-def paper_markdown(rows, comparison, machine):
+def paper_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
     """Tables I and II as measured here, with the paper's columns and footnotes."""
     parts = [f'## Paper suite (Tables I and II), measured here\n\n{machine}\n']
     for problem in dict.fromkeys(r['problem'] for r in rows):
@@ -151,7 +152,7 @@ def paper_markdown(rows, comparison, machine):
     return '\n'.join(parts)
 
 
-def robustness_markdown(rows, comparison, machine):
+def robustness_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
     """Success rate and iteration/time spread per set and formulation."""
     summary = comparison.robustness_summary(rows)
     table = [[s['set'], s['formulation'], f'{s["successes"]}/{s["count"]}',
@@ -168,7 +169,8 @@ def robustness_markdown(rows, comparison, machine):
     return text
 
 
-def scaling_markdown(rows, comparison, machine, base_links, base_knots):
+def scaling_markdown(rows: List[dict], comparison: Any, machine: str, base_links: int,
+                     base_knots: int) -> str:
     """Per-shape figures and the fitted exponents of time per iteration."""
     table = [[r['problem'], r['formulation'], str(r['links']), str(r['knots']),
               _cell(r.get('status'), 's'), _cell(r.get('iterations'), 'd'),
@@ -188,12 +190,8 @@ def scaling_markdown(rows, comparison, machine, base_links, base_knots):
                       'total vs knots', 'total vs links'], fits) + '\n')
 
 
-def run_suite(args: argparse.Namespace) -> int:
-    """Run one comparison suite (``--suite``); see :func:`main` for the exit code."""
-    from mctraj_planner.core import comparison
-    from mctraj_planner.errors import ErrorCode, MctrajError
-
-    workers = comparison.default_jobs_count() if args.jobs is None else args.jobs
+def _suite_params(args, comparison):
+    """Return the ``suite_jobs`` keywords of the options, and the scaling base shape."""
     params = {}
     if args.timeout is not None:
         params['timeout'] = args.timeout
@@ -216,6 +214,16 @@ def run_suite(args: argparse.Namespace) -> int:
             params['knots'] = tuple(args.knots)
             base_knots = args.knots[0] if base_knots not in args.knots else base_knots
         params.update(base_links=base_links, base_knots=base_knots)
+    return params, base_links, base_knots
+
+
+def run_suite(args: argparse.Namespace) -> int:
+    """Run one comparison suite (``--suite``); see :func:`main` for the exit code."""
+    from mctraj_planner.core import comparison
+    from mctraj_planner.errors import ErrorCode, MctrajError
+
+    workers = comparison.default_jobs_count() if args.jobs is None else args.jobs
+    params, base_links, base_knots = _suite_params(args, comparison)
     try:
         if workers < 1:
             raise MctrajError(ErrorCode.INVALID_REQUEST,

@@ -9,6 +9,7 @@ bad arguments, 3 if no service answers within ``--wait``.
 
 import argparse
 import time
+from typing import Any, List
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_planner_arguments
@@ -21,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_planner_arguments(parser)
 
 
-def summary_line(summary) -> str:
+def summary_line(summary: Any) -> str:
     """Return one human line of a ``mctraj_msgs/SolveSummary``."""
     if summary.success:
         return (f'{summary.robot}: OK in {summary.iterations} iterations, '
@@ -36,7 +37,7 @@ def no_goal(robot: str) -> int:
     return output.EXIT_USAGE
 
 
-def start_session(ros_argv, name):
+def start_session(ros_argv: List[str], name: str) -> Any:
     """Return a :class:`~mctraj_planner.ros.client.Session`, or None after saying why not."""
     from mctraj_planner.ros.client import Session
 

@@ -9,6 +9,7 @@ Each function writes one PNG and returns its path, or None without data.
 """
 
 import pathlib
+from typing import List, Optional
 
 import numpy as np
 
@@ -31,7 +32,8 @@ def _traced(rows, problem):
     return [r for r in rows if r['problem'] == problem and 'trace' in r]
 
 
-def end_effector_paths(rows, directory, problem='acrobot'):
+def end_effector_paths(rows: List[dict], directory: pathlib.Path,
+                       problem: str = 'acrobot') -> Optional[str]:
     """Fig. 2: the end-effector path in the x-z plane coloured by time, per formulation."""
     traced = _traced(rows, problem)
     if not traced:
@@ -67,7 +69,8 @@ def _torque_axes(ax, row, joints):
     ax.grid(True, alpha=0.3)
 
 
-def elbow_torque(rows, directory, problem='acrobot'):
+def elbow_torque(rows: List[dict], directory: pathlib.Path,
+                 problem: str = 'acrobot') -> Optional[str]:
     """Fig. 3: the acrobot's elbow torque against time, every formulation in one axes."""
     traced = _traced(rows, problem)
     if not traced:
@@ -87,7 +90,7 @@ def elbow_torque(rows, directory, problem='acrobot'):
     return _save(fig, directory / f'fig3_{problem}_elbow_torque.png')
 
 
-def objective_history(rows, directory):
+def objective_history(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
     """Fig. 4: objective against iteration, one axes per paper problem."""
     problems = list(dict.fromkeys(r['problem'] for r in rows if 'trace' in r))
     if not problems:
@@ -110,7 +113,7 @@ def objective_history(rows, directory):
     return _save(fig, directory / 'fig4_objective.png')
 
 
-def infeasibility_history(rows, directory):
+def infeasibility_history(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
     """Fig. 5: primal (top) and dual (bottom) infeasibility against iteration, per problem."""
     problems = list(dict.fromkeys(r['problem'] for r in rows if 'trace' in r))
     if not problems:
@@ -136,7 +139,7 @@ def infeasibility_history(rows, directory):
     return _save(fig, directory / 'fig5_infeasibility.png')
 
 
-def arm_torques(rows, directory):
+def arm_torques(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
     """Fig. 6: the arm's six joint torques, one axes per formulation (no gravity if run)."""
     problem = 'arm_nograv' if _traced(rows, 'arm_nograv') else 'arm'
     traced = _traced(rows, problem)
@@ -152,7 +155,8 @@ def arm_torques(rows, directory):
     return _save(fig, directory / f'fig6_{problem}_torques.png')
 
 
-def scaling_plot(rows, directory, base_links, base_knots):
+def scaling_plot(rows: List[dict], directory: pathlib.Path, base_links: int,
+                 base_knots: int) -> Optional[str]:
     """Log-log time per iteration against knots (at ``base_links``) and links (``base_knots``)."""
     ran = [r for r in rows if 'time_per_iteration_ms' in r]
     if not ran:
@@ -179,7 +183,9 @@ def scaling_plot(rows, directory, base_links, base_knots):
     return _save(fig, directory / 'scaling.png')
 
 
-def write_figures(suite, rows, directory, base_links=None, base_knots=None):
+def write_figures(suite: str, rows: List[dict], directory: pathlib.Path,
+                  base_links: Optional[int] = None,
+                  base_knots: Optional[int] = None) -> List[str]:
     """
     Write the figures of a suite's rows; returns the paths written.
 

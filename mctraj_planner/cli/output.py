@@ -151,7 +151,7 @@ def _from_trajectory(trajectory) -> dict:
                                         (float(a) for a in last.positions)))}
 
 
-def summary_dict(outcome=None, trajectory=None, *, robot: str = '',
+def summary_dict(outcome: Any = None, trajectory: Any = None, *, robot: str = '',
                  solve_id: str = '') -> dict:
     """
     Return the JSON form of a solve's outcome, the one key set of every verb.

@@ -10,7 +10,7 @@ human summary goes to stderr, ``--json`` prints :func:`~.output.summary_dict`.
 import argparse
 import math
 import time
-from typing import List, Optional
+from typing import Any, List, Optional
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_goal_arguments
@@ -44,8 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--verbose', action='store_true', help='print every Ipopt iteration')
 
 
-def load_model(planner, robot: Optional[str], urdf: Optional[str], ee_link: Optional[str],
-               ee_offset: Optional[List[float]]):
+def load_model(planner: Any, robot: Optional[str], urdf: Optional[str], ee_link: Optional[str],
+               ee_offset: Optional[List[float]]) -> Any:
     """
     Return the model that ``--robot`` or ``--urdf`` names, added to ``planner``.
 
@@ -98,7 +98,7 @@ def _request(args, planner):
         solve_id=f'cli-{time.time_ns()}')
 
 
-def human(result) -> str:
+def human(result: Any) -> str:
     """Return the human summary of a core result (three lines)."""
     s = result.stats
     head = 'OK' if result.success else result.code.name
@@ -117,7 +117,7 @@ def _print_iteration(info):
                f'  alpha {info.alpha_pr:.2e}')
 
 
-def write_mcap(path: str, request, outcome, model, iterations) -> int:
+def write_mcap(path: str, request: Any, outcome: Any, model: Any, iterations: List) -> int:
     """Write one solve's log to ``path``; return 0, or 3 after saying why not."""
     from mctraj_planner.core import settings as robot_settings
     from mctraj_planner.log.writer import SolveLog

@@ -45,6 +45,7 @@ import argparse
 import datetime
 import math
 import pathlib
+from typing import Any, List, Tuple
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_json_argument
@@ -88,7 +89,7 @@ def _err(text=''):
 # --------------------------------------------------------------------------- listing
 
 
-def solve_row(solve):
+def solve_row(solve: Any) -> dict:
     """
     Return the listing entry of a solve as plain JSON-safe data.
 
@@ -140,7 +141,7 @@ def _print_listing(files, rows):
                  f'{_fmt(row["cost"], ".6g", 12)}')
 
 
-def load_files(paths):
+def load_files(paths: List[str]) -> Tuple[List, List[dict], bool]:
     """
     Read every file; return (logs, file entries, ok).
 
@@ -201,7 +202,51 @@ def _print_resolve(rows, notes):
 # --------------------------------------------------------------------------- command
 
 
-def run_replay(args):
+def _bad_arguments(args):
+    """Return what is wrong with the numeric options, or ''."""
+    if args.rate <= 0 or not math.isfinite(args.rate):
+        return f'--rate must be > 0, got {args.rate}'
+    for name in ('cost_rtol', 'traj_atol'):
+        if not getattr(args, name) >= 0:
+            return f'--{name.replace("_", "-")} must be >= 0'
+    if args.iter_tol < 0:
+        return '--iter-tol must be >= 0'
+    return ''
+
+
+def _act(args, logs, solves, report):
+    """Publish, re-solve and plot as asked, filling ``report``; return True on a regression."""
+    regression = False
+    if args.publish and solves:
+        from mctraj_planner.ros.republish import publish
+
+        report['published'] = publish(solves, args.rate, getattr(args, 'ros_argv', ()))
+        if report['published']['interrupted']:
+            _err(f'--publish interrupted after {report["published"]["messages"]} messages')
+        if not args.json:
+            _err(f'published {report["published"]["messages"]} messages on '
+                 f'{len(report["published"]["topics"])} topics in '
+                 f'{report["published"]["duration"]:.2f} s')
+    if args.resolve:
+        resolve_rows, notes = resolve(logs, args.cost_rtol, args.traj_atol,
+                                      args.iter_tol)
+        report['resolve'] = resolve_rows
+        report['resolve_notes'] = notes
+        if not args.json:
+            _print_resolve(resolve_rows, notes)
+        if any(not row['ok'] for row in resolve_rows):
+            regression = True
+    if args.plots:
+        written = []
+        for solve in solves:
+            written.extend(plot_solve(solve, pathlib.Path(args.plots)))
+        report['plots'] = written
+        if not args.json:
+            _err(f'wrote {len(written)} plots to {args.plots}')
+    return regression
+
+
+def run_replay(args: argparse.Namespace) -> int:
     """
     Handle ``mctraj replay`` (see the module docstring); return the exit code.
 
@@ -215,15 +260,9 @@ def run_replay(args):
     int
 
     """
-    if args.rate <= 0 or not math.isfinite(args.rate):
-        _err(f'mctraj replay: error: --rate must be > 0, got {args.rate}')
-        return output.EXIT_USAGE
-    for name in ('cost_rtol', 'traj_atol'):
-        if not getattr(args, name) >= 0:
-            _err(f'mctraj replay: error: --{name.replace("_", "-")} must be >= 0')
-            return output.EXIT_USAGE
-    if args.iter_tol < 0:
-        _err('mctraj replay: error: --iter-tol must be >= 0')
+    problem = _bad_arguments(args)
+    if problem:
+        _err(f'mctraj replay: error: {problem}')
         return output.EXIT_USAGE
     logs, files, files_ok = load_files(args.files)
     solves = [solve for log in logs for solve in log.solves]
@@ -243,32 +282,8 @@ def run_replay(args):
         else:
             _err(f'error: {log.describe()}')
     try:
-        if args.publish and solves:
-            from mctraj_planner.ros.republish import publish
-
-            report['published'] = publish(solves, args.rate, getattr(args, 'ros_argv', ()))
-            if report['published']['interrupted']:
-                _err(f'--publish interrupted after {report["published"]["messages"]} messages')
-            if not args.json:
-                _err(f'published {report["published"]["messages"]} messages on '
-                     f'{len(report["published"]["topics"])} topics in '
-                     f'{report["published"]["duration"]:.2f} s')
-        if args.resolve:
-            resolve_rows, notes = resolve(logs, args.cost_rtol, args.traj_atol,
-                                          args.iter_tol)
-            report['resolve'] = resolve_rows
-            report['resolve_notes'] = notes
-            if not args.json:
-                _print_resolve(resolve_rows, notes)
-            if any(not row['ok'] for row in resolve_rows) and exit_code == output.EXIT_OK:
-                exit_code = output.EXIT_FAILED
-        if args.plots:
-            written = []
-            for solve in solves:
-                written.extend(plot_solve(solve, pathlib.Path(args.plots)))
-            report['plots'] = written
-            if not args.json:
-                _err(f'wrote {len(written)} plots to {args.plots}')
+        if _act(args, logs, solves, report) and exit_code == output.EXIT_OK:
+            exit_code = output.EXIT_FAILED
     except MctrajError as exc:
         _err(f'error: {exc.message}')
         report['error'] = exc.message

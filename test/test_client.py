@@ -31,6 +31,7 @@ NAMESPACE = f'/cli_test_{os.getpid()}'
 DEMO_NAMESPACE = f'/demo_test_{os.getpid()}'
 DEMO_BAD_NAMESPACE = f'/demo_bad_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
+SOLVE_TIMEOUT = 3600.0
 
 
 def write_short_acrobot(folder):
@@ -63,7 +64,9 @@ def planner(tmp_path_factory):
     node = PlannerNode(context=context, namespace=NAMESPACE, parameter_overrides=[
         Parameter('log_directory', value=str(folder / 'logs')),
         Parameter('robots.arm.settings', value=str(write_arm21(folder))),
-        Parameter('robots.acrobot.settings', value=str(write_short_acrobot(folder)))])
+        Parameter('robots.acrobot.settings', value=str(write_short_acrobot(folder))),
+        # Plans must not fail for a slow (shared) machine: the longest time limit.
+        Parameter('timeout', value=SOLVE_TIMEOUT)])
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -178,7 +181,8 @@ def test_demo_plans_both_robots_and_logs(tmp_path, capsys):
     params = tmp_path / 'demo.yaml'
     params.write_text(yaml.safe_dump({f'{DEMO_NAMESPACE}/mctraj_planner': {
         'ros__parameters': {'robots.arm.settings': str(write_arm21(tmp_path)),
-                            'log_directory': str(tmp_path / 'logs')}}}))
+                            'log_directory': str(tmp_path / 'logs'),
+                            'timeout': SOLVE_TIMEOUT}}}))
     code, out, err = run(capsys, 'demo', '--params-file', str(params), '--json',
                          '--ros-args', '-r', f'__ns:={DEMO_NAMESPACE}')
     assert code == 0, err

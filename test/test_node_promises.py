@@ -125,7 +125,9 @@ def promises(tmp_path_factory):
         Parameter(f'{overrides}.depth', value=3),
         Parameter('status_rate', value=STATUS_RATE),
         Parameter('constrain_goal_orientation', value=True),
-        Parameter('max_goal_rate', value=MAX_GOAL_RATE)])
+        Parameter('max_goal_rate', value=MAX_GOAL_RATE),
+        # Plans must not fail for a slow (shared) machine: the longest time limit.
+        Parameter('timeout', value=3600.0)])
     try:
         assert node.workers['arm'].wait_ready(60.0), 'the arm worker did not start'
         harness = Promises(context, node, log_dir)

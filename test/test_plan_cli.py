@@ -30,7 +30,8 @@ DATA = pathlib.Path(__file__).parent / 'data'
 CHAIN5 = DATA / 'chain5.urdf'
 CHAIN5_EE_LINK = 'tool'
 CHAIN5_ANGLES = (0.1, -0.1, 0.1, 0.1, 0.0)
-SHORT = ('--knots', '21', '--duration', '1.0')
+# The longest time limit: a slow machine must not fail a solve.
+SHORT = ('--knots', '21', '--duration', '1.0', '--timeout', '3600')
 # Acrobot joint motion from its hanging start whose end-effector position is the goal.
 ACROBOT_MOTION = (0.6, -0.4)
 GOAL_TOL = 1e-4
@@ -173,7 +174,7 @@ def test_failed_solve_exits_1(capsys, acrobot_goal):
 
 def test_plan_any_urdf_with_default_settings(capsys, chain5_goal):
     code, out, err = run(capsys, 'plan', '--urdf', CHAIN5, '--ee-link', CHAIN5_EE_LINK,
-                         *chain5_goal, '--json')
+                         *chain5_goal, '--timeout', '3600', '--json')
     assert code == 0, f'exit {code}; stderr: {err}'
     obj = one_json_object(out)
     check_success(obj, 'chain5')

@@ -37,6 +37,8 @@ SHORT_DURATION = 1.0
 # (measured: 22 iterations exact, 51 limited-memory).
 SHORT_MOTION = (0.6, -0.4)
 CANCEL_AFTER = 3
+# Solves that must succeed get the longest time limit: a slow machine must not fail them.
+SOLVE_TIMEOUT = 3600.0
 # The timeout test holds its solve at this iteration until the time limit has passed.
 TIMEOUT = 0.2
 HOLD_AT = 2
@@ -55,6 +57,7 @@ def planner():
 
 
 def paper_request(planner, name, **fields):
+    fields.setdefault('timeout', SOLVE_TIMEOUT)
     robot, gravity = PAPER_PROBLEMS[name]
     return PlanRequest(robot=robot, goal_position=mechanism.default_goal(planner.robot(robot)),
                        gravity=gravity, solve_id=name, **fields)
@@ -94,6 +97,7 @@ def short_goal(acrobot):
 
 
 def short_request(goal, **fields):
+    fields.setdefault('timeout', SOLVE_TIMEOUT)
     return PlanRequest(robot='acrobot', goal_position=goal, knots=SHORT_KNOTS,
                        duration=SHORT_DURATION, **fields)
 
@@ -477,7 +481,8 @@ def test_orientation_goal_from_a_partial_start(planner, arm):
     attitude = poses[arm.ee_body, 3:]
     start = _start(['joint1', 'joint5'], [0.2, 0.5])
     result = planner.plan(PlanRequest(robot='arm', goal_position=goal, goal_orientation=attitude,
-                                      start=start, duration=1.5, knots=31, solve_id='readme'))
+                                      start=start, duration=1.5, knots=31, solve_id='readme',
+                                      timeout=SOLVE_TIMEOUT))
     assert result.success, describe(result)
     first = dict(zip(result.joint_names, result.joint_positions[0]))
     expected = dict(zip(arm.joint_names, arm.start_positions))

@@ -113,7 +113,7 @@ def _cell(value, spec):
     if spec == 'd':
         return f'{int(value)}'
     if spec == '%':
-        return f'{100.0 * value:.2g}%'
+        return f'{100.0 * value:.3g}%'
     if spec == 's':
         return str(value)
     return format(value, spec)

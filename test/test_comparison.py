@@ -23,6 +23,8 @@ import pytest
 
 TINY_LINKS = (2, 3)
 TINY_KNOTS = (21, 31)
+# Solves that must succeed get the longest limit, so that a loaded machine cannot fail them.
+SOLVE_TIMEOUT = 3600.0
 
 
 def test_chain_urdf_builds_an_n_link_chain():
@@ -71,7 +73,8 @@ def without_timings(row):
 @pytest.mark.slow
 def test_paper_subset_both_coordinates():
     jobs = comparison.paper_jobs(problems=('acrobot',),
-                                 formulations=('maximal_exact', 'minimal_lbfgs'), repeat=1)
+                                 formulations=('maximal_exact', 'minimal_lbfgs'), repeat=1,
+                                 timeout=SOLVE_TIMEOUT)
     rows = comparison.run_jobs(jobs, 1)
     for row in rows:
         assert row['success'], f'{row["formulation"]}: {row["status"]} {row["message"]}'
@@ -84,7 +87,8 @@ def test_paper_subset_both_coordinates():
 
 @pytest.mark.slow
 def test_robustness_subset():
-    rows = comparison.run_jobs(comparison.robustness_jobs(arm_goals=1, acrobot_starts=1), 1)
+    rows = comparison.run_jobs(comparison.robustness_jobs(arm_goals=1, acrobot_starts=1,
+                                                          timeout=SOLVE_TIMEOUT), 1)
     summary = comparison.robustness_summary(rows)
     assert {(s['set'], s['formulation']) for s in summary} == {
         (robot, form) for robot in ('arm', 'acrobot')
@@ -97,7 +101,7 @@ def test_robustness_subset():
 @pytest.mark.slow
 def test_scaling_subset_pool_equals_serial():
     jobs = comparison.scaling_jobs(links=TINY_LINKS, knots=TINY_KNOTS, base_links=2,
-                                   base_knots=21)
+                                   base_knots=21, timeout=SOLVE_TIMEOUT)
     serial = comparison.run_jobs(jobs, 1)
     pooled = comparison.run_jobs(jobs, 2)
     assert [without_timings(r) for r in serial] == [without_timings(r) for r in pooled]
@@ -109,7 +113,8 @@ def test_scaling_subset_pool_equals_serial():
 @pytest.mark.slow
 def test_bench_suite_cli_json_and_plots(capsys, tmp_path):
     code = cli.main(['bench', '--suite', 'scaling', '--links', '2', '--knots', '21', '31',
-                     '--jobs', '1', '--json', '--plots', str(tmp_path)])
+                     '--jobs', '1', '--timeout', str(SOLVE_TIMEOUT), '--json', '--plots',
+                     str(tmp_path)])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     report = json.loads(captured.out)

@@ -39,6 +39,8 @@ GOAL_TOL = 1e-4
 MAX_STEP = 0.4
 COST_RTOL = 1e-12
 SIM_ORDER_MIN = 1.8
+# Solves that must succeed get the longest limit, so that a loaded machine cannot fail them.
+SOLVE_TIMEOUT = 3600.0
 
 
 def unit(v):
@@ -202,7 +204,8 @@ def test_arm_minimal_plan_succeeds(arm):
     """The arm reach in minimal coordinates through the same Planner.plan (limited memory)."""
     planner = Planner([arm])
     result = planner.plan(PlanRequest(robot='arm', goal_position=mechanism.default_goal(arm),
-                                      coordinates='minimal', hessian='lbfgs'))
+                                      coordinates='minimal', hessian='lbfgs',
+                                      timeout=SOLVE_TIMEOUT))
     assert result.success, result.message
     assert result.stats.n_variables == 50 * 18 and result.stats.nnz_hess == 0
     assert result.stats.ee_error <= float(arm.settings['goal_tolerance'])

@@ -61,6 +61,9 @@ PAPER_PROBLEMS = {
     'arm': ('arm', None, 'II'),
 }
 DEFAULT_TIMEOUT = 300.0
+# The paper's problems as published: no terminal condition; the acrobot from the paper's guess.
+PAPER_TERMINAL = 'free'
+PAPER_GUESS = {'acrobot': 'paper'}
 ROBUST_ARM_GOALS = 30
 ROBUST_ACROBOT_STARTS = 10
 ROBUST_SEED = 11
@@ -168,6 +171,10 @@ class Job:
     ee_offset : tuple of float or None
     links : int
         Number of links (scaling suite; 0 otherwise).
+    terminal : str
+        ``PlanRequest.terminal`` (``''``: the robot's setting).
+    initial_guess : str
+        ``PlanRequest.initial_guess``.
 
     """
 
@@ -188,6 +195,8 @@ class Job:
     ee_link: Optional[str] = None
     ee_offset: Optional[tuple] = None
     links: int = 0
+    terminal: str = ''
+    initial_guess: str = 'auto'
 
 
 # --------------------------------------------------------------------------- robots
@@ -261,6 +270,10 @@ def paper_jobs(problems=tuple(PAPER_PROBLEMS), formulations=tuple(FORMULATIONS),
     """
     Jobs of the ``paper`` suite: every problem in every formulation.
 
+    As in the paper: no terminal condition (``terminal`` free) and, for the
+    acrobot, the paper's initial guess (``u(t) = 5 t``); the arm keeps its
+    setting (interpolation towards an inverse-kinematics goal).
+
     Parameters
     ----------
     problems : sequence of str
@@ -284,7 +297,8 @@ def paper_jobs(problems=tuple(PAPER_PROBLEMS), formulations=tuple(FORMULATIONS),
         for form in formulations:
             jobs.append(Job(suite='paper', problem=name, formulation=form, robot=robot,
                             goal=goal, gravity=gravity, repeat=repeat, trace=True,
-                            timeout=timeout))
+                            timeout=timeout, terminal=PAPER_TERMINAL,
+                            initial_guess=PAPER_GUESS.get(robot, 'auto')))
     return jobs
 
 
@@ -397,6 +411,7 @@ def _request(job, planner):
     return PlanRequest(robot=job.robot, goal_position=np.array(job.goal), start=start,
                        duration=job.duration, knots=job.knots, timeout=job.timeout,
                        hessian=hessian, coordinates=coordinates, gravity=job.gravity,
+                       terminal=job.terminal, initial_guess=job.initial_guess,
                        solve_id=f'{job.suite}-{job.problem}-{job.formulation}')
 
 

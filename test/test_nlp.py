@@ -73,9 +73,9 @@ def paper_sizes(model, knots):
 def our_sizes(model, knots, orientation_goal=False):
     """Variables and constraints as stated in the :mod:`nlp` module docstring."""
     nb, nj, nu = model.nb, model.nj, model.nu
-    n = (knots - 2) * nb * 7 + (knots - 1) * nu + (knots - 2) * nj * 5
+    n = (knots - 2) * nb * 7 + (knots - 1) * nu + (knots - 2) * nj * 5 + (knots - 2) * nj
     m = ((knots - 2) * nb * 6 + (knots - 2) * nj * 5 + 2 * (knots - 2) * nb
-         + (6 if orientation_goal else 3))
+         + (6 if orientation_goal else 3) + 2 * (knots - 2) * nj)
     return n, m
 
 
@@ -165,7 +165,9 @@ def test_problem_sizes_at_default_knots(robot, acrobot, arm):
     the last interval (5 nj), which nothing used, are gone; the joint and
     unit-norm rows of the fixed knot 1 (5 nj + nb), constant there, are gone;
     and there is one attitude-step row per body and interior knot,
-    (N - 2) nb, which the paper does not have.
+    (N - 2) nb, which the paper does not have; nor has it the joint angles of
+    the free knots, (N - 2) nj variables with one angle row and one step row
+    each (issue 17).
     """
     model = {'acrobot': acrobot, 'arm': arm}[robot]
     knots = int(model.settings['knots'])
@@ -183,11 +185,12 @@ def test_problem_sizes_at_default_knots(robot, acrobot, arm):
           f'nnz(hess)={problem.hess.nnz}')
     assert problem.n == n_doc, f'{robot}: n = {problem.n}, docstring formula {n_doc}'
     assert problem.m == m_doc, f'{robot}: m = {problem.m}, docstring formula {m_doc}'
-    assert problem.n == n_paper - 2 * nb * 7 - 5 * nj, (
-        f'{robot}: n = {problem.n}, paper {n_paper} less 2 start knots and the last forces')
-    assert problem.m == m_paper - 5 * nj - nb + (knots - 2) * nb, (
+    assert problem.n == n_paper - 2 * nb * 7 - 5 * nj + (knots - 2) * nj, (
+        f'{robot}: n = {problem.n}, paper {n_paper} less 2 start knots and the last forces, '
+        'plus the joint angles')
+    assert problem.m == m_paper - 5 * nj - nb + (knots - 2) * nb + 2 * (knots - 2) * nj, (
         f"{robot}: m = {problem.m}, paper {m_paper} less the fixed knot's joint and norm rows "
-        'plus the step rows')
+        'plus the step rows and the joint-angle rows')
     assert problem.jac.nnz == problem.jac.rows.size and problem.hess.nnz == problem.hess.rows.size
 
 
@@ -316,8 +319,14 @@ def test_bounds(arm, rng):
     assert np.all(np.isfinite(arm.effort_limit)), f'arm effort limits {arm.effort_limit}'
     np.testing.assert_array_equal(lb[problem.idx_u], -limits, 'torque lower bounds')
     np.testing.assert_array_equal(ub[problem.idx_u], limits, 'torque upper bounds')
+    angles = problem.idx_theta[2:]
+    np.testing.assert_array_equal(lb[angles], np.broadcast_to(arm.lower, angles.shape),
+                                  'joint-angle lower bounds: URDF position limits')
+    np.testing.assert_array_equal(ub[angles], np.broadcast_to(arm.upper, angles.shape),
+                                  'joint-angle upper bounds: URDF position limits')
     free = np.ones(problem.n, dtype=bool)
     free[problem.idx_u] = False
+    free[angles] = False
     assert np.all(lb[free] == -nlp.INF) and np.all(ub[free] == nlp.INF), (
         'poses and joint forces must be unbounded')
     box = GOAL_TOL / np.sqrt(3.0) - CONSTR_VIOL_TOL
@@ -331,7 +340,17 @@ def test_bounds(arm, rng):
     equality = np.concatenate([problem.row_del.ravel(), problem.row_joint.ravel(),
                                problem.row_norm.ravel()])
     assert np.all(cl[equality] == 0.0) and np.all(cu[equality] == 0.0)
-    rows = np.concatenate([equality, problem.row_step.ravel(), problem.row_goal])
+    assert np.all(cl[problem.row_angle] == 0.0) and np.all(cu[problem.row_angle] == 0.0)
+    step = np.minimum(arm.velocity_limit * DERIV_H, np.pi / 2)
+    assert problem.terminal == 'rest'
+    np.testing.assert_array_equal(cu[problem.row_joint_step[:-1]],
+                                  np.broadcast_to(step, (DERIV_KNOTS - 3, arm.nj)))
+    np.testing.assert_array_equal(cl[problem.row_joint_step[:-1]],
+                                  -cu[problem.row_joint_step[:-1]])
+    assert np.all(cl[problem.row_joint_step[-1]] == 0) and np.all(
+        cu[problem.row_joint_step[-1]] == 0), 'at rest the last interval does not move'
+    rows = np.concatenate([equality, problem.row_step.ravel(), problem.row_goal,
+                           problem.row_angle.ravel(), problem.row_joint_step.ravel()])
     assert np.array_equal(np.sort(rows), np.arange(problem.m)), 'row maps do not tile 0..m-1'
 
 

@@ -59,6 +59,9 @@ def planner():
 def paper_request(planner, name, **fields):
     fields.setdefault('timeout', SOLVE_TIMEOUT)
     robot, gravity = PAPER_PROBLEMS[name]
+    fields.setdefault('terminal', 'free')    # the paper's problems end free
+    if robot == 'acrobot':
+        fields.setdefault('initial_guess', 'paper')   # and problem A starts from its guess
     return PlanRequest(robot=robot, goal_position=mechanism.default_goal(planner.robot(robot)),
                        gravity=gravity, solve_id=name, **fields)
 

@@ -19,8 +19,13 @@
 #   cost             weights: ee (end-effector distance), velocity_linear and velocity_angular
 #                    (link midpoint velocities), control (torques), attitude (1 - |q . q_ref|)
 #   solver           name of an Ipopt option set in config/solver/
-#   initial_guess    method (paper: x_0 at every knot, u(t) = torque_slope * t, lambda from a
-#                    forward simulation) and its parameters
+#   terminal         rest (default): the goal is reached at rest, every link still at the end
+#                    (a real swing-up to upright); free: final velocity free (the paper's problem
+#                    A, which `mctraj bench` plans with terminal free and the paper's guess)
+#   initial_guess    method (gravity_compensation: x_0 at every knot with the torques and lambda
+#                    that hold it, measured 168 iterations to the swing-up at rest against 794
+#                    from the paper's guess; paper: x_0 at every knot, u(t) = torque_slope * t,
+#                    lambda from a forward simulation) and the paper guess's torque slope
 urdf: acrobot.urdf
 ee_link: link2
 ee_offset: [0.0, 0.0, 0.5]
@@ -41,6 +46,7 @@ cost:
   control: 0.1
   attitude: 0.0
 solver: acrobot
+terminal: rest
 initial_guess:
-  method: paper
+  method: gravity_compensation
   torque_slope: 5.0

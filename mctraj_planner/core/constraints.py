@@ -13,6 +13,7 @@ or joints. Adding a block: one class here and one line in :data:`CONSTRAINTS`.
 """
 
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import T
@@ -353,6 +354,81 @@ class GoalAttitude(Constraint):
         return -p.goal_box, p.goal_box
 
 
+class JointAngle(Constraint):
+    """
+    The angle rows of :mod:`.joint_limits` at k = 2..N-1; (N-2, nj).
+
+    ``cos(theta/2) a . vec(psi_j) - sin(theta/2) s(psi_j)`` with
+    ``psi_j = q0* (x) q_p* (x) q_c``: zero iff the angle variable ``theta`` is
+    the joint angle modulo 2 pi (the step rows pin the winding).
+    """
+
+    name = 'angle'
+
+    def shape(self, p):
+        return (p.knots - 2, p.nj)
+
+    def _args(self, p, st):
+        return p.model, st['xp'][2:, :, 3:], st['xc'][2:, :, 3:], st['theta'][2:]
+
+    def _cols(self, p):
+        late = np.arange(2, p.knots)
+        return (p.parent_idx(late)[..., 3:].reshape(-1, 4),
+                p.idx_x[late][:, p.model.joint_child, 3:].reshape(-1, 4),
+                p.idx_theta[late].reshape(-1, 1))
+
+    def value(self, p, st):
+        return joint_limits.angle_residual(*self._args(p, st))
+
+    def jacobian_structure(self, p):
+        rows = self.rows.reshape(-1, 1)
+        return [(rows, cols, None) for cols in self._cols(p)]
+
+    def jacobian(self, p, st):
+        dqp, dqc, dtheta = joint_limits.angle_residual_jacobians(*self._args(p, st))
+        return [dqp.reshape(-1, 1, 4), dqc.reshape(-1, 1, 4), dtheta.reshape(-1, 1, 1)]
+
+    def hessian_structure(self, p):
+        qp, qc, theta = self._cols(p)
+        return [(qp, qc, None, False), (theta, qp, None, False), (theta, qc, None, False),
+                (theta, theta, None, True)]
+
+    def hessian(self, p, st, mu):
+        hpc, htp, htc, htt = joint_limits.angle_residual_hessian(*self._args(p, st), mu)
+        return [hpc.reshape(-1, 4, 4), htp.reshape(-1, 1, 4), htc.reshape(-1, 1, 4),
+                htt.reshape(-1, 1, 1)]
+
+
+class JointStep(Constraint):
+    """
+    Joint-angle steps ``theta_{k+1} - theta_k``, k = 1..N-2; (N-2, nj) (linear).
+
+    Bounded by the (scaled) velocity limits times h, at most
+    :data:`joint_limits.WINDING_STEP`, and 0 on the last interval for a goal
+    reached at rest (:func:`joint_limits.step_bounds`).
+    """
+
+    name = 'joint_step'
+
+    def shape(self, p):
+        return (p.knots - 2, p.nj)
+
+    def value(self, p, st):
+        theta = st['theta']
+        return theta[2:] - theta[1:-1]
+
+    def jacobian_structure(self, p):
+        rows = self.rows.reshape(-1, 1)
+        return [(rows, p.idx_theta[2:].reshape(-1, 1), None),
+                (rows, p.idx_theta[1:-1].reshape(-1, 1), None)]
+
+    def jacobian(self, p, st):
+        return [1.0, -1.0]
+
+    def bounds(self, p):
+        return joint_limits.step_bounds(p.model, p.knots, p.h, p.velocity_scaling, p.terminal)
+
+
 #: The constraint blocks of problem (28), in row order. A new block: a class and a line here.
 CONSTRAINTS = (DelResidual, JointConstraint, UnitNorm, AttitudeStep, GoalPosition,
-               GoalAttitude)
+               GoalAttitude, JointAngle, JointStep)

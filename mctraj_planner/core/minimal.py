@@ -256,7 +256,8 @@ class MinimalProblem:
     # ------------------------------------------------------------------ parameters
 
     def set_parameters(self, x_start, goal_position, goal_tolerance, goal_orientation=None,
-                       q_ref=None, max_step=np.pi / 2, constr_viol_tol=1e-6):
+                       q_ref=None, max_step=np.pi / 2, constr_viol_tol=1e-6,
+                       theta_start=None, terminal='free', velocity_scaling=1.0):
         """
         Set the per-solve data (the arguments of the maximal problem's).
 
@@ -278,10 +279,21 @@ class MinimalProblem:
             The maximal problem's per-body turn limit; joints get twice it.
         constr_viol_tol : float
             Ipopt's constraint tolerance, kept out of the goal box.
+        theta_start : ndarray, shape (2, nj), optional
+            Start angles of knots 0 and 1 as given (never wrapped); default:
+            read from ``x_start``.
+        terminal : str
+            ``'rest'``: the last joint step is 0 (every link's pose equal at the
+            last two knots), or ``'free'``.
+        velocity_scaling : float
+            Factor in (0, 1] on the URDF velocity limits, which bound the steps.
 
         """
         self.x_start = np.array(x_start, dtype=float)
-        angles = kinematics.joint_angles(self.model, self.x_start)
+        angles = (kinematics.joint_angles(self.model, self.x_start) if theta_start is None
+                  else np.array(theta_start, dtype=float))
+        self.terminal = terminal
+        self.velocity_scaling = float(velocity_scaling)
         self.theta0 = angles[0]
         self.omega0 = (angles[1] - angles[0]) / self.h
         self.goal_position = np.array(goal_position, dtype=float)
@@ -318,9 +330,13 @@ class MinimalProblem:
         ub[self.idx_theta[1:]] = hi
         cl = np.zeros(self.m)
         cu = np.zeros(self.m)
-        step = 2.0 * self.max_step - self.constr_viol_tol
-        cl[self.row_joint_step] = -step
-        cu[self.row_joint_step] = step
+        step = np.minimum(2.0 * self.max_step - self.constr_viol_tol,
+                          self.velocity_scaling * np.asarray(self.model.velocity_limit) * self.h)
+        steps = np.broadcast_to(step, self.row_joint_step.shape).copy()
+        if self.terminal == 'rest':
+            steps[-1] = 0.0
+        cl[self.row_joint_step] = -steps
+        cu[self.row_joint_step] = steps
         box = max(self.goal_tolerance / np.sqrt(3.0) - self.constr_viol_tol,
                   0.5 * self.goal_tolerance / np.sqrt(3.0))
         cl[self.row_goal] = -box
@@ -341,7 +357,7 @@ class MinimalProblem:
 
     # ------------------------------------------------------------------ packing
 
-    def pack(self, x, u, lam=None):
+    def pack(self, x, u, lam=None, theta=None):
         """
         Decision vector from the maximal problem's guess (the guess translated).
 
@@ -354,13 +370,16 @@ class MinimalProblem:
             Torques.
         lam : ndarray, optional
             Joint forces of the maximal guess; they have no counterpart here.
+        theta : ndarray, shape (N, nj), optional
+            Joint angles of the guess; default: read from x.
 
         Returns
         -------
         ndarray, shape (n,)
 
         """
-        theta = kinematics.joint_angles(self.model, x, reference=self.theta0)
+        if theta is None:
+            theta = kinematics.joint_angles(self.model, x, reference=self.theta0)
         omega = kinematics.joint_velocities(self.model, theta, self.h)
         return self.pack_states(theta, omega, u)
 

@@ -9,14 +9,21 @@ Decision variables (docs/method.md §14: nothing inert is kept):
   start state (pose and velocity) and enter as parameters;
 - torques ``u_k`` of the actuated joints for k = 0..N-2, held on [t_k, t_{k+1}];
 - joint forces ``lambda_k`` for the interior knots k = 1..N-2, each used by
-  the DEL residual of its own knot.
+  the DEL residual of its own knot;
+- joint angles ``theta_k`` of every joint for k = 2..N-1 (the start angles of
+  knots 0 and 1 are parameters), tracked through their winding
+  (:mod:`.joint_limits`).
 
 Constraints, in this order: the DEL residual at k = 1..N-2 (eq. 25/41, 6 per
 body), the joint constraints at k = 2..N-1 (eq. 22, 5 per joint), unit norms
 at k = 2..N-1, attitude steps ``tan^2(max_step/2) s^2 - |v|^2 >= 0`` with
 ``[s; v] = q_k* (x) q_{k+1}`` for the intervals k = 1..N-2, and the
 end-effector goal at the last knot as a box (eq. 29, docs/method.md §15), optionally
-with an attitude goal ``vec(q_goal* (x) q_ee)``.
+with an attitude goal ``vec(q_goal* (x) q_ee)``; then the joint-angle rows
+of :mod:`.joint_limits`: the angle rows tying ``theta_k`` to the attitudes at
+k = 2..N-1 and the step rows ``theta_{k+1} - theta_k`` for k = 1..N-2, bounded
+by the velocity limits (and zero on the last interval for a goal reached at
+rest). The URDF position limits bound ``theta``.
 
 The step rows are ours, not the paper's: the midpoint angular velocity
 ``(2/h) vec(q_k* (x) q_{k+1})`` saturates for large steps, so the discrete
@@ -47,9 +54,10 @@ callbacks loop over the pieces (a dozen), never over knots or bodies.
 """
 
 import dataclasses
-from typing import Tuple
+from typing import Optional, Tuple
 
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.constraints import CONSTRAINTS
@@ -178,6 +186,10 @@ class TrajectoryProblem:
         self.idx_u = nx + np.arange((n - 1) * nu).reshape(n - 1, nu)
         self.idx_lam = nx + (n - 1) * nu + np.arange((n - 2) * nj * 5).reshape(n - 2, nj, 5)
         self.n = nx + (n - 1) * nu + (n - 2) * nj * 5
+        # Joint angles; -1 marks the start angles (parameters) of knots 0 and 1.
+        self.idx_theta = np.full((n, nj), -1, dtype=np.int64)
+        self.idx_theta[2:] = self.n + np.arange((n - 2) * nj).reshape(n - 2, nj)
+        self.n += (n - 2) * nj
         self.act = dynamics.actuation_matrix(model)
         # Constraint rows, numbered block after block.
         self.blocks = [block() for block in CONSTRAINTS if block.enabled(self)]
@@ -192,6 +204,7 @@ class TrajectoryProblem:
         self.row_norm, self.row_step = rows['norm'], rows['step']
         self.row_goal = np.concatenate([rows['goal']] + (
             [rows['goal_rot']] if self.orientation_goal else []))
+        self.row_angle, self.row_joint_step = rows['angle'], rows['joint_step']
         self.terms = [term() for term in COSTS]
         self._build_structure()
         self._cache_key = None
@@ -246,7 +259,9 @@ class TrajectoryProblem:
     # ------------------------------------------------------------------ parameters
 
     def set_parameters(self, x_start, goal_position, goal_tolerance, goal_orientation=None,
-                       q_ref=None, max_step=np.pi / 2, constr_viol_tol=1e-6):
+                       q_ref=None, max_step=np.pi / 2, constr_viol_tol=1e-6,
+                       theta_start=None, terminal=joint_limits.DEFAULT_TERMINAL,
+                       velocity_scaling=1.0):
         """
         Set the per-solve data.
 
@@ -267,9 +282,20 @@ class TrajectoryProblem:
             Largest attitude change of any body between two knots, rad.
         constr_viol_tol : float
             Ipopt's constraint tolerance, kept out of the goal box.
+        theta_start : ndarray, shape (2, nj), optional
+            Joint angles of the fixed knots 0 and 1, as given (never wrapped);
+            default: read from ``x_start`` in [-pi, pi).
+        terminal : str
+            ``'rest'`` (the last step rows are 0) or ``'free'``.
+        velocity_scaling : float
+            ``max_velocity_scaling`` in (0, 1] applied to the URDF velocity limits.
 
         """
         self.x_start = np.array(x_start, dtype=float)
+        self.theta_start = (kinematics.joint_angles(self.model, self.x_start)
+                            if theta_start is None else np.array(theta_start, dtype=float))
+        self.terminal = joint_limits.check_terminal(terminal)
+        self.velocity_scaling = joint_limits.check_velocity_scaling(velocity_scaling)
         self.goal_position = np.array(goal_position, dtype=float)
         self.goal_tolerance = float(goal_tolerance)
         self.max_step = float(max_step)
@@ -295,13 +321,17 @@ class TrajectoryProblem:
         box of half-width ``tol / sqrt(3) - constr_viol_tol`` per component,
         so that the Euclidean error stays within ``tol`` even at Ipopt's
         allowed violation. The step rows keep every body's turn between two
-        knots within ``max_step``.
+        knots within ``max_step``. The joint angles stay within the URDF
+        position limits (continuous joints: unbounded).
         """
         lb = np.full(self.n, -INF)
         ub = np.full(self.n, INF)
         lim = np.where(np.isfinite(effort_limit), effort_limit, INF)
         lb[self.idx_u] = -lim
         ub[self.idx_u] = lim
+        lower, upper = joint_limits.position_bounds(self.model)
+        lb[self.idx_theta[2:]] = np.where(np.isfinite(lower), lower, -INF)
+        ub[self.idx_theta[2:]] = np.where(np.isfinite(upper), upper, INF)
         cl = np.zeros(self.m)
         cu = np.zeros(self.m)
         for block in self.blocks:
@@ -325,13 +355,29 @@ class TrajectoryProblem:
 
     # ------------------------------------------------------------------ packing
 
-    def pack(self, x: np.ndarray, u: np.ndarray, lam: np.ndarray) -> np.ndarray:
-        """Decision vector from poses (N, nb, 7), torques (N-1, nu), forces (N-2, nj, 5)."""
+    def pack(self, x: np.ndarray, u: np.ndarray, lam: np.ndarray,
+             theta: Optional[np.ndarray] = None) -> np.ndarray:
+        """
+        Decision vector from poses (N, nb, 7), torques (N-1, nu), forces (N-2, nj, 5).
+
+        ``theta`` (N, nj): joint angles; default: read from the poses and
+        unwrapped from the start angles (:func:`kinematics.joint_angles`).
+        """
+        if theta is None:
+            theta = kinematics.joint_angles(self.model, x, reference=self.theta_start[0])
         z = np.empty(self.n)
         z[self.idx_x[2:].ravel()] = np.asarray(x)[2:].ravel()
         z[self.idx_u.ravel()] = np.asarray(u).ravel()
         z[self.idx_lam.ravel()] = np.asarray(lam).ravel()
+        z[self.idx_theta[2:].ravel()] = np.asarray(theta)[2:].ravel()
         return z
+
+    def angles(self, z: np.ndarray) -> np.ndarray:
+        """Joint-angle variables with the start angles; (N, nj)."""
+        theta = np.empty((self.knots, self.nj))
+        theta[:2] = self.theta_start
+        theta[2:] = z[self.idx_theta[2:]]
+        return theta
 
     def unpack(self, z: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Inverse of :meth:`pack`; the poses include the fixed start knots."""
@@ -346,7 +392,8 @@ class TrajectoryProblem:
         if key != self._cache_key:
             x, u, lam = self.unpack(z)
             xp, xc = dynamics.parent_child_poses(self.model, x)
-            self._st = {'x': x, 'u': u, 'lam': lam, 'xp': xp, 'xc': xc}
+            self._st = {'x': x, 'u': u, 'lam': lam, 'xp': xp, 'xc': xc,
+                        'theta': self.angles(z)}
             self._cache_key = key
         return self._st
 

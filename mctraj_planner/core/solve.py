@@ -40,8 +40,10 @@ import time
 from typing import Any, Callable, Optional, Tuple
 
 import cyipopt
+from mctraj_planner.core import fidelity
 from mctraj_planner.core import guess as guesses
 from mctraj_planner.core import ipopt_options
+from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import minimal
@@ -62,6 +64,10 @@ MAX_VIOLATION = 1e-6
 SIM_CHECK_TOL = 1e-2
 SIM_CHECK_FRACTION = 0.25
 STEP_ACTIVE_TOL = 1e-6
+# Limits hold beyond the solver's tolerance: the angle rows meet constr_viol_tol (1e-6), i.e.
+# the angle read from the attitudes is within 2e-6 rad of the bounded angle variable; ten times
+# that is the slack of plan validation (rad, per interval for velocities, relative for efforts).
+LIMIT_TOL = 2e-5
 
 IPOPT_STATUS = {
     0: 'Solve_Succeeded', 1: 'Solved_To_Acceptable_Level', 2: 'Infeasible_Problem_Detected',
@@ -107,6 +113,8 @@ class _Prepared:
     timeout: float
     options: dict
     guess: str
+    terminal: str = joint_limits.DEFAULT_TERMINAL
+    velocity_scaling: float = 1.0
 
 
 class _IpoptAdapter:
@@ -247,6 +255,9 @@ class Planner:
         timeout = timeout or types.DEFAULT_TIMEOUT
         goal, orientation = types.check_goal(request.goal_position, request.goal_orientation)
         theta0, dtheta0 = self._start(model, request.start)
+        joint_limits.check_start(model, theta0, dtheta0)
+        terminal = joint_limits.check_terminal(request.terminal or settings['terminal'])
+        scaling = joint_limits.check_velocity_scaling(request.max_velocity_scaling or 1.0)
         guess = request.initial_guess
         if guess == 'auto':
             guess = 'warm' if request.warm_start is not None else (
@@ -272,7 +283,8 @@ class Planner:
         options = load_solver_options(settings['solver'])
         options.update(ipopt_options.check(request.options))
         return _Prepared(model, knots, h, theta0, dtheta0, x_start, goal, orientation,
-                         float(settings['goal_tolerance']), timeout, options, guess)
+                         float(settings['goal_tolerance']), timeout, options, guess, terminal,
+                         scaling)
 
     def _with_gravity(self, model, g):
         key = (model.name, 'gravity', g)
@@ -354,8 +366,11 @@ class Planner:
         problem.set_parameters(prep.x_start, prep.goal, prep.tolerance, prep.orientation, q_ref,
                                # A joint turns by at most its parent's plus its child's turn.
                                max_step=0.5 * float(model.settings['max_joint_step']),
-                               constr_viol_tol=float(prep.options['constr_viol_tol']))
-        z0 = problem.pack(x0, u0, lam0)
+                               constr_viol_tol=float(prep.options['constr_viol_tol']),
+                               theta_start=np.stack([prep.theta0, prep.theta0 + prep.h
+                                                     * prep.dtheta0]),
+                               terminal=prep.terminal, velocity_scaling=prep.velocity_scaling)
+        z0 = problem.pack(x0, u0, lam0, _guess_angles(problem, x0, prep))
         options = dict(prep.options)
         options['hessian_approximation'] = ('exact' if request.hessian == 'exact'
                                             else 'limited-memory')
@@ -384,10 +399,12 @@ class Planner:
         lb, ub, cl, cu = problem.bounds(model.effort_limit)
         violation = float(max(np.max(np.maximum(cl - c, 0.0)), np.max(np.maximum(c - cu, 0.0)),
                               np.max(np.maximum(lb - z, 0.0)), np.max(np.maximum(z - ub, 0.0))))
-        angles = kinematics.joint_angles(model, x)
+        angles = kinematics.joint_angles(model, x, reference=prep.theta0)
         ee = kinematics.end_effector_position(model, x)
         validation = validate_plan(model, prep, x, u, angles, violation,
                                    getattr(problem, 'simulate', simulate.simulate))
+        velocities, accelerations = joint_limits.knot_derivatives(angles, prep.h, prep.dtheta0,
+                                                                  prep.terminal)
         stats = SolveStats(
             iterations=adapter.iterations, n_variables=problem.n, n_constraints=problem.m,
             nnz_jac=problem.jac.nnz, nnz_hess=problem.hess.nnz if adapter.exact_hessian else 0,
@@ -395,6 +412,8 @@ class Planner:
             ee_error=validation.ee_error, solver_status=status,
             solver_status_text=status_text, options={k: str(v) for k, v in options.items()})
         stats.regularised_iterations = adapter.regularised
+        stats.fidelity = fidelity.plan_fidelity(model, angles, prep.h, u, prep.dtheta0,
+                                                prep.terminal).figure
         converged = status == 0
         if adapter.stop_reason is not None:
             code = adapter.stop_reason
@@ -421,12 +440,16 @@ class Planner:
                 message += (f'; the attitude-step limit of {problem.max_step:.3g} rad per knot '
                             f'(half of max_joint_step) is active: this motion may need more '
                             f'knots than {prep.knots}')
+            active = (_active_limits(problem, z, c, lb, ub, cl, cu)
+                      if isinstance(problem, nlp.TrajectoryProblem) else [])
+            if active:
+                message += '; active limits: ' + ', '.join(active)
         return PlanResult(
             solve_id=request.solve_id, robot=model.name, success=code == ErrorCode.OK,
             code=code, message=message, times=np.arange(prep.knots) * prep.h,
             link_names=model.link_names, link_poses=x, joint_names=model.joint_names,
-            joint_positions=angles,
-            joint_velocities=kinematics.joint_velocities(model, angles, prep.h),
+            joint_positions=angles, joint_velocities=velocities,
+            joint_accelerations=accelerations, terminal=prep.terminal,
             actuated_joint_names=model.actuated_names, torques=u, joint_forces=lam,
             ee_positions=ee, stats=stats, validation=validation,
             solution={'z': z, 'mult_g': info['mult_g'], 'mult_x_l': info['mult_x_L'],
@@ -492,15 +515,109 @@ def validate_plan(model: mechanism.MechanismModel, prep: _Prepared, x: np.ndarra
     k = max(3, int(np.ceil(SIM_CHECK_FRACTION * (prep.knots - 1))) + 1)
     try:
         xs, _ = simulator(model, x[0], x[1], u[:k - 1], prep.h)
-        sim_error = float(np.max(np.abs(kinematics.joint_angles(model, xs) - angles[:k])))
+        sim_error = float(np.max(np.abs(kinematics.joint_angles(model, xs, reference=prep.theta0)
+                                        - angles[:k])))
     except MctrajError as exc:
         sim_error = float('inf')
         failures.append(f'forward simulation of the plan failed: {exc.message}')
     if not sim_error <= SIM_CHECK_TOL:
         failures.append(f'forward simulation departs from the plan by {sim_error:.3e} rad '
                         f'(limit {SIM_CHECK_TOL:.0e}) over the first quarter')
+    limits = check_limits(model, angles, u, prep.h, prep.velocity_scaling, prep.terminal)
+    failures.extend(limits['failures'])
     return Validation(ok=not failures, ee_error=ee_error, max_violation=violation,
-                      max_joint_step=step, sim_error=sim_error, failures=failures)
+                      max_joint_step=step, sim_error=sim_error,
+                      position_excess=limits['position'], velocity_excess=limits['velocity'],
+                      effort_excess=limits['effort'], final_speed=limits['final_speed'],
+                      failures=failures)
+
+
+def _worst(excess, names, what, unit, tol):
+    """Largest excess over a limit, and a failure line naming the joint if beyond tol."""
+    flat = np.max(excess, axis=0) if excess.ndim > 1 else excess
+    j = int(np.argmax(flat))
+    worst = float(max(flat[j], 0.0))
+    line = (f'joint {names[j]!r} leaves its {what} by {worst:.3g} {unit}'
+            if worst > tol else None)
+    return worst, line
+
+
+def check_limits(model, angles, torques, h, scaling=1.0, terminal='free'):
+    """
+    Check a plan against the URDF limits and the terminal mode (issue 17 item 3).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    angles : ndarray, shape (N, nj)
+        Joint angles tracked through their winding.
+    torques : ndarray, shape (N-1, nu)
+        Planned torques.
+    h : float
+        Time step, s.
+    scaling : float
+        ``max_velocity_scaling`` the plan was made with; the planned intervals
+        (all but the start's, which the request gives) are held to it.
+    terminal : str
+        ``'rest'`` also requires the last interval to stand still.
+
+    Returns
+    -------
+    dict
+        ``position`` (rad), ``velocity`` (rad/s), ``effort`` (N m): the largest
+        excess over a limit (0 inside); ``final_speed`` (rad/s); ``failures``:
+        one line per limit left by more than :data:`LIMIT_TOL` (relative for
+        efforts), naming the joint and the amount.
+
+    """
+    failures = []
+    lower, upper = joint_limits.position_bounds(model)
+    excess = np.maximum(angles - upper, lower - angles)
+    position, line = _worst(excess, model.joint_names, 'position limits', 'rad', LIMIT_TOL)
+    failures += [line] if line else []
+    rates = joint_limits.interval_rates(angles, h)
+    vmax = joint_limits.velocity_limit(model, scaling)
+    excess = np.abs(rates[1:]) - vmax if len(rates) > 1 else np.zeros((1, model.nj))
+    velocity, line = _worst(excess, model.joint_names, 'velocity limit', 'rad/s', LIMIT_TOL / h)
+    failures += [line] if line else []
+    limit = np.where(np.isfinite(model.effort_limit), model.effort_limit, np.inf)
+    excess = np.abs(np.asarray(torques)) - limit
+    effort, line = _worst(excess if excess.size else np.zeros(1), model.actuated_names or ('',),
+                          'effort limit', 'N m', LIMIT_TOL * max(1.0, float(np.min(limit))))
+    failures += [line] if line else []
+    final = np.abs(rates[-1])
+    final_speed = float(np.max(final))
+    if terminal == 'rest' and final_speed * h > LIMIT_TOL:
+        j = int(np.argmax(final))
+        failures.append(f'the plan ends moving (rest was asked): joint '
+                        f'{model.joint_names[j]!r} at {final_speed:.3g} rad/s over the last '
+                        'interval')
+    return {'position': position, 'velocity': velocity, 'effort': effort,
+            'final_speed': final_speed, 'failures': failures}
+
+
+def _guess_angles(problem, x, prep):
+    """Joint angles of an initial guess, unwrapped from the start angles; (N, nj)."""
+    theta = kinematics.joint_angles(problem.model, x, reference=prep.theta0)
+    theta[:2] = np.stack([prep.theta0, prep.theta0 + prep.h * prep.dtheta0])
+    return theta
+
+
+def _active_limits(problem, z, c, lb, ub, cl, cu, tol=1e-6):
+    """Names of the joint position and velocity limits at or beyond their bound at z."""
+    names = problem.model.joint_names
+    out = []
+    theta = z[problem.idx_theta[2:]]
+    lo, hi = lb[problem.idx_theta[2:]], ub[problem.idx_theta[2:]]
+    at = (theta <= lo + tol) | (theta >= hi - tol)
+    out += [f'{names[j]} position' for j in np.flatnonzero(np.any(at, axis=0))]
+    rows = problem.row_joint_step[:-1] if problem.terminal == 'rest' else problem.row_joint_step
+    at = (c[rows] <= cl[rows] + tol) | (c[rows] >= cu[rows] - tol)
+    at &= cu[rows] < joint_limits.WINDING_STEP
+    out += [f'{names[j]} velocity' for j in np.flatnonzero(np.any(at, axis=0))]
+    return out
+
 
 
 _DEFAULT = None

@@ -75,7 +75,7 @@ def synthetic_result(model, knots=21, solve_id='solve-0001', seed=0, iterations=
         iterations=iterations, wall_time=0.5 + rng.uniform(), time_build=0.01,
         time_callbacks=0.2, time_ipopt=0.25, n_variables=2514, n_constraints=2391,
         nnz_jac=40000, nnz_hess=30000, cost=float(rng.uniform(1.0, 10.0)),
-        max_violation=1e-9, ee_error=5e-5, solver_status=0,
+        max_violation=1e-9, ee_error=5e-5, fidelity=0.03, solver_status=0,
         solver_status_text='Solve_Succeeded',
         options={'tol': 1e-8, 'linear_solver': 'mumps', 'max_iter': 400})
     return PlanResult(

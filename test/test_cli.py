@@ -25,8 +25,8 @@ SUMMARY_KEYS = (
     'robot', 'solve_id', 'status', 'success', 'error_code', 'message', 'iterations',
     'wall_time_s', 'cost', 'ee_error', 'max_violation', 'n_variables', 'n_constraints',
     'nnz_jac', 'nnz_hess', 'solver_status', 'solver_status_text', 'time_build_s',
-    'time_guess_s', 'time_callbacks_s', 'time_ipopt_s', 'regularised_iterations', 'knots',
-    'duration_s', 'final_positions', 'validation',
+    'time_guess_s', 'time_callbacks_s', 'time_ipopt_s', 'regularised_iterations', 'terminal',
+    'fidelity', 'knots', 'duration_s', 'final_positions', 'validation',
 )
 
 
@@ -106,7 +106,8 @@ def test_summary_of_a_message_and_trajectory():
                        message='late', iterations=12, wall_time=1.5, time_callbacks=0.5,
                        time_ipopt=0.75, cost=float('nan'), max_violation=0.25, ee_error=0.125,
                        n_variables=10, n_constraints=8, nnz_jacobian=30, nnz_hessian=20,
-                       solver_status=-4, solver_status_text='Maximum_CpuTime_Exceeded')
+                       solver_status=-4, solver_status_text='Maximum_CpuTime_Exceeded',
+                       terminal='rest', fidelity=0.0625)
     trajectory = JointTrajectory(joint_names=['a', 'b'], points=[
         JointTrajectoryPoint(positions=[0.0, 0.0], time_from_start=Duration()),
         JointTrajectoryPoint(positions=[0.5, -0.25],
@@ -119,7 +120,8 @@ def test_summary_of_a_message_and_trajectory():
         'cost': None, 'ee_error': 0.125, 'max_violation': 0.25, 'n_variables': 10,
         'n_constraints': 8, 'nnz_jac': 30, 'nnz_hess': 20, 'solver_status': -4,
         'solver_status_text': 'Maximum_CpuTime_Exceeded', 'time_callbacks_s': 0.5,
-        'time_ipopt_s': 0.75, 'knots': 2, 'duration_s': 2.5,
+        'time_ipopt_s': 0.75, 'terminal': 'rest', 'fidelity': 0.0625, 'knots': 2,
+        'duration_s': 2.5,
         'final_positions': {'a': 0.5, 'b': -0.25}}}
 
 

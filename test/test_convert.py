@@ -185,12 +185,22 @@ def test_service_request_to_plan_request(acrobot):
 
 def test_joint_trajectory(acrobot):
     result = fake_result(acrobot)
+    result.joint_accelerations = np.arange(result.joint_positions.size, dtype=float).reshape(
+        result.joint_positions.shape)
     msg = convert.result_to_joint_trajectory(result)
     assert msg.joint_names == ['joint1', 'joint2']
     assert len(msg.points) == len(result.times)
-    assert convert.seconds_from_duration(msg.points[-1].time_from_start) == pytest.approx(1.0)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (0, 0), 'zero stamp: start now'
+    times = [convert.seconds_from_duration(p.time_from_start) for p in msg.points]
+    assert times[0] == 0.0 and np.all(np.diff(times) > 0.0) and times[-1] == pytest.approx(1.0)
     np.testing.assert_allclose(msg.points[3].positions, result.joint_positions[3])
     np.testing.assert_allclose(msg.points[3].velocities, result.joint_velocities[3])
+    np.testing.assert_array_equal([p.accelerations for p in msg.points],
+                                  result.joint_accelerations)
+    assert all(len(p.effort) == 0 for p in msg.points), 'no effort unless asked for'
+    stamp = convert.stamp_from_seconds(12.5)
+    msg = convert.result_to_joint_trajectory(result, stamp=stamp, effort=True)
+    assert msg.header.stamp == stamp
     # joint1 is passive (effort 0); joint2 carries the torque held on [t_k, t_k+1].
     efforts = np.array([point.effort for point in msg.points])
     np.testing.assert_array_equal(efforts[:, 0], 0.0)

@@ -30,8 +30,10 @@ DATA = pathlib.Path(__file__).parent / 'data'
 CHAIN5 = DATA / 'chain5.urdf'
 CHAIN5_EE_LINK = 'tool'
 CHAIN5_ANGLES = (0.1, -0.1, 0.1, 0.1, 0.0)
-# The longest time limit: a slow machine must not fail a solve.
-SHORT = ('--knots', '21', '--duration', '1.0', '--timeout', '3600')
+# The longest time limit: a slow machine must not fail a solve. The short acrobot goal is no
+# equilibrium of its passive first joint, so it is planned with a free end (--terminal free,
+# also checking that the flag reaches the request).
+SHORT = ('--knots', '21', '--duration', '1.0', '--timeout', '3600', '--terminal', 'free')
 # Acrobot joint motion from its hanging start whose end-effector position is the goal.
 ACROBOT_MOTION = (0.6, -0.4)
 GOAL_TOL = 1e-4

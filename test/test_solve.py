@@ -101,6 +101,8 @@ def short_goal(acrobot):
 
 def short_request(goal, **fields):
     fields.setdefault('timeout', SOLVE_TIMEOUT)
+    # The goal is no equilibrium of the passive first joint: the short problem ends free.
+    fields.setdefault('terminal', 'free')
     return PlanRequest(robot='acrobot', goal_position=goal, knots=SHORT_KNOTS,
                        duration=SHORT_DURATION, **fields)
 

@@ -69,6 +69,24 @@ def add_goal_arguments(parser: argparse.ArgumentParser) -> None:
     add_json_argument(parser)
 
 
+def add_motion_arguments(parser: argparse.ArgumentParser) -> None:
+    """
+    Add the request fields of ``plan`` and ``call`` that a topic goal cannot carry.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The verb's parser.
+
+    """
+    parser.add_argument('--terminal', choices=('rest', 'free'), default='',
+                        help='reach the goal at rest (every link still at the end) or with a '
+                        "free final velocity (default: the robot's setting, rest unless its "
+                        'settings say free)')
+    parser.add_argument('--max-velocity-scaling', type=float, default=0.0, metavar='S',
+                        help='factor in (0, 1] on the URDF velocity limits (0: 1)')
+
+
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
     """Add ``--json`` (one JSON object on stdout)."""
     parser.add_argument('--json', action='store_true', help='print one JSON object on stdout')

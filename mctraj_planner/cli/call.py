@@ -12,6 +12,7 @@ import time
 from typing import Any, List
 
 from mctraj_planner.cli import output
+from mctraj_planner.cli.arguments import add_motion_arguments
 from mctraj_planner.cli.arguments import add_planner_arguments
 from mctraj_planner.cli.arguments import goal_position
 from mctraj_planner.errors import MctrajError
@@ -20,6 +21,7 @@ from mctraj_planner.errors import MctrajError
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``mctraj call``."""
     add_planner_arguments(parser)
+    add_motion_arguments(parser)
 
 
 def summary_line(summary: Any) -> str:
@@ -71,7 +73,8 @@ def main(args: argparse.Namespace) -> int:
             return output.EXIT_ENVIRONMENT
         request = ros_client.plan_request(
             args.robot, ros_client.pose_stamped(args.frame, position, args.orientation),
-            args.orientation is not None, args.duration, args.knots, args.timeout)
+            args.orientation is not None, args.duration, args.knots, args.timeout,
+            terminal=args.terminal, max_velocity_scaling=args.max_velocity_scaling)
         output.say(f'calling {service} for {args.robot} at {position} ...')
         future = client.call_async(request)
         remaining = max(0.0, args.wait - (time.monotonic() - start))

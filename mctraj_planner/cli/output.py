@@ -40,8 +40,8 @@ SUMMARY_KEYS = (
     'robot', 'solve_id', 'status', 'success', 'error_code', 'message', 'iterations',
     'wall_time_s', 'cost', 'ee_error', 'max_violation', 'n_variables', 'n_constraints',
     'nnz_jac', 'nnz_hess', 'solver_status', 'solver_status_text', 'time_build_s',
-    'time_guess_s', 'time_callbacks_s', 'time_ipopt_s', 'regularised_iterations', 'knots',
-    'duration_s', 'final_positions', 'validation',
+    'time_guess_s', 'time_callbacks_s', 'time_ipopt_s', 'regularised_iterations', 'terminal',
+    'fidelity', 'knots', 'duration_s', 'final_positions', 'validation',
 )
 
 
@@ -121,11 +121,16 @@ def _from_result(result) -> dict:
         'time_build_s': _float(s.time_build), 'time_guess_s': _float(s.time_guess),
         'time_callbacks_s': _float(s.time_callbacks), 'time_ipopt_s': _float(s.time_ipopt),
         'regularised_iterations': int(s.regularised_iterations),
+        'terminal': result.terminal, 'fidelity': _float(s.fidelity),
         'knots': int(result.times.size),
         'duration_s': _float(result.times[-1]) if result.times.size else None,
         'final_positions': final or None,
         'validation': {'ok': bool(v.ok), 'max_joint_step': _float(v.max_joint_step),
-                       'sim_error': _float(v.sim_error), 'failures': list(v.failures)},
+                       'sim_error': _float(v.sim_error),
+                       'position_excess': _float(v.position_excess),
+                       'velocity_excess': _float(v.velocity_excess),
+                       'effort_excess': _float(v.effort_excess),
+                       'final_speed': _float(v.final_speed), 'failures': list(v.failures)},
     }
 
 
@@ -140,6 +145,7 @@ def _from_message(msg) -> dict:
         'nnz_hess': int(msg.nnz_hessian), 'solver_status': int(msg.solver_status),
         'solver_status_text': msg.solver_status_text,
         'time_callbacks_s': _float(msg.time_callbacks), 'time_ipopt_s': _float(msg.time_ipopt),
+        'terminal': msg.terminal or None, 'fidelity': _float(msg.fidelity),
     }
 
 

@@ -14,6 +14,7 @@ from typing import Any, List, Optional
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_goal_arguments
+from mctraj_planner.cli.arguments import add_motion_arguments
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
@@ -28,6 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         metavar=('X', 'Y', 'Z'),
                         help='end-effector point in the --ee-link frame, m')
     add_goal_arguments(parser)
+    add_motion_arguments(parser)
     parser.add_argument('--gravity', type=float, default=None,
                         help='gravity magnitude along -z in m/s^2 (0 turns it off)')
     parser.add_argument('--hessian', choices=('exact', 'lbfgs'), default=None,
@@ -92,6 +94,7 @@ def _request(args, planner):
         robot=model.name, goal_position=np.array(goal, dtype=float),
         goal_orientation=None if args.orientation is None else np.array(args.orientation),
         duration=args.duration, knots=args.knots, timeout=args.timeout,
+        terminal=args.terminal, max_velocity_scaling=args.max_velocity_scaling,
         hessian=args.hessian or ('lbfgs' if args.coordinates == 'minimal' else 'exact'),
         coordinates=args.coordinates, initial_guess=args.initial_guess, gravity=args.gravity,
         options=ipopt_options.parse(args.option, field='--option'),

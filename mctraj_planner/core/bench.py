@@ -118,9 +118,14 @@ def run_problem(problem: str, repeat: int = 3, hessian: str = 'exact',
     planner = Planner() if planner is None else planner
     model = planner.robot(robot)
 
+    # The paper's problems end free (issue 17: the robots' own default is rest), and problem A
+    # starts from the paper's guess.
+    guess = 'paper' if robot == 'acrobot' else 'auto'
+
     def request():
         return PlanRequest(robot=robot, goal_position=mechanism.default_goal(model),
-                           gravity=gravity, hessian=hessian, solve_id=f'bench-{problem}')
+                           gravity=gravity, hessian=hessian, terminal='free',
+                           initial_guess=guess, solve_id=f'bench-{problem}')
 
     results = [planner.plan(request()) for _ in range(max(1, repeat))]
     _, split = instrumented_split(planner, request())

@@ -550,7 +550,7 @@ class SolveLog:
         if model is not None:
             markers = ros_markers.result_to_markers(outcome, model, frame, stamp=stamp)
         return self.end_solve(
-            convert.result_to_joint_trajectory(outcome, stamp=stamp),
+            convert.result_to_joint_trajectory(outcome, stamp=stamp, effort=True),
             convert.result_to_link_trajectory(outcome, frame, stamp=stamp, model=model),
             markers, convert.summary_msg(outcome, stamp=stamp), log_time=ended) and ok
 

@@ -128,13 +128,14 @@ def pose_stamped(frame_id: str, position: Sequence[float],
 
 
 def plan_request(robot: str, goal, orientation: bool, duration: float, knots: int,
-                 timeout: float):
+                 timeout: float, terminal: str = '', max_velocity_scaling: float = 0.0):
     """Return a ``PlanTrajectory.Request`` for ``goal`` (a ``PoseStamped``)."""
     from mctraj_msgs.srv import PlanTrajectory
 
     return PlanTrajectory.Request(
         robot=robot, goal=goal, constrain_orientation=bool(orientation),
-        duration=float(duration), knots=int(knots), timeout=float(timeout))
+        duration=float(duration), knots=int(knots), timeout=float(timeout),
+        terminal=str(terminal), max_velocity_scaling=float(max_velocity_scaling))
 
 
 def parse_status_error(text: str) -> Tuple[ErrorCode, str]:

@@ -30,6 +30,7 @@ from mctraj_msgs.msg import PlanRequest as PlanRequestMsg
 from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.msg import SolveSummary
 from mctraj_planner.core import ipopt_options
+from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import types as core_types
 from mctraj_planner.core.types import JointStart
@@ -347,7 +348,9 @@ def plan_request_from_service(request, planning_frame, solve_id='', joint_names=
     return PlanRequest(robot=request.robot, goal_position=position,
                        goal_orientation=orientation, start=start,
                        duration=float(request.duration), knots=int(request.knots),
-                       timeout=float(request.timeout), solve_id=solve_id, **fields)
+                       timeout=float(request.timeout), terminal=str(request.terminal),
+                       max_velocity_scaling=float(request.max_velocity_scaling),
+                       solve_id=solve_id, **fields)
 
 
 def request_to_msg(request, source, stamp=None, frame_id=''):
@@ -392,6 +395,8 @@ def request_to_msg(request, source, stamp=None, frame_id=''):
     msg.duration = float(request.duration)
     msg.knots = int(request.knots)
     msg.timeout = float(request.timeout)
+    msg.terminal = str(request.terminal)
+    msg.max_velocity_scaling = float(request.max_velocity_scaling)
     msg.hessian = request.hessian
     msg.initial_guess = request.initial_guess
     msg.override_gravity = request.gravity is not None
@@ -436,6 +441,7 @@ def msg_to_request(msg):
         robot=msg.robot, goal_position=np.array([p.x, p.y, p.z], dtype=float),
         goal_orientation=orientation, start=start_from_joint_state(msg.start),
         duration=float(msg.duration), knots=int(msg.knots), timeout=float(msg.timeout),
+        terminal=msg.terminal, max_velocity_scaling=float(msg.max_velocity_scaling),
         hessian=msg.hessian or 'exact', initial_guess=msg.initial_guess or 'auto',
         gravity=float(msg.gravity) if msg.override_gravity else None,
         options={name: ipopt_options.parse_value(value)
@@ -474,22 +480,31 @@ def result_efforts(result):
     return efforts
 
 
-def result_to_joint_trajectory(result, stamp=None, frame_id=''):
+def result_to_joint_trajectory(result, stamp=None, frame_id='', effort=False):
     """
     Return the ``trajectory_msgs/JointTrajectory`` of a plan.
 
-    One point per knot with ``time_from_start``, positions (rad), velocities
-    (rad/s) and efforts (N m; see :func:`result_efforts`), joints in URDF
-    names and model order.
+    One point per knot with ``time_from_start`` (strictly increasing from 0),
+    positions (rad, tracked through their winding from the start), velocities
+    (rad/s) and accelerations (rad/s^2) of the discrete trajectory
+    (:func:`mctraj_planner.core.joint_limits.knot_derivatives`: central
+    differences of the knot angles, the start velocity at the first knot, and
+    exactly 0 at a goal reached at rest), joints in URDF names and model order.
+    ``effort`` adds the planned torques (N m; see :func:`result_efforts`): a
+    ``joint_trajectory_controller`` that does not command effort rejects a
+    trajectory with efforts, so they are left out unless asked for.
 
     Parameters
     ----------
     result : PlanResult
         A finished plan.
     stamp : builtin_interfaces.msg.Time, optional
-        Time zero of the trajectory; now if None.
+        Time zero of the trajectory; None leaves it zero ("start now", the
+        controller's convention).
     frame_id : str
         Header frame (empty: joint trajectories need none).
+    effort : bool
+        Fill ``effort`` with the planned torques.
 
     Returns
     -------
@@ -497,20 +512,31 @@ def result_to_joint_trajectory(result, stamp=None, frame_id=''):
 
     """
     msg = JointTrajectory()
-    msg.header.stamp = stamp_from_seconds() if stamp is None else stamp
+    if stamp is not None:
+        msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.joint_names = list(result.joint_names)
     if not len(result.times):
         return msg
     positions = np.asarray(result.joint_positions, dtype=float)
     velocities = np.asarray(result.joint_velocities, dtype=float)
-    efforts = result_efforts(result)
+    if result.joint_accelerations is not None:
+        accelerations = np.asarray(result.joint_accelerations, dtype=float)
+    elif len(result.times) > 1:   # a result from before accelerations were kept
+        accelerations = joint_limits.knot_derivatives(
+            positions, float(result.times[1] - result.times[0]), velocities[0],
+            result.terminal)[1]
+    else:
+        accelerations = np.zeros_like(positions)
+    efforts = result_efforts(result) if effort else None
     points = []
     for k, t in enumerate(np.asarray(result.times, dtype=float)):
         point = JointTrajectoryPoint()
         point.positions = positions[k].tolist()
         point.velocities = velocities[k].tolist()
-        point.effort = efforts[k].tolist()
+        point.accelerations = accelerations[k].tolist()
+        if effort:
+            point.effort = efforts[k].tolist()
         point.time_from_start = duration_from_seconds(t)
         points.append(point)
     msg.points = points
@@ -582,7 +608,7 @@ def summary_msg(outcome, solve_id='', robot='', stamp=None):
         msg.error_code = int(outcome.code)
         msg.success = False
         msg.message = outcome.message
-        msg.cost = msg.max_violation = msg.ee_error = float('nan')
+        msg.cost = msg.max_violation = msg.ee_error = msg.fidelity = float('nan')
         return msg
     stats = outcome.stats
     msg.solve_id = outcome.solve_id or solve_id
@@ -602,6 +628,8 @@ def summary_msg(outcome, solve_id='', robot='', stamp=None):
     msg.cost = _finite_or_nan(stats.cost)
     msg.max_violation = _finite_or_nan(stats.max_violation)
     msg.ee_error = _finite_or_nan(stats.ee_error)
+    msg.terminal = str(getattr(outcome, 'terminal', ''))
+    msg.fidelity = _finite_or_nan(stats.fidelity)
     msg.n_variables = int(stats.n_variables)
     msg.n_constraints = int(stats.n_constraints)
     msg.nnz_jacobian = int(stats.nnz_jac)

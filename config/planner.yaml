@@ -47,6 +47,12 @@ mctraj_planner:
     markers:
       # Knots drawn as link skeletons in ~/<robot>/markers.
       max_knots: 11
+    joint_trajectory:
+      # Planned torques in the effort field of ~/<robot>/joint_trajectory (only for
+      # controllers that command effort; ~/plan answers and logs always carry them).
+      effort: false
+      # header.stamp of ~/<robot>/joint_trajectory: zero (start now) or plan_time.
+      stamp: zero
     # MCAP solve logs (read-only). Empty directory: $ROS_HOME/mctraj_logs, else
     # ~/.ros/mctraj_logs. A new file starts at max_bytes bytes or max_solves solves (0: no
     # limit).

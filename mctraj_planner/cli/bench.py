@@ -6,6 +6,11 @@ Benchmark the paper problems and print figures.
 Without ``--suite``, each problem's entry is :func:`~.output.summary_dict` of
 its first solve plus the figures of :func:`mctraj_planner.core.bench.figures`.
 
+With ``--suite shipped`` it plans both shipped robots at rest and free and at
+0.5x, 1x, 2x their knots (issue 17's figures; :func:`mctraj_planner.core.suite.shipped_figures`),
+with ``--suite robots`` real arms of ``example-robot-data`` with default settings
+and seeded goals (:func:`mctraj_planner.core.suite.run`).
+
 With ``--suite paper|robustness|scaling`` it runs the comparison of maximal and
 minimal coordinates (:mod:`mctraj_planner.core.comparison`) over ``--jobs``
 processes and prints Markdown tables on stdout, the paper's published figures
@@ -31,9 +36,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='solves per problem (median reported)')
     parser.add_argument('--hessian', choices=('exact', 'lbfgs'), default='exact',
                         help='without --suite: the Hessian of every solve')
-    parser.add_argument('--suite', choices=('paper', 'robustness', 'scaling'),
+    parser.add_argument('--suite',
+                        choices=('paper', 'robustness', 'scaling', 'shipped', 'robots'),
                         help='maximal against minimal coordinates: the paper tables, random '
-                        'goals and starts, or n-link chains against knots and links')
+                        'goals and starts, or n-link chains against knots and links; '
+                        'shipped: both shipped robots at rest and free, and the fidelity figure '
+                        'at 0.5x, 1x, 2x their knots; robots: real arms of example-robot-data '
+                        'with default settings and seeded goals (--arm, --goals, --seed)')
     parser.add_argument('--jobs', type=int, default=None,
                         help='worker processes (default: the cores of this machine); results '
                         'are those of a serial run, only the timings compete for cores')
@@ -51,6 +60,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='scaling: chain lengths (default 2 4 8 16 32)')
     parser.add_argument('--knots', type=int, nargs='+', default=None,
                         help='scaling: knot counts (default 51 101 201 401)')
+    parser.add_argument('--arm', action='append', metavar='NAME',
+                        help='--suite robots: arm to plan (repeatable; default all)')
+    parser.add_argument('--goals', type=int, default=5, help='--suite robots: goals per arm')
+    parser.add_argument('--seed', type=int, default=None,
+                        help='--suite robots: seed of the goals (default: the suite seed)')
     add_json_argument(parser)
 
 
@@ -65,6 +79,44 @@ def _line(name, entry):
             f'{entry["repeat_build_s"]:.3f} s; cost {cost:.6g}')
 
 
+def _suite(args: argparse.Namespace) -> int:
+    """Run ``mctraj bench --suite shipped|robots`` (issue 17's figures)."""
+    from mctraj_planner.core import suite
+    from mctraj_planner.core.solve import Planner
+
+    planner = Planner()
+    if args.suite == 'shipped':
+        report = suite.shipped_figures(planner)
+        for robot, entry in report.items():
+            for key, fig in [(k, entry[k]) for k in ('rest', 'free')] + [
+                    (f'rest, N={n}', f) for n, f in entry['knots'].items()]:
+                output.say(f'{robot} {key}: {fig["status"]} {fig["iterations"]} it, '
+                           f'{fig["wall_time_s"]:.2f} s, fidelity {fig["fidelity"]:.4f}, final '
+                           f'speed {fig["final_speed"]:.2e} rad/s, knots {fig["knots"]}')
+        ok = all(f['status'] == 'OK' for e in report.values()
+                 for f in [e['rest'], e['free'], *e['knots'].values()])
+    else:
+        unknown = [name for name in args.arm or () if name not in suite.ARMS]
+        if unknown:
+            output.say(f'mctraj bench: error: unknown arm {unknown[0]!r} (choose from '
+                       f'{", ".join(suite.ARMS)})')
+            return output.EXIT_USAGE
+        seed = suite.SUITE_SEED if args.seed is None else args.seed
+        rows = [p.row() for p in suite.run(planner, args.arm, args.goals, seed,
+                                          timeout=args.timeout or 0.0)]
+        for row in rows:
+            output.say(f'{row["robot"]} {row["goal"]}: {row["status"]} {row["iterations"]} it, '
+                       f'{row["wall_time_s"]:.2f} s, fidelity {row["fidelity"]:.4f}, final '
+                       f'speed {row["final_speed"]:.1e}, excess position '
+                       f'{row["position_excess"]:.1e} velocity {row["velocity_excess"]:.1e} '
+                       f'effort {row["effort_excess"]:.1e} {"; ".join(row["failures"])}')
+        report = {'seed': seed, 'plans': rows}
+        ok = all(row['status'] == 'OK' for row in rows)
+    if args.json:
+        output.print_json(report)
+    return output.EXIT_OK if ok else output.EXIT_FAILED
+
+
 def main(args: argparse.Namespace) -> int:
     """
     Run ``mctraj bench``.
@@ -73,6 +125,8 @@ def main(args: argparse.Namespace) -> int:
     once every job ran (a failed solve is a figure of the comparison), 1 if
     the core refused one, 2 for bad arguments.
     """
+    if args.suite in ('shipped', 'robots'):
+        return _suite(args)
     if args.suite:
         return run_suite(args)
     from mctraj_planner.core import bench

@@ -161,3 +161,58 @@ def run(planner, names=None, goals_per_robot=5, seed=SUITE_SEED, terminal='', ti
                                               timeout=timeout, solve_id=f'suite-{name}-{i}'))
             plans.append(SuitePlan(name, goal, result))
     return plans
+
+
+KNOT_FACTORS = (0.5, 1.0, 2.0)
+SHIPPED = ('acrobot', 'arm')
+
+
+def _figures(result):
+    s = result.stats
+    return {'status': result.code.name, 'iterations': s.iterations,
+            'wall_time_s': round(s.wall_time, 3), 'cost': s.cost, 'fidelity': s.fidelity,
+            'final_speed': result.validation.final_speed, 'knots': int(result.times.size)}
+
+
+def shipped_figures(planner, robots=SHIPPED, factors=KNOT_FACTORS):
+    """
+    Figures of issue 17 for the shipped robots at their default goals.
+
+    Each robot in both terminal modes at its default knots (iterations, wall
+    time, fidelity), then the fidelity figure at rest with ``factor * (N - 1) + 1``
+    knots for each of ``factors`` (0.5x, 1x, 2x the default intervals, the same
+    horizon).
+
+    Parameters
+    ----------
+    planner : Planner
+        The planner.
+    robots : sequence of str
+        Shipped robot names.
+    factors : sequence of float
+        Knot-interval factors of the fidelity study.
+
+    Returns
+    -------
+    dict
+        ``{robot: {'rest': figures, 'free': figures, 'knots': {N: figures}}}``.
+
+    """
+    out = {}
+    for robot in robots:
+        model = planner.robot(robot)
+        goal = mechanism.default_goal(model)
+        entry = {}
+        for terminal in ('rest', 'free'):
+            entry[terminal] = _figures(planner.plan(PlanRequest(
+                robot=robot, goal_position=goal, terminal=terminal,
+                solve_id=f'figures-{robot}-{terminal}')))
+        base = int(model.settings['knots']) - 1
+        entry['knots'] = {}
+        for factor in factors:
+            knots = int(round(factor * base)) + 1
+            entry['knots'][knots] = _figures(planner.plan(PlanRequest(
+                robot=robot, goal_position=goal, knots=knots, terminal='rest',
+                solve_id=f'figures-{robot}-{knots}')))
+        out[robot] = entry
+    return out

@@ -249,6 +249,10 @@ class PlannerNode(Node):
     def _goal_interval(rate):
         return 1.0 / rate if rate > 0.0 else 0.0
 
+    def _now(self):
+        """Return the node clock's time (every stamp the node writes; use_sim_time works)."""
+        return self.get_clock().now().to_msg()
+
     # ----------------------------------------------------------------------- log
 
     def _open_log(self):
@@ -343,7 +347,7 @@ class PlannerNode(Node):
                 robot=robot, goal_position=position, goal_orientation=orientation,
                 solve_id=solve_id), model)
             self.workers[robot].submit(Job(request=request, source='topic', context={
-                'frame_id': msg.header.frame_id, 'stamp': convert.stamp_from_seconds()}))
+                'frame_id': msg.header.frame_id, 'stamp': self._now()}))
         except MctrajError as exc:
             self.get_logger().warning(f'goal {solve_id} for {robot} rejected: '
                                       f'{exc.code.name}: {exc.message}')
@@ -359,7 +363,7 @@ class PlannerNode(Node):
             plan_request = self._fill_request(convert.plan_request_from_service(
                 request, model.root_frame, solve_id, joint_names=model.joint_names), model)
             job = Job(request=plan_request, source='service', context={
-                'frame_id': request.goal.header.frame_id, 'stamp': convert.stamp_from_seconds()})
+                'frame_id': request.goal.header.frame_id, 'stamp': self._now()})
             finished = Future(executor=self.executor)
             # A done callback makes set_result (from the worker's thread) wake the executor.
             finished.add_done_callback(_ignore)
@@ -384,12 +388,12 @@ class PlannerNode(Node):
             response.link_poses = parts['link_poses']
         return response
 
-    @staticmethod
-    def _error_response(response, error, solve_id, robot):
+    def _error_response(self, response, error, solve_id, robot):
         response.success = False
         response.error_code = int(error.code)
         response.message = error.message
-        response.summary = convert.summary_msg(error, solve_id=solve_id, robot=robot)
+        response.summary = convert.summary_msg(error, solve_id=solve_id, robot=robot,
+                                               stamp=self._now())
         return response
 
     # ----------------------------------------------------------------------- worker events
@@ -405,7 +409,7 @@ class PlannerNode(Node):
     def _on_iteration(self, job, info):
         if self._closing:
             return
-        msg = convert.iteration_msg(info, job.solve_id, job.request.robot)
+        msg = convert.iteration_msg(info, job.solve_id, job.request.robot, stamp=self._now())
         self._iteration_pub.publish(msg)
         self._log_record(job, 'iteration', msg)
         self.get_logger().debug(f'{job.solve_id} iteration {info.iteration}: objective '
@@ -415,7 +419,7 @@ class PlannerNode(Node):
     def _on_finished(self, job, outcome):
         """Publish, log and remember one finished job (on the worker's thread)."""
         robot = job.request.robot
-        stamp = convert.stamp_from_seconds()
+        stamp = self._now()
         try:
             parts = self._result_messages(job, outcome, stamp)
         except Exception as exc:  # noqa: B902 - a conversion bug is answered, not fatal
@@ -430,7 +434,8 @@ class PlannerNode(Node):
                          parts.get('link_poses'), parts.get('markers'), summary)
         if not self._closing and summary.success:
             publishers = self._result_pubs[robot]
-            for key in ('joint_trajectory', 'link_poses', 'markers'):
+            publishers['joint_trajectory'].publish(parts['published_trajectory'])
+            for key in ('link_poses', 'markers'):
                 publishers[key].publish(parts[key])
         with self._lock:
             if started:
@@ -457,7 +462,13 @@ class PlannerNode(Node):
         model = self._models[job.request.robot]
         parts = {'summary': convert.summary_msg(outcome, stamp=stamp)}
         if len(outcome.times):
-            parts['joint_trajectory'] = convert.result_to_joint_trajectory(outcome, stamp)
+            # The answer and the log: plan time, torques as efforts. The topic: what a
+            # joint_trajectory_controller accepts (parameters joint_trajectory.*).
+            parts['joint_trajectory'] = convert.result_to_joint_trajectory(outcome, stamp,
+                                                                           effort=True)
+            parts['published_trajectory'] = convert.result_to_joint_trajectory(
+                outcome, stamp if self._config['joint_trajectory.stamp'] == 'plan_time'
+                else None, effort=bool(self._config['joint_trajectory.effort']))
             parts['link_poses'] = convert.result_to_link_trajectory(
                 outcome, model.root_frame, stamp, model=model)
             parts['markers'] = markers.result_to_markers(
@@ -494,7 +505,7 @@ class PlannerNode(Node):
 
         """
         msg = PlannerStatus()
-        msg.header.stamp = convert.stamp_from_seconds()
+        msg.header.stamp = self._now()
         msg.robot = robot
         worker = getattr(self, 'workers', {}).get(robot)
         if worker is not None:

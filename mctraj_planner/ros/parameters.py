@@ -301,6 +301,15 @@ SPECS = (
          low=0.0, high=100.0, open_low=True, read_only=True),
     Spec('markers.max_knots', 11, 'Knots drawn as link skeletons in ~/<robot>/markers.',
          low=2, high=1000),
+    Spec('joint_trajectory.effort', False,
+         'Put the planned torques in the effort field of ~/<robot>/joint_trajectory (for '
+         'controllers that command effort: a joint_trajectory_controller with a position or '
+         'velocity interface rejects a trajectory with efforts).',
+         note='The ~/plan answer and the log always carry them.'),
+    Spec('joint_trajectory.stamp', 'zero',
+         'header.stamp of ~/<robot>/joint_trajectory: zero ("start now", the '
+         "controller's convention) or plan_time (the node clock when the plan was made).",
+         choices=('zero', 'plan_time')),
     Spec('log.enabled', True, 'Write every solve to MCAP files in log_directory.',
          read_only=True),
     Spec('log_directory', '',

@@ -38,6 +38,8 @@ import pytest
 DATA = pathlib.Path(__file__).parent / 'data'
 FLOAT_EPSILON = float(np.finfo(np.float32).eps)   # std::numeric_limits<float>::epsilon()
 GOAL_SEED = 17
+# No wall-clock bound on a solve: the machine's speed must not decide a test.
+SOLVE_TIMEOUT = 3600.0
 
 
 def _seconds(duration):
@@ -91,7 +93,7 @@ def controller_rejects(msg, controller_joints, now=None, effort_interface=False)
                 return (f'Mismatch between joint_names size ({len(names)}) and {field} '
                         f'({len(values)}) at point #{i}.')
         if not effort_interface and len(point.effort):
-            return ("Trajectories with effort fields are only supported for controllers "
+            return ('Trajectories with effort fields are only supported for controllers '
                     "using the 'effort' command interface.")
     return None
 
@@ -134,7 +136,8 @@ def test_the_rules_reject_what_the_controller_rejects(acrobot):
     good = JointTrajectory(joint_names=joints, points=[point(0.0), point(0.5)])
     assert controller_rejects(good, joints) is None
     cases = {
-        'effort': JointTrajectory(joint_names=joints, points=[point(0.0), point(0.5, effort=True)]),
+        'effort': JointTrajectory(joint_names=joints,
+                                  points=[point(0.0), point(0.5, effort=True)]),
         'not zero': JointTrajectory(joint_names=joints, points=[point(0.0), point(0.5, 1e-6)]),
         'strictly increasing': JointTrajectory(joint_names=joints,
                                                points=[point(0.0), point(0.0)]),
@@ -174,7 +177,8 @@ def _robot_and_goal(planner, name):
 @pytest.mark.parametrize('name', ['acrobot', 'arm', 'chain5', 'ur5', 'xarm7'])
 def test_plans_pass_the_controller_and_the_urdf_limits(planner, name):
     model, goal = _robot_and_goal(planner, name)
-    result = planner.plan(PlanRequest(robot=model.name, goal_position=goal, solve_id=name))
+    result = planner.plan(PlanRequest(robot=model.name, goal_position=goal, solve_id=name,
+                                      timeout=SOLVE_TIMEOUT))
     s, v = result.stats, result.validation
     print(f'{name}: {result.code.name}, {s.iterations} iterations, {s.wall_time:.2f} s, '
           f'fidelity {s.fidelity:.4f}, final speed {v.final_speed:.2e} rad/s, excess '

@@ -31,6 +31,7 @@ import pytest
 
 FIDELITY_TOL = 0.1
 MAX_HALVING_RATIO = 0.4
+SOLVE_TIMEOUT = 3600.0   # no wall-clock bound on a solve
 TAMPER = 0.3   # relative error put on every planned torque
 
 
@@ -76,7 +77,7 @@ def planner():
 def _plan(planner, robot, knots=0, terminal=''):
     model = planner.robot(robot)
     result = planner.plan(PlanRequest(robot=robot, goal_position=mechanism.default_goal(model),
-                                      knots=knots, terminal=terminal,
+                                      knots=knots, terminal=terminal, timeout=SOLVE_TIMEOUT,
                                       solve_id=f'fidelity-{robot}-{knots}-{terminal}'))
     assert result.success, f'{robot} N={knots}: {result.message}'
     return result

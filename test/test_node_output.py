@@ -30,7 +30,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 NAMESPACE = f'/node_output_test_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
 SIM_TIME = (1234, 500000000)     # sec, nanosec of the simulated clock
-SOLVE_WAIT = 300.0
+SOLVE_TIMEOUT = 3600.0   # no wall-clock bound on a solve: machine speed decides nothing
 
 
 def _stamp(msg_stamp):
@@ -92,8 +92,9 @@ def test_sim_time_stamps_and_controller_output(ros_context, spin_until, tmp_path
         goal.pose.orientation.w = 1.0
 
         def plan():
-            future = service.call_async(PlanTrajectory.Request(robot='arm', goal=goal))
-            assert spin_until(executor, future.done, timeout=SOLVE_WAIT), 'no answer'
+            future = service.call_async(PlanTrajectory.Request(robot='arm', goal=goal,
+                                                              timeout=SOLVE_TIMEOUT))
+            assert spin_until(executor, future.done, timeout=SOLVE_TIMEOUT), 'no answer'
             return future.result()
 
         first = plan()

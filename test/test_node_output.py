@@ -92,8 +92,8 @@ def test_sim_time_stamps_and_controller_output(ros_context, spin_until, tmp_path
         goal.pose.orientation.w = 1.0
 
         def plan():
-            future = service.call_async(PlanTrajectory.Request(robot='arm', goal=goal,
-                                                              timeout=SOLVE_TIMEOUT))
+            request = PlanTrajectory.Request(robot='arm', goal=goal, timeout=SOLVE_TIMEOUT)
+            future = service.call_async(request)
             assert spin_until(executor, future.done, timeout=SOLVE_TIMEOUT), 'no answer'
             return future.result()
 

@@ -102,8 +102,8 @@ def _suite(args: argparse.Namespace) -> int:
                        f'{", ".join(suite.ARMS)})')
             return output.EXIT_USAGE
         seed = suite.SUITE_SEED if args.seed is None else args.seed
-        rows = [p.row() for p in suite.run(planner, args.arm, args.goals, seed,
-                                          timeout=args.timeout or 0.0)]
+        plans = suite.run(planner, args.arm, args.goals, seed, timeout=args.timeout or 0.0)
+        rows = [p.row() for p in plans]
         for row in rows:
             output.say(f'{row["robot"]} {row["goal"]}: {row["status"]} {row["iterations"]} it, '
                        f'{row["wall_time_s"]:.2f} s, fidelity {row["fidelity"]:.4f}, final '

@@ -187,3 +187,42 @@ def test_knot_derivatives_are_those_of_the_discrete_path(rng):
     vel, acc = joint_limits.knot_derivatives(rest, h, v0, 'rest')
     assert np.all(vel[-1] == 0.0) and np.all(acc[-1] == 0.0)
     assert np.allclose(vel[-2], 0.5 * (rest[-2] - rest[-3]) / h, atol=1e-12)
+
+
+def test_planner_refuses_a_start_outside_the_limits_unwrapped(arm):
+    """Issue 10 defect 5: 4.0 rad on a +-pi arm joint is refused, not wrapped to -2.28."""
+    from mctraj_planner.core.solve import Planner
+    from mctraj_planner.core.types import JointStart, PlanRequest
+
+    request = PlanRequest(robot='arm', goal_position=mechanism.default_goal(arm),
+                          start=JointStart(('joint3',), np.array([4.0])))
+    with pytest.raises(MctrajError) as info:
+        Planner().validate(request)
+    assert info.value.code == ErrorCode.INVALID_REQUEST
+    assert info.value.message == ("start position 4 rad of joint 'joint3' is outside its limits "
+                                  '[-3.14159, 3.14159]')
+
+
+def test_problem_angles_follow_the_winding_from_the_start(chain5):
+    """Joint-angle variables from a start several turns out: rows zero, no wrap anywhere."""
+    from mctraj_planner.core import nlp
+
+    knots, h = 8, 0.05
+    theta = np.zeros((knots, chain5.nj))
+    theta[:, 1] = 40.0 + np.linspace(0.0, 2.8, knots)      # continuous joint2, 6+ turns out
+    theta[:, 0] = np.linspace(0.0, -2.9, knots)             # joint1 towards its limit -3
+    x = mechanism.forward_kinematics(chain5, theta)
+    problem = nlp.TrajectoryProblem(chain5, knots, h, nlp.CostWeights())
+    problem.set_parameters(x[:2], np.zeros(3), 1e-4, theta_start=theta[:2], terminal='free')
+    u = np.zeros((knots - 1, chain5.nu))
+    lam = np.zeros((knots - 2, chain5.nj, 5))
+    z = problem.pack(x, u, lam)
+    np.testing.assert_allclose(problem.angles(z), theta, atol=1e-12)
+    c = problem.constraints(z)
+    assert np.max(np.abs(c[problem.row_angle])) < 1e-12
+    np.testing.assert_allclose(c[problem.row_joint_step], np.diff(theta, axis=0)[1:], atol=1e-12)
+    lb, ub, cl, cu = problem.bounds(chain5.effort_limit)
+    assert lb[problem.idx_theta[2, 0]] == -3.0 and ub[problem.idx_theta[2, 1]] == nlp.INF
+    # The same path read back from the poses alone, from the start angle.
+    np.testing.assert_allclose(mechanism.joint_angles(chain5, x, reference=theta[0]), theta,
+                               atol=1e-9)

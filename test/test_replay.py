@@ -239,7 +239,7 @@ def real_solve(tmp_path_factory):
 
     model = log_samples.robot_model('arm')
     request = PlanRequest(robot='arm', goal_position=mechanism.default_goal(model), knots=21,
-                          solve_id='arm-real-0001')
+                          solve_id='arm-real-0001', timeout=3600.0)
     infos = []
     result = Planner().plan(request, on_iteration=infos.append)
     assert result.success, result.message

@@ -28,6 +28,7 @@ import math
 import pathlib
 
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import suite
 from mctraj_planner.core.solve import LIMIT_TOL, Planner
 from mctraj_planner.core.types import PlanRequest
@@ -159,7 +160,7 @@ def planner():
 
 
 def _chain5():
-    settings = mechanism.default_settings(DATA / 'chain5.urdf')
+    settings = robot_settings.default_settings(DATA / 'chain5.urdf')
     settings['ee_link'] = 'tool'
     return mechanism.MechanismModel.from_urdf(DATA / 'chain5.urdf', settings)
 

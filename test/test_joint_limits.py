@@ -15,6 +15,7 @@ import pathlib
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import joint_limits
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import numdiff
 from mctraj_planner.core import quaternion as quat
@@ -211,7 +212,7 @@ def test_problem_angles_follow_the_winding_from_the_start(chain5):
     theta = np.zeros((knots, chain5.nj))
     theta[:, 1] = 40.0 + np.linspace(0.0, 2.8, knots)      # continuous joint2, 6+ turns out
     theta[:, 0] = np.linspace(0.0, -2.9, knots)             # joint1 towards its limit -3
-    x = mechanism.forward_kinematics(chain5, theta)
+    x = kinematics.forward_kinematics(chain5, theta)
     problem = nlp.TrajectoryProblem(chain5, knots, h, nlp.CostWeights())
     problem.set_parameters(x[:2], np.zeros(3), 1e-4, theta_start=theta[:2], terminal='free')
     u = np.zeros((knots - 1, chain5.nu))
@@ -224,5 +225,5 @@ def test_problem_angles_follow_the_winding_from_the_start(chain5):
     lb, ub, cl, cu = problem.bounds(chain5.effort_limit)
     assert lb[problem.idx_theta[2, 0]] == -3.0 and ub[problem.idx_theta[2, 1]] == nlp.INF
     # The same path read back from the poses alone, from the start angle.
-    np.testing.assert_allclose(mechanism.joint_angles(chain5, x, reference=theta[0]), theta,
+    np.testing.assert_allclose(kinematics.joint_angles(chain5, x, reference=theta[0]), theta,
                                atol=1e-9)

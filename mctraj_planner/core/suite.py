@@ -23,7 +23,9 @@ import dataclasses
 import importlib.metadata
 import pathlib
 
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.types import PlanRequest
 import numpy as np
 
@@ -69,7 +71,7 @@ def load_arm(name):
     """
     path, given = ARMS[name]
     urdf = data_dir() / path
-    settings = mechanism.default_settings(urdf)
+    settings = robot_settings.default_settings(urdf)
     for joint in given.get('locked_joints', {}):
         settings['start'].pop(joint, None)
         if joint in settings['actuated_joints']:
@@ -105,7 +107,7 @@ def random_configurations(model, count, rng):
 def random_goals(model, count, seed=SUITE_SEED):
     """End-effector positions of :func:`random_configurations`; (count, 3)."""
     theta = random_configurations(model, count, np.random.default_rng(seed))
-    return mechanism.end_effector_position(model, mechanism.forward_kinematics(model, theta))
+    return kinematics.end_effector_position(model, kinematics.forward_kinematics(model, theta))
 
 
 @dataclasses.dataclass

@@ -619,7 +619,6 @@ def _active_limits(problem, z, c, lb, ub, cl, cu, tol=1e-6):
     return out
 
 
-
 _DEFAULT = None
 
 

@@ -60,7 +60,6 @@ def paper_request(planner, name, **fields):
     fields.setdefault('timeout', SOLVE_TIMEOUT)
     robot, gravity = PAPER_PROBLEMS[name]
     fields.setdefault('terminal', 'free')    # the paper's problems end free
-    fields.setdefault('timeout', 3600.0)     # no wall-clock bound: machine speed decides nothing
     if robot == 'acrobot':
         fields.setdefault('initial_guess', 'paper')   # and problem A starts from its guess
     return PlanRequest(robot=robot, goal_position=mechanism.default_goal(planner.robot(robot)),
@@ -104,7 +103,6 @@ def short_request(goal, **fields):
     fields.setdefault('timeout', SOLVE_TIMEOUT)
     # The goal is no equilibrium of the passive first joint: the short problem ends free.
     fields.setdefault('terminal', 'free')
-    fields.setdefault('timeout', 3600.0)
     return PlanRequest(robot='acrobot', goal_position=goal, knots=SHORT_KNOTS,
                        duration=SHORT_DURATION, **fields)
 

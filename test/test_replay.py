@@ -158,6 +158,8 @@ def test_usage_errors(capsys, log_dir):
     assert main(['replay', *files, '--rate', '0']) == 2
     assert '--rate' in capsys.readouterr().err
     assert main(['replay', *files, '--iter-tol', '-1']) == 2
+    assert main(['replay', *files, '--discovery-wait', '-1']) == 2
+    assert '--discovery-wait' in capsys.readouterr().err
     with pytest.raises(SystemExit) as info:
         main(['replay'])
     assert info.value.code == 2
@@ -172,6 +174,8 @@ def test_usage_errors(capsys, log_dir):
 @pytest.mark.ros
 def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, samples):
     import rclpy
+    from mctraj_msgs.msg import LinkTrajectory
+    from mctraj_msgs.msg import PlanRequest
     from mctraj_msgs.msg import SolverIteration
     from mctraj_msgs.msg import SolveSummary
     from rclpy.executors import SingleThreadedExecutor
@@ -179,6 +183,7 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
     from rclpy.qos import QoSProfile
     from rclpy.qos import ReliabilityPolicy
     from trajectory_msgs.msg import JointTrajectory
+    from visualization_msgs.msg import MarkerArray
 
     node = rclpy.create_node('replay_listener', context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
@@ -195,14 +200,22 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
         SolverIteration, topic_name('iterations', namespace=NAMESPACE),
         lambda msg, info: received['iterations'].append((info['source_timestamp'] * 1e-9, msg)),
         QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+    # Every replayed topic has a subscriber, so the replay starts as soon as it
+    # sees them all (--discovery-wait is only the cap, for a slow discovery).
+    node.create_subscription(PlanRequest, topic_name('request', namespace=NAMESPACE),
+                             lambda msg: None, QoSProfile(depth=10))
+    node.create_subscription(LinkTrajectory, topic_name('link_poses', 'arm', NAMESPACE),
+                             lambda msg: None, latched)
+    node.create_subscription(MarkerArray, topic_name('markers', 'arm', NAMESPACE),
+                             lambda msg: None, latched)
     env = dict(os.environ)
     proc = subprocess.Popen(
         [sys.executable, '-m', 'mctraj_planner', 'replay', *log_files(log_dir), '--publish',
-         '--rate', '2', '--json'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env=env, cwd=str(ROOT))
+         '--rate', '2', '--discovery-wait', '120', '--json'], stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True, env=env, cwd=str(ROOT))
     try:
         done = spin_until(executor, lambda: len(received['summary']) == 3 and proc.poll()
-                          is not None, timeout=60.0)
+                          is not None, timeout=180.0)
         out, err = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:

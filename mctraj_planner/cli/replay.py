@@ -53,6 +53,7 @@ from mctraj_planner.errors import MctrajError
 from mctraj_planner.log.compare import resolve
 from mctraj_planner.log.plots import plot_solve
 from mctraj_planner.log.reader import read_log
+from mctraj_planner.ros.republish import DISCOVERY_WAIT
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -60,6 +61,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('files', nargs='+', metavar='FILE')
     parser.add_argument('--publish', action='store_true', help='replay the topics onto ROS')
     parser.add_argument('--rate', type=float, default=1.0, help='playback rate for --publish')
+    parser.add_argument('--discovery-wait', type=float, default=DISCOVERY_WAIT, metavar='S',
+                        help='--publish: wait up to S seconds for every topic to have a '
+                             f'subscriber before the first message (default {DISCOVERY_WAIT:g})')
     parser.add_argument('--resolve', action='store_true',
                         help='re-run every logged request and report differences')
     parser.add_argument('--plots', metavar='DIR', help='write convergence/torque/path PNGs here')
@@ -211,6 +215,8 @@ def _bad_arguments(args):
             return f'--{name.replace("_", "-")} must be >= 0'
     if args.iter_tol < 0:
         return '--iter-tol must be >= 0'
+    if not args.discovery_wait >= 0:
+        return '--discovery-wait must be >= 0'
     return ''
 
 
@@ -220,7 +226,8 @@ def _act(args, logs, solves, report):
     if args.publish and solves:
         from mctraj_planner.ros.republish import publish
 
-        report['published'] = publish(solves, args.rate, getattr(args, 'ros_argv', ()))
+        report['published'] = publish(solves, args.rate, getattr(args, 'ros_argv', ()),
+                                      args.discovery_wait)
         if report['published']['interrupted']:
             _err(f'--publish interrupted after {report["published"]["messages"]} messages')
         if not args.json:

@@ -19,7 +19,7 @@ from mctraj_planner.ros import qos
 
 # Longest pause between two solves kept by --publish, s (after the rate).
 MAX_SOLVE_GAP = 1.0
-# How long to wait for subscribers to match before the first message, s.
+# Default longest wait for every topic to have a subscriber before the first message, s.
 DISCOVERY_WAIT = 2.0
 # How long to wait for reliable deliveries to be acknowledged at the end, s.
 ACK_WAIT = 2.0
@@ -59,7 +59,7 @@ def schedule(solves, rate):
     return out
 
 
-def publish(solves, rate, ros_args=()):
+def publish(solves, rate, ros_args=(), discovery_wait=DISCOVERY_WAIT):
     """
     Publish the logged messages onto ROS with their timing; returns a summary dict.
 
@@ -71,6 +71,9 @@ def publish(solves, rate, ros_args=()):
         Playback rate, > 0 (2 plays twice as fast).
     ros_args : sequence of str
         ROS arguments, from ``--ros-args`` on (anything before it is ignored).
+    discovery_wait : float
+        Longest wait, s, for every topic to have a subscriber before the first
+        message (it ends as soon as all have one).
 
     Returns
     -------
@@ -107,7 +110,7 @@ def publish(solves, rate, ros_args=()):
                 kinds[message.topic] = message.kind
                 publishers[message.topic] = node.create_publisher(
                     message_class(message.type_name), message.topic, qos.profile(message.kind))
-        deadline = time.monotonic() + DISCOVERY_WAIT
+        deadline = time.monotonic() + max(0.0, float(discovery_wait))
         while (time.monotonic() < deadline
                and not all(pub.get_subscription_count() for pub in publishers.values())):
             time.sleep(0.05)

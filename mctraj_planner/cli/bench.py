@@ -86,7 +86,7 @@ def _suite(args: argparse.Namespace) -> int:
 
     planner = Planner()
     if args.suite == 'shipped':
-        report = suite.shipped_figures(planner)
+        report = suite.shipped_figures(planner, timeout=args.timeout or 0.0)
         for robot, entry in report.items():
             for key, fig in [(k, entry[k]) for k in ('rest', 'free')] + [
                     (f'rest, N={n}', f) for n, f in entry['knots'].items()]:

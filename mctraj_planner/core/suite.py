@@ -176,7 +176,7 @@ def _figures(result):
             'final_speed': result.validation.final_speed, 'knots': int(result.times.size)}
 
 
-def shipped_figures(planner, robots=SHIPPED, factors=KNOT_FACTORS):
+def shipped_figures(planner, robots=SHIPPED, factors=KNOT_FACTORS, timeout=0.0):
     """
     Figures of issue 17 for the shipped robots at their default goals.
 
@@ -193,6 +193,8 @@ def shipped_figures(planner, robots=SHIPPED, factors=KNOT_FACTORS):
         Shipped robot names.
     factors : sequence of float
         Knot-interval factors of the fidelity study.
+    timeout : float
+        Request timeout of every solve (0: the default).
 
     Returns
     -------
@@ -207,7 +209,7 @@ def shipped_figures(planner, robots=SHIPPED, factors=KNOT_FACTORS):
         entry = {}
         for terminal in ('rest', 'free'):
             entry[terminal] = _figures(planner.plan(PlanRequest(
-                robot=robot, goal_position=goal, terminal=terminal,
+                robot=robot, goal_position=goal, terminal=terminal, timeout=timeout,
                 solve_id=f'figures-{robot}-{terminal}')))
         base = int(model.settings['knots']) - 1
         entry['knots'] = {}
@@ -215,6 +217,6 @@ def shipped_figures(planner, robots=SHIPPED, factors=KNOT_FACTORS):
             knots = int(round(factor * base)) + 1
             entry['knots'][knots] = _figures(planner.plan(PlanRequest(
                 robot=robot, goal_position=goal, knots=knots, terminal='rest',
-                solve_id=f'figures-{robot}-{knots}')))
+                timeout=timeout, solve_id=f'figures-{robot}-{knots}')))
         out[robot] = entry
     return out

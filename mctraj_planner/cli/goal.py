@@ -15,9 +15,7 @@ import time
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_planner_arguments
-from mctraj_planner.cli.arguments import goal_position
-from mctraj_planner.cli.call import no_goal
-from mctraj_planner.cli.call import start_session
+from mctraj_planner.cli.call import run_session
 from mctraj_planner.cli.call import summary_line
 from mctraj_planner.errors import MctrajError
 
@@ -71,49 +69,41 @@ def _report(args, session, result, trajectories, sent):
     return output.exit_code(result.error_code)
 
 
-def main(args: argparse.Namespace) -> int:
-    """Run ``mctraj goal``: publish one goal, report the plan it produced."""
-    position = goal_position(args.robot, args.goal)
-    if position is None:
-        return no_goal(args.robot)
+def _goal(args, session, position):
     from geometry_msgs.msg import PoseStamped
-    from rclpy.executors import ExternalShutdownException
     from rclpy.qos import QoSProfile
 
     from mctraj_planner.ros import client as ros_client
 
-    session = start_session(args.ros_argv, 'goal')
-    if session is None:
-        return output.EXIT_USAGE
-    try:
-        base = args.node.rstrip('/')
-        topic = f'{base}/{args.robot}/goal'
-        statuses, trajectories = _subscribe(session, base, args.robot)
-        publisher = session.node.create_publisher(PoseStamped, topic, QoSProfile(depth=1))
-        deadline = time.monotonic() + args.wait
-        if not session.spin_until(lambda: publisher.get_subscription_count() > 0
-                                  and statuses, args.wait):
-            output.say(f'error: no planner subscribes to {topic} or publishes {base}/status '
-                       f'after {args.wait:g} s (is planner_node running, with robot '
-                       f'{args.robot!r}?)')
-            return output.EXIT_ENVIRONMENT
-        baseline = statuses[-1].last_error
-        if args.orientation is not None:
-            output.say('note: the planner imposes the orientation of topic goals only with its '
-                       'parameter constrain_goal_orientation true (mctraj call sets it per call)')
-        sent = time.time()
-        publisher.publish(ros_client.pose_stamped(args.frame, position, args.orientation))
-        output.say(f'goal for {args.robot} at {position} published on {topic}; waiting ...')
+    base = args.node.rstrip('/')
+    topic = f'{base}/{args.robot}/goal'
+    statuses, trajectories = _subscribe(session, base, args.robot)
+    publisher = session.node.create_publisher(PoseStamped, topic, QoSProfile(depth=1))
+    deadline = time.monotonic() + args.wait
+    if not session.spin_until(lambda: publisher.get_subscription_count() > 0
+                              and statuses, args.wait):
+        output.say(f'error: no planner subscribes to {topic} or publishes {base}/status '
+                   f'after {args.wait:g} s (is planner_node running, with robot '
+                   f'{args.robot!r}?)')
+        return output.EXIT_ENVIRONMENT
+    baseline = statuses[-1].last_error
+    if args.orientation is not None:
+        output.say('note: the planner imposes the orientation of topic goals only with its '
+                   'parameter constrain_goal_orientation true (mctraj call sets it per call)')
+    sent = time.time()
+    publisher.publish(ros_client.pose_stamped(args.frame, position, args.orientation))
+    output.say(f'goal for {args.robot} at {position} published on {topic}; waiting ...')
 
-        def outcome():
-            return ros_client.goal_outcome(statuses, args.robot, sent, baseline)
+    def outcome():
+        return ros_client.goal_outcome(statuses, args.robot, sent, baseline)
 
-        if not session.spin_until(lambda: outcome() is not None,
-                                  max(0.0, deadline - time.monotonic())):
-            output.say(f'error: no plan for {args.robot} within {args.wait:g} s (--wait)')
-            return output.EXIT_ENVIRONMENT
-        return _report(args, session, outcome(), trajectories, sent)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return output.EXIT_FAILED
-    finally:
-        session.close()
+    if not session.spin_until(lambda: outcome() is not None,
+                              max(0.0, deadline - time.monotonic())):
+        output.say(f'error: no plan for {args.robot} within {args.wait:g} s (--wait)')
+        return output.EXIT_ENVIRONMENT
+    return _report(args, session, outcome(), trajectories, sent)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``mctraj goal``: publish one goal, report the plan it produced."""
+    return run_session(args, 'goal', lambda session, position: _goal(args, session, position))

@@ -29,7 +29,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _subscribe(session, base, robot):
-    """Subscribe to the status and the robot's trajectory; return the two lists they fill."""
+    """
+    Subscribe to the status and the robot's trajectory; return the two lists they fill.
+
+    Trajectories are kept with their arrival time (monotonic): their stamp is
+    zero by default (``joint_trajectory.stamp``), so it cannot tell a new
+    plan from the latched one.
+    """
     from mctraj_msgs.msg import PlannerStatus
     from rclpy.qos import DurabilityPolicy
     from rclpy.qos import QoSProfile
@@ -41,13 +47,14 @@ def _subscribe(session, base, robot):
         PlannerStatus, f'{base}/status',
         lambda msg: statuses.append(msg) if msg.robot == robot else None, QoSProfile(depth=20))
     session.node.create_subscription(
-        JointTrajectory, f'{base}/{robot}/joint_trajectory', trajectories.append,
+        JointTrajectory, f'{base}/{robot}/joint_trajectory',
+        lambda msg: trajectories.append((time.monotonic(), msg)),
         QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.TRANSIENT_LOCAL))
     return statuses, trajectories
 
 
-def _report(args, session, result, trajectories, sent):
+def _report(args, session, result, trajectories, sent, sent_monotonic):
     """Print the outcome of the goal; return the exit code."""
     from mctraj_planner.ros import client as ros_client
 
@@ -60,7 +67,9 @@ def _report(args, session, result, trajectories, sent):
     trajectory = None
     if result.success:
         def fresh():
-            return [t for t in trajectories if ros_client.stamp_seconds(t) >= sent]
+            # Arrived after the goal went out, stamped zero or at/after it.
+            return [t for arrived, t in trajectories if arrived >= sent_monotonic
+                    and (not ros_client.stamp_seconds(t) or ros_client.stamp_seconds(t) >= sent)]
         session.spin_until(lambda: bool(fresh()), TRAJECTORY_WAIT)
         trajectory = (fresh() or [None])[-1]
     output.say(summary_line(result))
@@ -90,7 +99,7 @@ def _goal(args, session, position):
     if args.orientation is not None:
         output.say('note: the planner imposes the orientation of topic goals only with its '
                    'parameter constrain_goal_orientation true (mctraj call sets it per call)')
-    sent = time.time()
+    sent, sent_monotonic = time.time(), time.monotonic()
     publisher.publish(ros_client.pose_stamped(args.frame, position, args.orientation))
     output.say(f'goal for {args.robot} at {position} published on {topic}; waiting ...')
 
@@ -101,7 +110,7 @@ def _goal(args, session, position):
                               max(0.0, deadline - time.monotonic())):
         output.say(f'error: no plan for {args.robot} within {args.wait:g} s (--wait)')
         return output.EXIT_ENVIRONMENT
-    return _report(args, session, outcome(), trajectories, sent)
+    return _report(args, session, outcome(), trajectories, sent, sent_monotonic)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ first; a module may import its own layer and those below it only:
 import ast
 import functools
 import pathlib
+import re
 
 import pytest
 
@@ -210,3 +211,29 @@ def test_the_core_imports_no_ros(name):
            if target.split('.')[0] in ROS_PACKAGES
            or target.split('.')[0].endswith(ROS_SUFFIXES)]
     assert not bad, f'{name} imports ROS: {bad}'
+
+
+def _needs_a_line(path):
+    """Every module but a package ``__init__`` that holds nothing but its docstring."""
+    body = [node for node in ast.parse(path.read_text()).body
+            if not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant))]
+    return path.name != '__init__.py' or bool(body)
+
+
+def test_readme_architecture_lists_every_module_under_its_layer():
+    text = (ROOT / 'README.md').read_text()
+    section = text.split('\n## Architecture\n', 1)[1].split('\n## ', 1)[0]
+    documented = {}
+    for number, block in re.findall(r'^### Layer (\d): \w+\n(.*?)(?=^### |\Z)', section,
+                                    flags=re.M | re.S):
+        for path in re.findall(r'^- `([\w/]+\.py)`: \S', block, flags=re.M):
+            assert path not in documented, f'{path} is listed twice'
+            documented[path] = int(number)
+    expected = {str(path.relative_to(ROOT)): layer(module_name(path))
+                for path in package_modules().values() if _needs_a_line(path)}
+    assert set(documented) == set(expected), (
+        f'README lists modules that do not exist: {sorted(set(documented) - set(expected))}; '
+        f'and lacks: {sorted(set(expected) - set(documented))}')
+    wrong = {path: (documented[path], expected[path]) for path in expected
+             if documented[path] != expected[path]}
+    assert not wrong, f'README layer, actual layer: {wrong}'

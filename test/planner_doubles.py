@@ -21,6 +21,8 @@ import pathlib
 import time
 
 from mctraj_planner.core.solve import Planner
+from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import MctrajError
 
 HOLD_AT = 2
 # How often a parked solve looks at its gate and its cancel event, s.
@@ -65,3 +67,21 @@ def release(gate):
         os.remove(pathlib.Path(gate) / 'hold')
     except FileNotFoundError:
         pass
+
+
+NOT_SOLVED = 'not solved: the checking double runs no solve'
+
+
+class CheckingPlanner(Planner):
+    """
+    The core planner's checks of a request, and no solve.
+
+    A request the core refuses is refused as the core refuses it; one it
+    accepts ends ``ERROR_SOLVER_FAILED`` with :data:`NOT_SOLVED`. For tests that
+    send many requests through the node without solving any.
+    """
+
+    def plan(self, request, on_iteration=None, cancel=None):
+        """Check ``request`` as the core does; raise ``SOLVER_FAILED`` if it passes."""
+        self.validate(request)
+        raise MctrajError(ErrorCode.SOLVER_FAILED, NOT_SOLVED)

@@ -36,7 +36,7 @@ from mctraj_planner.core import dynamics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.quaternion import T
-from mctraj_planner.errors import invalid
+from mctraj_planner.errors import clip_text, invalid
 import numpy as np
 
 WINDING_STEP = 0.5 * np.pi
@@ -226,7 +226,8 @@ def position_bounds(model):
 def check_terminal(terminal):
     """Return a valid terminal mode or raise ``MctrajError(INVALID_REQUEST)`` naming it."""
     if terminal not in TERMINAL_MODES:
-        raise invalid(f'terminal must be one of {", ".join(TERMINAL_MODES)}, got {terminal!r}',
+        raise invalid(f'terminal must be one of {", ".join(TERMINAL_MODES)}, got '
+                      f'{clip_text(repr(terminal))}',
                       field='terminal', value=terminal)
     return terminal
 

@@ -46,7 +46,7 @@ from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import urdf as urdf_io
-from mctraj_planner.errors import ErrorCode, invalid, MctrajError
+from mctraj_planner.errors import clip_text, ErrorCode, invalid, MctrajError
 import numpy as np
 import pinocchio
 
@@ -341,6 +341,10 @@ def _build_physics(parsed, full):
                          for jid in range(1, nj + 1)], dtype=float)
     velocity[~(velocity > 0.0)] = np.inf
 
+    if isinstance(full['actuated_joints'], str) or not isinstance(
+            full['actuated_joints'], (list, tuple)):
+        raise invalid(f'actuated_joints must be a list of joint names, got '
+                      f'{clip_text(repr(full["actuated_joints"]))}', field='actuated_joints')
     actuated_names = tuple(full['actuated_joints'])
     for name in actuated_names:
         if name not in index:

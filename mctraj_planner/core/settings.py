@@ -293,9 +293,15 @@ def check_planning(full: dict, joint_names: Sequence[str], lower: np.ndarray,
         raise invalid(f'settings terminal must be one of {", ".join(TERMINAL_MODES)}, got '
                       f'{full["terminal"]!r}', field='terminal', value=full['terminal'])
     start = np.zeros(nj)
+    if not isinstance(full['start'] or {}, Mapping):
+        raise invalid(f'settings start must map joint names to angles, got '
+                      f'{clip_text(repr(full["start"]))}', field='start')
     for name, value in (full['start'] or {}).items():
         if name not in index:
-            raise invalid(f'start names unknown joint {name!r}', joint=name)
+            raise invalid(f'start names unknown joint {clip_text(repr(name))}', joint=name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise invalid(f'start angle of joint {name!r} must be a number, got '
+                          f'{clip_text(repr(value))}', joint=name)
         start[index[name]] = float(value)
         if not lower[index[name]] <= start[index[name]] <= upper[index[name]]:
             raise invalid(f'start angle {value} of joint {name!r} is outside its limits '

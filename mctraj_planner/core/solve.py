@@ -229,8 +229,8 @@ class Planner:
             if not isinstance(name, str) or name not in mechanism.available_robots():
                 known = sorted(set(self._robots) | set(mechanism.available_robots()))
                 raise MctrajError(ErrorCode.UNKNOWN_ROBOT,
-                                  f'unknown robot {name!r} (known: {", ".join(known)})',
-                                  robot=name)
+                                  f'unknown robot {clip_text(repr(name))} '
+                                  f'(known: {", ".join(known)})', robot=name)
             self._robots[name] = mechanism.load_robot(name)
         return self._robots[name]
 

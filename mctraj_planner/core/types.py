@@ -447,12 +447,13 @@ def check_start(start: Optional[JointStart], joint_names: Optional[Sequence[str]
                       '(give none or one per joint)', field=f'{field}.velocity')
     repeated = sorted({name for name in names if names.count(name) > 1})
     if repeated:
-        raise invalid(f'{field} repeats a joint name: {", ".join(repeated)} (repeated in '
-                      f'{clip_text(names)})', field=f'{field}.name', repeated=repeated)
+        raise invalid(f'{field} repeats a joint name: {clip_text(", ".join(repeated))} '
+                      f'(repeated in {clip_text(names)})', field=f'{field}.name',
+                      repeated=repeated)
     for label, values in (('position', positions), ('velocity', velocities)):
         if values is not None and not np.all(np.isfinite(values)):
             bad = names[int(np.flatnonzero(~np.isfinite(values))[0])]
-            raise invalid(f'{field}.{label} of joint {bad!r} is not finite',
+            raise invalid(f'{field}.{label} of joint {clip_text(repr(bad))} is not finite',
                           field=f'{field}.{label}', joint=bad)
     if joint_names is not None:
         unknown = [name for name in names if name not in joint_names]

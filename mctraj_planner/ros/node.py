@@ -35,6 +35,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.types import PlanResult
+from mctraj_planner.errors import clip_text
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.log import writer as log_writer
@@ -306,7 +307,7 @@ class PlannerNode(Node):
     def _model(self, robot):
         if robot not in self._models:
             raise MctrajError(ErrorCode.UNKNOWN_ROBOT,
-                              f'unknown robot {robot!r}; this planner has '
+                              f'unknown robot {clip_text(repr(robot))}; this planner has '
                               f'{", ".join(self._models)}', robot=robot)
         return self._models[robot]
 

@@ -1,7 +1,8 @@
 # mctraj_planner: the one build entry point (README.md explains the targets).
 #
 #   make setup   create .venv, install requirements.txt, build and install the
-#                mctraj_msgs interfaces and the mctraj_planner package into it
+#                mctraj_msgs interfaces and the mctraj_planner package into it, and
+#                build libmctraj_pardiso (Ipopt's run-time PARDISO) into .venv/lib
 #   make run     the README's main job (setup; see README.md for its state)
 #   make test    setup, then the whole pytest suite on localhost-only DDS
 #   make clean   remove .venv and every build product
@@ -36,6 +37,10 @@ STAMP_REQ := $(VENV)/.stamp-requirements-$(REQ_HASH)
 STAMP_ENV := $(VENV)/.stamp-env-$(ENV_HASH)
 STAMP_MSG := $(VENV)/.stamp-msgs-$(MSG_HASH)
 STAMP_PKG := $(VENV)/.stamp-package-$(PKG_HASH)
+# The pardiso-project API over MKL PARDISO that Ipopt loads at run time
+# (mctraj_planner/core/linsolve/__init__.py); MKL itself is a requirements.txt wheel.
+PARDISO_SRC := mctraj_planner/core/linsolve/mctraj_pardiso.c
+PARDISO_LIB := $(VENV)/lib/libmctraj_pardiso.so
 
 # The project environment, in one place: a module imported at the start of
 # every interpreter of the venv (through mctraj_env.pth, which sorts before
@@ -75,7 +80,7 @@ endef
 
 .PHONY: setup run test clean
 
-setup: $(STAMP_PKG)
+setup: $(STAMP_PKG) $(PARDISO_LIB)
 
 $(STAMP_VENV):
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' || \
@@ -123,6 +128,9 @@ $(STAMP_PKG): $(STAMP_MSG)
 	ln -sfn $(ROOT)/package.xml $(VENV)/share/mctraj_planner/package.xml
 	ln -sfn $(ROOT)/config $(VENV)/share/mctraj_planner/config
 	touch $@
+
+$(PARDISO_LIB): $(PARDISO_SRC) $(STAMP_REQ)
+	$(CC) -O2 -Wall -Wextra -std=c11 -fPIC -shared -o $@ $(PARDISO_SRC) -ldl
 
 # The main job: start the node in-process and plan both robots through ~/plan.
 # Discovery stays on this machine (the demo's client is in the same process).

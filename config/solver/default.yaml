@@ -9,7 +9,6 @@ tol: 1.0e-6
 constr_viol_tol: 1.0e-6
 max_iter: 1000
 mu_strategy: adaptive
-linear_solver: mumps
 print_level: 0
 sb: 'yes'
 # Our own variable scaling (torques and joint forces as impulses h u, h lambda; see
@@ -19,4 +18,10 @@ nlp_scaling_method: user-scaling
 # reach 1.10-1.35 s instead of 1.53-1.90 s, same iterations and optimum).
 mumps_pivot_order: 0
 mumps_scaling: 8
+# The linear solver: linear_solver is left to mctraj_planner.core.linsolve, which takes MKL
+# PARDISO (libmctraj_pardiso, built by make setup) for KKT systems of at least AUTO_MIN_ROWS
+# rows and MUMPS below, or when the library is missing; a set may name mumps or pardiso.
+# PARDISO with approximate minimum degree ordering (measured on the arm: 24 ms per
+# factorization and 30 ms analysis, against 70-100 ms and 130-330 ms with METIS).
+pardiso_order: amd
 fast_step_computation: 'yes'

@@ -45,6 +45,7 @@ from mctraj_planner.core import guess as guesses
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
+from mctraj_planner.core import linsolve
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import minimal
 from mctraj_planner.core import nlp
@@ -375,10 +376,20 @@ class Planner:
         options['hessian_approximation'] = ('exact' if request.hessian == 'exact'
                                             else 'limited-memory')
         options.setdefault('max_wall_time', float(prep.timeout))
+        options = linsolve.kkt_solver_options(options, problem.n + problem.m)
         adapter = _IpoptAdapter(problem, on_iteration, cancel, t_start + prep.timeout,
                                 request.hessian == 'exact')
         z, info, t_setup, t_solve = _run_ipopt(problem, adapter, options, z0, warm,
                                                model.effort_limit)
+        fallback = linsolve.fallback_options(options, info['status'])
+        if fallback is not None and adapter.stop_reason is None:
+            # The run-time linear solver failed: the same solve on MUMPS (logged once).
+            options = fallback
+            adapter.regularised = 0
+            z, info, t_setup_again, t_solve_again = _run_ipopt(problem, adapter, options, z0,
+                                                               warm, model.effort_limit)
+            t_setup += t_setup_again
+            t_solve += t_solve_again
         result = self._result(request, prep, problem, key, z, info, adapter, options)
         stats = result.stats
         stats.time_build = t_build + t_setup

@@ -1,0 +1,260 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+The run-time KKT solver (core/linsolve): MKL PARDISO behind the pardiso-project API.
+
+What is checked: the library ``make setup`` builds loads and passes its
+self-test; the inertia it reports for Ipopt's own KKT matrices (acrobot)
+equals the inertia of their dense eigenvalues; the option resolution
+(automatic, explicit, absent library); the fallback to MUMPS when the library
+refuses at start or fails inside a solve; and, on the arm's full solve, the
+same optimum as MUMPS with the iteration count within 2 and wrong-inertia
+reports that MUMPS made too.
+"""
+
+import ctypes
+import logging
+import re
+import subprocess
+
+from mctraj_planner.core import linsolve
+from mctraj_planner.core import mechanism
+from mctraj_planner.core.solve import Planner
+from mctraj_planner.core.types import PlanRequest
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+# A pardiso-project library that forwards to another one (REAL) but fails: FAIL_INIT makes
+# pardisoinit report error -10 (pardiso-project's "no license"), FAIL_ABOVE makes every
+# numerical factorization of a matrix larger than that fail with -2 ("not enough memory").
+_FAULTY_C = r"""
+#include <dlfcn.h>
+typedef void (*init_fn)(void *, const int *, const int *, int *, double *, int *);
+typedef void (*pardiso_fn)(void **, const int *, const int *, const int *, const int *,
+                           const int *, const double *, const int *, const int *, int *,
+                           const int *, int *, const int *, double *, double *, int *,
+                           double *);
+static void *real;
+static void *sym(const char *name)
+{
+  if (!real) real = dlopen(REAL, RTLD_NOW | RTLD_LOCAL);
+  return real ? dlsym(real, name) : 0;
+}
+void pardisoinit(void *pt, const int *mtype, const int *solver, int *iparm, double *dparm,
+                 int *error)
+{
+  if (FAIL_INIT) { *error = -10; return; }
+  ((init_fn)sym("pardisoinit"))(pt, mtype, solver, iparm, dparm, error);
+}
+void pardiso(void **pt, const int *maxfct, const int *mnum, const int *mtype,
+             const int *phase, const int *n, const double *a, const int *ia, const int *ja,
+             int *perm, const int *nrhs, int *iparm, const int *msglvl, double *b, double *x,
+             int *error, double *dparm)
+{
+  if (*phase == 22 && *n > FAIL_ABOVE) { *error = -2; return; }
+  ((pardiso_fn)sym("pardiso"))(pt, maxfct, mnum, mtype, phase, n, a, ia, ja, perm, nrhs,
+                               iparm, msglvl, b, x, error, dparm);
+}
+void pardiso_ipopt_newinterface(void) {}
+"""
+
+
+def _faulty_library(folder, fail_init, fail_above):
+    source = folder / 'faulty.c'
+    source.write_text(_FAULTY_C)
+    target = folder / f'libfaulty_{int(fail_init)}_{fail_above}.so'
+    real = str(linsolve.library_path()).replace('"', '')
+    subprocess.run(['cc', '-O1', '-shared', '-fPIC', f'-DREAL="{real}"',
+                    f'-DFAIL_INIT={int(fail_init)}', f'-DFAIL_ABOVE={int(fail_above)}',
+                    '-o', str(target), str(source), '-ldl'], check=True)
+    return str(target)
+
+
+def _request(robot, **kwargs):
+    model = mechanism.load_robot(robot)
+    return PlanRequest(robot=robot, goal_position=mechanism.default_goal(model),
+                       solve_id='test-linsolve', **kwargs)
+
+
+def test_library_is_built_and_passes_its_self_test():
+    path = linsolve.library_path()
+    assert path is not None and path.name == linsolve.LIBRARY_NAME
+    backend = linsolve.probe(str(path))
+    assert backend.ok, backend.reason
+    assert 'Math Kernel Library' in backend.version
+
+
+def test_option_resolution(tmp_path, caplog):
+    own = str(linsolve.library_path())
+    small, large = linsolve.AUTO_MIN_ROWS - 1, linsolve.AUTO_MIN_ROWS
+    assert linsolve.kkt_solver_options({'tol': 1e-6}, small) == {
+        'tol': 1e-6, 'linear_solver': 'mumps'}
+    assert linsolve.kkt_solver_options({}, large) == {
+        'linear_solver': 'pardiso', 'pardisolib': own}
+    # Explicit choices: MUMPS (or any other solver) is left alone, pardiso at any size.
+    assert linsolve.kkt_solver_options({'linear_solver': 'mumps'}, large) == {
+        'linear_solver': 'mumps'}
+    assert linsolve.kkt_solver_options({'linear_solver': 'ma27'}, small) == {
+        'linear_solver': 'ma27'}
+    assert linsolve.kkt_solver_options({'linear_solver': 'pardiso'}, 10) == {
+        'linear_solver': 'pardiso', 'pardisolib': own}
+    # A library that is not there, or refuses to start: MUMPS, logged once with the reason.
+    missing = str(tmp_path / 'libnothing.so')
+    refusing = _faulty_library(tmp_path, fail_init=True, fail_above=0)
+    for path, reason in ((missing, 'cannot load'), (refusing, 'pardisoinit failed')):
+        caplog.clear()
+        with caplog.at_level(logging.WARNING, logger=linsolve.__name__):
+            for _ in range(2):
+                resolved = linsolve.kkt_solver_options(
+                    {'linear_solver': 'pardiso', 'pardisolib': path}, large)
+                assert resolved == {'linear_solver': 'mumps'}
+        assert len(caplog.records) == 1
+        assert reason in caplog.records[0].getMessage()
+        assert path in caplog.records[0].getMessage()
+
+
+def test_no_library_means_mumps(monkeypatch):
+    monkeypatch.setattr(linsolve, 'library_path', lambda: None)
+    for asked in ({}, {'linear_solver': 'pardiso'}):
+        assert linsolve.kkt_solver_options(asked, 10 ** 6)['linear_solver'] == 'mumps'
+    # The planner still plans (a small arm: a colcon install without the library).
+    result = Planner().plan(_request('arm', knots=11, options={'linear_solver': 'pardiso'}))
+    assert result.stats.options['linear_solver'] == 'mumps'
+    assert 'pardisolib' not in result.stats.options
+    assert result.stats.solver_status == 0
+
+
+def test_fallback_options():
+    on_pardiso = {'linear_solver': 'pardiso', 'pardisolib': '/x.so', 'tol': 1e-6}
+    for status in linsolve.FALLBACK_STATUSES:
+        assert linsolve.fallback_options(on_pardiso, status) == {
+            'linear_solver': 'mumps', 'tol': 1e-6}
+    for status in (0, 1, -1, -4, -5, 2):
+        assert linsolve.fallback_options(on_pardiso, status) is None
+    assert linsolve.fallback_options({'linear_solver': 'mumps'}, -3) is None
+
+
+def _read_iajaa(path):
+    values = np.loadtxt(path)
+    n, nnz = int(values[0]), int(values[1])
+    ia = values[2:3 + n].astype(np.int32)
+    ja = values[3 + n:3 + n + nnz].astype(np.int32)
+    a = values[3 + n + nnz:3 + n + 2 * nnz]
+    return n, ia, ja, a
+
+
+def _factor_inertia(n, ia, ja, a):
+    """Factor a one-based upper-CSR matrix through the library as Ipopt does; (pos, neg)."""
+    lib = ctypes.CDLL(str(linsolve.library_path()))
+    pt = (ctypes.c_void_p * 64)()
+    iparm = np.zeros(64, dtype=np.int32)
+    dparm = np.zeros(64)
+    error = ctypes.c_int(0)
+
+    def ref(value):
+        return ctypes.byref(ctypes.c_int(value))
+
+    def ptr(array):
+        return array.ctypes.data_as(ctypes.c_void_p)
+
+    lib.pardisoinit(pt, ref(-2), ref(0), ptr(iparm), ptr(dparm), ctypes.byref(error))
+    assert error.value == 0
+    for index, value in ((0, 1), (1, 0), (5, 1), (9, 12), (10, 2), (12, 2), (20, 3)):
+        iparm[index] = value
+    inertia = None
+    for phase in (11, 22, -1):
+        lib.pardiso(pt, ref(1), ref(1), ref(-2), ref(phase), ref(n), ptr(a), ptr(ia), ptr(ja),
+                    None, ref(1), ptr(iparm), ref(0), None, None, ctypes.byref(error),
+                    ptr(dparm))
+        assert error.value in (0, -4), f'phase {phase}: error {error.value}'
+        if phase == 22:
+            inertia = (int(iparm[21]), int(iparm[22]), int(iparm[13]), error.value)
+    return inertia
+
+
+@pytest.mark.slow
+def test_inertia_of_ipopt_kkt_matrices_matches_dense_eigenvalues(tmp_path, monkeypatch):
+    # Ipopt's PARDISO interface writes every matrix it solves with (values as factored,
+    # regularisation included) when IPOPT_WRITE_MAT is set: a 21-knot acrobot, 1.1k rows.
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv('IPOPT_WRITE_MAT', '1')
+    Planner().plan(_request('acrobot', knots=21,
+                            options={'linear_solver': 'pardiso', 'max_iter': 8}))
+    files = sorted(tmp_path.glob('mat-ipopt_*.iajaa'))
+    assert len(files) >= 8
+    checked = 0
+    for path in files[::2]:
+        n, ia, ja, a = _read_iajaa(path)
+        rows = np.repeat(np.arange(n), np.diff(ia))
+        upper = sp.csr_matrix((a, (rows, ja - 1)), shape=(n, n))
+        dense = (upper + sp.triu(upper, 1).T).toarray()
+        # Symmetric Ruiz scaling D A D keeps the inertia (Sylvester) and removes the barrier
+        # terms' range (up to 1e11 here), so that eigvalsh resolves every sign.
+        for _ in range(10):
+            d = 1.0 / np.sqrt(np.max(np.abs(dense), axis=1))
+            dense = d[:, None] * dense * d[None, :]
+        eigenvalues = np.linalg.eigvalsh(dense)
+        scale = np.max(np.abs(eigenvalues))
+        # Every eigenvalue is far above eigvalsh's error (a few eps |A|): its sign is sure.
+        assert np.min(np.abs(eigenvalues)) > 100 * np.finfo(float).eps * scale
+        pos, neg, perturbed, error = _factor_inertia(n, ia, ja, a)
+        assert error == 0 and perturbed == 0
+        assert (pos, neg) == (int(np.sum(eigenvalues > 0)), int(np.sum(eigenvalues < 0)))
+        checked += 1
+    assert checked >= 4
+
+
+_WRONG_INERTIA = {
+    'mumps': re.compile(r'negevals_ = (\d+), but numberOfNegEVals = (\d+)'),
+    'pardiso': re.compile(r'Wrong inertia: required are (\d+), but we got (\d+)')}
+
+
+def _solve_logged(robot, solver, tmp_path):
+    out = tmp_path / f'{robot}-{solver}.out'
+    options = {'linear_solver': solver, 'output_file': str(out), 'file_print_level': 6}
+    result = Planner().plan(_request(robot, options=options))
+    text = out.read_text()
+    wrong = []
+    for match in _WRONG_INERTIA[solver].finditer(text):
+        got, required = (match.group(1), match.group(2)) if solver == 'mumps' else (
+            match.group(2), match.group(1))
+        wrong.append((int(got), int(required)))
+    return result, wrong
+
+
+@pytest.mark.slow
+def test_arm_same_optimum_iterations_and_inertia_as_mumps(tmp_path):
+    mumps, mumps_wrong = _solve_logged('arm', 'mumps', tmp_path)
+    pardiso, pardiso_wrong = _solve_logged('arm', 'pardiso', tmp_path)
+    assert mumps.success and pardiso.success
+    assert pardiso.stats.options['linear_solver'] == 'pardiso'
+    assert abs(pardiso.stats.iterations - mumps.stats.iterations) <= 2
+    assert pardiso.stats.cost == pytest.approx(mumps.stats.cost, rel=1e-7)
+    np.testing.assert_allclose(pardiso.joint_positions, mumps.joint_positions, atol=1e-5)
+    np.testing.assert_allclose(pardiso.torques, mumps.torques,
+                               atol=1e-5 * np.max(np.abs(mumps.torques)))
+    # Inertia corrections: the wrong inertias PARDISO reported are ones MUMPS met too (the
+    # histories differ where PARDISO found perturbed pivots and Ipopt regularised, see
+    # mctraj_pardiso.c), and every factorization accounted for all eigenvalues.
+    assert set(pardiso_wrong) <= set(mumps_wrong)
+    log = linsolve.inertia_log()
+    assert len(log) >= pardiso.stats.iterations
+    assert np.all(log[:, 1] + log[:, 2] == log[:, 0])
+    assert np.any(log[:, 2] == mumps_wrong[0][1])
+
+
+@pytest.mark.slow
+def test_library_failing_inside_a_solve_falls_back_to_mumps(tmp_path, caplog):
+    # Passes the 4 x 4 self-test, then fails every factorization of Ipopt's KKT matrix.
+    failing = _faulty_library(tmp_path, fail_init=False, fail_above=4)
+    assert linsolve.probe(failing).ok
+    with caplog.at_level(logging.WARNING, logger=linsolve.__name__):
+        result = Planner().plan(_request('arm', knots=11, options={
+            'linear_solver': 'pardiso', 'pardisolib': failing}))
+    assert result.stats.solver_status == 0 and result.stats.options['linear_solver'] == 'mumps'
+    messages = [record.getMessage() for record in caplog.records]
+    assert any('solving again on MUMPS' in m and failing in m for m in messages), messages
+    reference = Planner().plan(_request('arm', knots=11, options={'linear_solver': 'mumps'}))
+    assert result.stats.iterations == reference.stats.iterations
+    assert result.stats.cost == pytest.approx(reference.stats.cost, rel=1e-9)

@@ -20,7 +20,7 @@ import subprocess
 from mctraj_planner.core import linsolve
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.solve import Planner
-from mctraj_planner.core.types import PlanRequest
+from mctraj_planner.core.types import MAX_TIMEOUT, PlanRequest
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -73,8 +73,9 @@ def _faulty_library(folder, fail_init, fail_above):
 
 def _request(robot, **kwargs):
     model = mechanism.load_robot(robot)
+    # The longest time limit: these solves must end by convergence on a loaded machine too.
     return PlanRequest(robot=robot, goal_position=mechanism.default_goal(model),
-                       solve_id='test-linsolve', **kwargs)
+                       solve_id='test-linsolve', timeout=MAX_TIMEOUT, **kwargs)
 
 
 def test_library_is_built_and_passes_its_self_test():

@@ -7,14 +7,11 @@ What is checked: the library ``make setup`` builds loads and passes its
 self-test; the inertia it reports for Ipopt's own KKT matrices (acrobot)
 equals the inertia of their dense eigenvalues; the option resolution
 (automatic, explicit, absent library); the fallback to MUMPS when the library
-refuses at start or fails inside a solve; and, on the arm's full solve, the
-same optimum as MUMPS with the iteration count within 2 and wrong-inertia
-reports that MUMPS made too.
+refuses at start or fails inside a solve.
 """
 
 import ctypes
 import logging
-import re
 import subprocess
 
 from mctraj_planner.core import linsolve
@@ -204,45 +201,6 @@ def test_inertia_of_ipopt_kkt_matrices_matches_dense_eigenvalues(tmp_path, monke
         assert (pos, neg) == (int(np.sum(eigenvalues > 0)), int(np.sum(eigenvalues < 0)))
         checked += 1
     assert checked >= 4
-
-
-_WRONG_INERTIA = {
-    'mumps': re.compile(r'negevals_ = (\d+), but numberOfNegEVals = (\d+)'),
-    'pardiso': re.compile(r'Wrong inertia: required are (\d+), but we got (\d+)')}
-
-
-def _solve_logged(robot, solver, tmp_path):
-    out = tmp_path / f'{robot}-{solver}.out'
-    options = {'linear_solver': solver, 'output_file': str(out), 'file_print_level': 6}
-    result = Planner().plan(_request(robot, options=options))
-    text = out.read_text()
-    wrong = []
-    for match in _WRONG_INERTIA[solver].finditer(text):
-        got, required = (match.group(1), match.group(2)) if solver == 'mumps' else (
-            match.group(2), match.group(1))
-        wrong.append((int(got), int(required)))
-    return result, wrong
-
-
-@pytest.mark.slow
-def test_arm_same_optimum_iterations_and_inertia_as_mumps(tmp_path):
-    mumps, mumps_wrong = _solve_logged('arm', 'mumps', tmp_path)
-    pardiso, pardiso_wrong = _solve_logged('arm', 'pardiso', tmp_path)
-    assert mumps.success and pardiso.success
-    assert pardiso.stats.options['linear_solver'] == 'pardiso'
-    assert abs(pardiso.stats.iterations - mumps.stats.iterations) <= 2
-    assert pardiso.stats.cost == pytest.approx(mumps.stats.cost, rel=1e-7)
-    np.testing.assert_allclose(pardiso.joint_positions, mumps.joint_positions, atol=1e-5)
-    np.testing.assert_allclose(pardiso.torques, mumps.torques,
-                               atol=1e-5 * np.max(np.abs(mumps.torques)))
-    # Inertia corrections: the wrong inertias PARDISO reported are ones MUMPS met too (the
-    # histories differ where PARDISO found perturbed pivots and Ipopt regularised, see
-    # mctraj_pardiso.c), and every factorization accounted for all eigenvalues.
-    assert set(pardiso_wrong) <= set(mumps_wrong)
-    log = linsolve.inertia_log()
-    assert len(log) >= pardiso.stats.iterations
-    assert np.all(log[:, 1] + log[:, 2] == log[:, 0])
-    assert np.any(log[:, 2] == mumps_wrong[0][1])
 
 
 @pytest.mark.slow

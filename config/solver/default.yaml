@@ -18,9 +18,13 @@ nlp_scaling_method: user-scaling
 # reach 1.10-1.35 s instead of 1.53-1.90 s, same iterations and optimum).
 mumps_pivot_order: 0
 mumps_scaling: 8
-# The linear solver: linear_solver is left to mctraj_planner.core.linsolve, which takes MKL
-# PARDISO (libmctraj_pardiso, built by make setup) for KKT systems of at least AUTO_MIN_ROWS
-# rows and MUMPS below, or when the library is missing; a set may name mumps or pardiso.
+# The linear solver: MUMPS. linear_solver: pardiso (here, in a robot's set or as a request
+# option) takes MKL PARDISO (libmctraj_pardiso, built by make setup; MUMPS if it is missing or
+# fails), and a set without linear_solver lets mctraj_planner.core.linsolve choose by size.
+# PARDISO factors 1.6-3.5x faster, but its static pivoting changes Ipopt's path on these
+# problems (acrobot 51 -> 82-91 iterations; the arm with terminal rest and limits: 106
+# iterations on MUMPS, no convergence on PARDISO), so it is not the default.
+linear_solver: mumps
 # PARDISO with approximate minimum degree ordering (measured on the arm: 24 ms per
 # factorization and 30 ms analysis, against 70-100 ms and 130-330 ms with METIS).
 pardiso_order: amd

@@ -50,12 +50,12 @@ LOG = logging.getLogger(__name__)
 
 LIBRARY_NAME = 'libmctraj_pardiso.so'
 
-# KKT rows (variables + constraints) from which the automatic choice takes PARDISO. Not a
-# crossover of factorization times: PARDISO factored 1.6-3.5 times faster than MUMPS at every
-# size measured (acrobot and arm, 11 to 101 knots, 0.5k-7.9k rows), but its pivoting changes
-# Ipopt's path (arm: 17 -> 15-17 iterations at 51 knots, 123 -> 70 at 21; acrobot: 51 -> 82-91,
-# so its option set names MUMPS); below this size a whole solve's linear algebra is a fraction
-# of a second and the small test robots keep the path they were checked on.
+# KKT rows (variables + constraints) from which the automatic choice (a set without
+# linear_solver; the shipped default.yaml names MUMPS) takes PARDISO. Not a crossover of
+# factorization times: PARDISO factored 1.6-3.5 times faster than MUMPS at every size measured
+# (acrobot and arm, 11 to 101 knots, 0.5k-7.9k rows), but its pivoting changes Ipopt's path,
+# for better or worse (arm without terminal rest: 17 -> 15-17 iterations at 51 knots, 123 -> 70
+# at 21; acrobot: 51 -> 82-91); small problems keep MUMPS's path.
 AUTO_MIN_ROWS = 4000
 
 # Ipopt's statuses after which a PARDISO solve is repeated on MUMPS: Restoration_Failed (what

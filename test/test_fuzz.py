@@ -3,8 +3,8 @@
 """
 Hostile input (issue 10 item 4): property-based fuzzing of the request path.
 
-Thousands of generated service requests, topic goals, start states and
-parameter values go through the path the node takes before any solve (the
+Thousands of generated service requests, topic goals, start states,
+parameter values and Ipopt option texts go through the path the node takes before any solve (the
 message conversion of :mod:`mctraj_planner.ros.convert` and the core's checks,
 :meth:`Planner.validate`), so no solve runs. The property: every input is
 either accepted or refused with a :class:`MctrajError` of a defined refusal
@@ -208,3 +208,29 @@ def test_parameter_values_are_checked_without_raising(name, value):
             assert isinstance(value, (int, float)) and not isinstance(value, bool)
         elif kind == 'integer':
             assert isinstance(value, int) and not isinstance(value, bool)
+
+
+def option_items():
+    """NAME=VALUE texts: real Ipopt options with hostile values, and hostile names."""
+    names = st.one_of(st.sampled_from(['max_iter', 'tol', 'print_level', 'mu_strategy',
+                                       'linear_solver', 'hessian_approximation', 'max_cpu_time']),
+                      hostile_text(['', '=', 'max iter']))
+    values = st.one_of(st.text(max_size=12), st.integers().map(str), any_float().map(repr),
+                       st.sampled_from(['', 'nan', 'inf', '-1', '1e999', 'adaptive', 'yes']))
+    return st.one_of(st.tuples(names, values).map('='.join), st.text(max_size=30))
+
+
+@FUZZ
+@given(items=st.lists(option_items(), max_size=4))
+def test_ipopt_option_texts_are_taken_or_refused_clearly(items):
+    from mctraj_planner.core import ipopt_options
+    try:
+        options = ipopt_options.check(ipopt_options.parse(items))
+    except MctrajError as exc:
+        assert_refusal(exc)
+        return
+    # Taken: every name is one of Ipopt's options, every value of its type.
+    specs = ipopt_options.ipopt_option_specs()
+    for name, value in options.items():
+        assert name in specs, name
+        assert ipopt_options.coerce(name, value) == value

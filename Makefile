@@ -117,7 +117,7 @@ $(STAMP_MSG): $(STAMP_ENV)
 # Editable install (PEP 660), so code changes need no reinstall; console
 # scripts land in .venv/bin. An editable wheel carries no data_files, so the
 # ament share is laid out here the way `colcon build --symlink-install` does:
-# the index marker, and package.xml and config/ linked to the source tree.
+# the index marker, and package.xml, config/ and launch/ linked to the source tree.
 # (`pip install .` or colcon install the same files through setup.py.)
 $(STAMP_PKG): $(STAMP_MSG)
 	rm -f $(VENV)/.stamp-package-*
@@ -127,6 +127,7 @@ $(STAMP_PKG): $(STAMP_MSG)
 	cp resource/mctraj_planner $(VENV)/share/ament_index/resource_index/packages/
 	ln -sfn $(ROOT)/package.xml $(VENV)/share/mctraj_planner/package.xml
 	ln -sfn $(ROOT)/config $(VENV)/share/mctraj_planner/config
+	ln -sfn $(ROOT)/launch $(VENV)/share/mctraj_planner/launch
 	touch $@
 
 $(PARDISO_LIB): $(PARDISO_SRC) $(STAMP_REQ)

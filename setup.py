@@ -39,6 +39,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{package_name}']),
         (f'share/{package_name}', ['package.xml']),
+        (f'share/{package_name}/launch', ['launch/planner.launch.py']),
         *config_data_files(),
     ],
     install_requires=['setuptools'],

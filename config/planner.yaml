@@ -5,14 +5,19 @@
 # --params-file <this file>). The values are the node's own defaults; `ros2 param describe
 # /mctraj_planner <name>` prints each one's description and constraints. read-only: set at
 # start-up only (they fix the robots and the NLP size). An invalid value stops the node at
-# start-up with a message naming the parameter.
-mctraj_planner:
+# start-up with a message naming the parameter. Keyed `/**` (every node name, every
+# namespace), so the file still applies to a node started in a namespace (launch/planner.launch.py
+# namespace:=...).
+/**:
   ros__parameters:
     # Robots to plan for (read-only). Each gets ~/<robot>/goal and the outputs. Per robot R
     # (write these keys dotted, e.g. `robots.arm.settings: /path/arm.yaml`, since `robots`
     # itself is a list):
     #   robots.R.urdf               URDF file; empty: the shipped one (acrobot, arm)
     #   robots.R.robot_description  URDF XML instead of a file (not both)
+    #   robots.R.robot_description_topic  std_msgs/String topic with the URDF XML (transient
+    #                               local, e.g. /robot_description); the robot is built when
+    #                               it arrives. Default: none
     #   robots.R.settings           planning-settings YAML (schema: config/robots/*.yaml);
     #                               empty: the shipped settings, or defaults for another URDF
     robots: [acrobot, arm]
@@ -53,6 +58,9 @@ mctraj_planner:
       effort: false
       # header.stamp of ~/<robot>/joint_trajectory: zero (start now) or plan_time.
       stamp: zero
+    diagnostics:
+      # Seconds a solver-process restart keeps a robot at WARN on /diagnostics.
+      restart_warn_period: 60.0
     # MCAP solve logs (read-only). Empty directory: $ROS_HOME/mctraj_logs, else
     # ~/.ros/mctraj_logs. A new file starts at max_bytes bytes or max_solves solves (0: no
     # limit).

@@ -7,11 +7,27 @@ endif()
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(action_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
+
+# The action's goal and result are the service's request and response: they are
+# copied from srv/PlanTrajectory.srv into action/PlanTrajectory.action.in, so
+# each field is written once (rosidl has no include).
+file(READ "${CMAKE_CURRENT_SOURCE_DIR}/srv/PlanTrajectory.srv" _plan_srv)
+string(FIND "${_plan_srv}" "\n---\n" _plan_split)
+if(_plan_split LESS 0)
+  message(FATAL_ERROR "srv/PlanTrajectory.srv has no '---' line")
+endif()
+string(SUBSTRING "${_plan_srv}" 0 ${_plan_split} PLAN_TRAJECTORY_GOAL)
+math(EXPR _plan_result_start "${_plan_split} + 5")
+string(SUBSTRING "${_plan_srv}" ${_plan_result_start} -1 PLAN_TRAJECTORY_RESULT)
+string(STRIP "${PLAN_TRAJECTORY_RESULT}" PLAN_TRAJECTORY_RESULT)
+configure_file(action/PlanTrajectory.action.in
+  "${CMAKE_CURRENT_BINARY_DIR}/generated/action/PlanTrajectory.action" @ONLY)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LinkTrajectory.msg"
@@ -20,7 +36,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SolveSummary.msg"
   "msg/SolverIteration.msg"
   "srv/PlanTrajectory.srv"
-  DEPENDENCIES builtin_interfaces geometry_msgs sensor_msgs std_msgs trajectory_msgs
+  "${CMAKE_CURRENT_BINARY_DIR}/generated:action/PlanTrajectory.action"
+  DEPENDENCIES action_msgs builtin_interfaces geometry_msgs sensor_msgs std_msgs
+  trajectory_msgs
 )
 
 # The pip-installed ROS 2 wheels export CMake targets whose

@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>
     Messages and services of the mctraj_planner maximal-coordinate trajectory
-    optimisation node: the planning service, link-pose trajectories, live
+    optimisation node: the planning service and action, link-pose trajectories, live
     solver iterations, solve summaries and planner status.
   </description>
   <maintainer email="mctraj@example.com">The mctraj_planner authors</maintainer>
@@ -14,6 +14,7 @@
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
+  <depend>action_msgs</depend>
   <depend>builtin_interfaces</depend>
   <depend>geometry_msgs</depend>
   <depend>sensor_msgs</depend>

@@ -137,7 +137,7 @@ def test_call_without_a_planner_is_an_environment_error(capsys):
     code, out, err = run(capsys, 'call', '--robot', 'arm', '--node', '/nobody/mctraj_planner',
                          '--wait', '1.5')
     assert code == 3 and out is None
-    assert 'no service /nobody/mctraj_planner/plan' in err
+    assert 'no action server /nobody/mctraj_planner/plan' in err
 
 
 @pytest.mark.parametrize('command', ['call', 'goal', 'demo'])

@@ -244,7 +244,7 @@ def test_yaml_holds_the_declared_defaults(ros_context):
                        parameter_overrides=[Parameter('log.enabled', value=False)])
     try:
         shipped = yaml.safe_load((ROOT / 'config' / 'planner.yaml').read_text())
-        params = shipped['mctraj_planner']['ros__parameters']
+        params = shipped['/**']['ros__parameters']
 
         def flat(prefix, mapping):
             for key, value in mapping.items():

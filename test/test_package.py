@@ -17,7 +17,8 @@ PACKAGE = 'mctraj_planner'
 
 # What setup.py needs to build the package, copied to a scratch tree so that
 # the install test leaves no build/ or egg-info behind in the checkout.
-SOURCE_ITEMS = ('setup.py', 'setup.cfg', 'package.xml', 'resource', 'config', PACKAGE)
+SOURCE_ITEMS = ('setup.py', 'setup.cfg', 'package.xml', 'resource', 'config', 'launch',
+                PACKAGE)
 
 
 def config_files(config_dir):
@@ -35,7 +36,8 @@ def test_planner_manifest():
     assert package.get_build_type() == 'ament_python'
     exec_depends = {dep.name for dep in package.exec_depends}
     required = {'rclpy', 'std_msgs', 'geometry_msgs', 'sensor_msgs', 'trajectory_msgs',
-                'visualization_msgs', 'mctraj_msgs', 'python3-numpy', 'python3-scipy'}
+                'visualization_msgs', 'mctraj_msgs', 'python3-numpy', 'python3-scipy',
+                'action_msgs', 'diagnostic_msgs', 'launch', 'launch_ros'}
     assert required <= exec_depends, f'missing exec_depend: {sorted(required - exec_depends)}'
     import mctraj_planner
     assert mctraj_planner.__version__ == package.version, \
@@ -70,6 +72,7 @@ def test_ament_index_finds_both_packages():
 
     planner_share = Path(get_package_share_directory(PACKAGE))
     assert (planner_share / 'package.xml').is_file()
+    assert (planner_share / 'launch' / 'planner.launch.py').is_file()
     assert (Path(get_package_share_directory('mctraj_msgs')) / 'package.xml').is_file()
 
 
@@ -100,6 +103,8 @@ def test_install_puts_manifest_and_config_in_share(tmp_path):
         pytest.fail('config/ holds no files, so there is nothing to install')
     assert (share / 'config').is_dir()
     assert config_files(share / 'config') == expected
+    launch = share / 'launch' / 'planner.launch.py'
+    assert launch.read_bytes() == (ROOT / 'launch' / 'planner.launch.py').read_bytes()
     for script in ('planner_node', 'mctraj'):
         assert (prefix / 'lib' / PACKAGE / script).is_file(), \
             f'{script} is not in lib/{PACKAGE}, where ros2 run looks'

@@ -1,14 +1,18 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
 """
-Call the ~/plan service and print the summary.
+Plan through the ~/plan action and print the summary.
 
-Exit codes as :data:`~.output.EXIT_CODES` of the answer's error code; 2 for
-bad arguments, 3 if no service answers within ``--wait``.
+The goal goes to the ``mctraj_msgs/action/PlanTrajectory`` action; on a
+terminal a progress line (iteration, objective, infeasibility) follows its
+feedback, and ``Ctrl-C`` cancels the goal (the planner answers it
+``ERROR_CANCELLED``, exit code 1). Exit codes as :data:`~.output.EXIT_CODES` of
+the answer's error code (a goal the planner rejects as busy: 3); 2 for bad
+arguments, 3 if no action server answers within ``--wait``.
 """
 
 import argparse
-import time
+import sys
 from typing import Any, Callable, List
 
 from mctraj_planner.cli import output
@@ -68,35 +72,51 @@ def run_session(args: argparse.Namespace, name: str,
         session.close()
 
 
-def _call(args, session, position):
-    from mctraj_msgs.srv import PlanTrajectory
+def progress_line(feedback: Any) -> str:
+    """Return the progress line of one ``PlanTrajectory.Feedback``."""
+    return (f'iteration {feedback.iteration:4d}  objective {feedback.objective:12.6g}  '
+            f'inf_pr {feedback.inf_pr:9.2e}  inf_du {feedback.inf_du:9.2e}')
 
+
+def _call(args, session, position):
     from mctraj_planner.ros import client as ros_client
 
-    service = f'{args.node.rstrip("/")}/plan'
-    client = session.node.create_client(PlanTrajectory, service)
-    start = time.monotonic()
-    if not client.wait_for_service(timeout_sec=args.wait):
-        output.say(f'error: no service {service} after {args.wait:g} s (is planner_node '
-                   'running, with the same ROS_DOMAIN_ID and discovery range?)')
-        return output.EXIT_ENVIRONMENT
-    request = ros_client.plan_request(
+    terminal = sys.stderr.isatty()
+
+    def on_feedback(feedback):
+        if terminal:
+            sys.stderr.write(f'\r{progress_line(feedback)}')
+            sys.stderr.flush()
+
+    action = f'{args.node.rstrip("/")}/plan'
+    goal = ros_client.plan_request(
         args.robot, ros_client.pose_stamped(args.frame, position, args.orientation),
         args.orientation is not None, args.duration, args.knots, args.timeout,
-        terminal=args.terminal, max_velocity_scaling=args.max_velocity_scaling)
-    output.say(f'calling {service} for {args.robot} at {position} ...')
-    future = client.call_async(request)
-    remaining = max(0.0, args.wait - (time.monotonic() - start))
-    if not session.spin_until(future.done, remaining):
-        output.say(f'error: {service} gave no answer within {args.wait:g} s (--wait)')
+        terminal=args.terminal, max_velocity_scaling=args.max_velocity_scaling, action=True)
+    output.say(f'planning through {action} for {args.robot} at {position} ...')
+    try:
+        result, cancelled = ros_client.plan_action(session, action, goal, args.wait,
+                                                   on_feedback)
+    except ros_client.NoAnswer as exc:
+        output.say(f'error: {exc} (is planner_node running, with the same ROS_DOMAIN_ID and '
+                   'discovery range?)')
         return output.EXIT_ENVIRONMENT
-    response = future.result()
-    output.say(summary_line(response.summary))
+    except MctrajError as exc:
+        output.say(f'{args.robot}: {exc.code.name}: {exc.message}')
+        if args.json:
+            output.print_json(output.summary_dict(exc, robot=args.robot))
+        return output.exit_code(exc.code)
+    finally:
+        if terminal:
+            sys.stderr.write('\n')
+    if cancelled:
+        output.say('cancelled (Ctrl-C)')
+    output.say(summary_line(result.summary))
     if args.json:
-        output.print_json(output.summary_dict(response.summary, response.trajectory))
-    return output.exit_code(response.error_code)
+        output.print_json(output.summary_dict(result.summary, result.trajectory))
+    return output.exit_code(result.error_code)
 
 
 def main(args: argparse.Namespace) -> int:
-    """Run ``mctraj call``: one ``<node>/plan`` call."""
+    """Run ``mctraj call``: one goal of the ``<node>/plan`` action."""
     return run_session(args, 'call', lambda session, position: _call(args, session, position))

@@ -3,11 +3,13 @@
 """
 Publish a goal on ~/<robot>/goal and wait for the plan.
 
-The outcome is read from ``<node>/status``: the first status of the robot
-whose ``last_summary`` is newer than the goal (stamps are wall clock, so
-planner and CLI should share a clock), or a new ``last_error`` if the goal
-was refused. If another client plans for the same robot meanwhile, the
-report may be of that solve. Exit codes as for ``mctraj call``.
+The outcome is read from ``<node>/status``: the planner reports the solve id
+it gave the goal together with the goal's own ``header.stamp``
+(``last_goal_solve_id``, ``last_goal_stamp``), and then that solve's
+``last_summary`` or ``last_error``; the trajectory is the first that arrives
+after the goal went out. Only this goal's own stamp is compared (for
+equality), so planner and CLI need not share a clock. Exit codes as for
+``mctraj call``.
 """
 
 import argparse
@@ -54,7 +56,7 @@ def _subscribe(session, base, robot):
     return statuses, trajectories
 
 
-def _report(args, session, result, trajectories, sent, sent_monotonic):
+def _report(args, session, result, trajectories, sent_monotonic):
     """Print the outcome of the goal; return the exit code."""
     from mctraj_planner.ros import client as ros_client
 
@@ -67,9 +69,8 @@ def _report(args, session, result, trajectories, sent, sent_monotonic):
     trajectory = None
     if result.success:
         def fresh():
-            # Arrived after the goal went out, stamped zero or at/after it.
-            return [t for arrived, t in trajectories if arrived >= sent_monotonic
-                    and (not ros_client.stamp_seconds(t) or ros_client.stamp_seconds(t) >= sent)]
+            # Arrived (this process's clock) after the goal went out.
+            return [t for arrived, t in trajectories if arrived >= sent_monotonic]
         session.spin_until(lambda: bool(fresh()), TRAJECTORY_WAIT)
         trajectory = (fresh() or [None])[-1]
     output.say(summary_line(result))
@@ -95,22 +96,22 @@ def _goal(args, session, position):
                    f'after {args.wait:g} s (is planner_node running, with robot '
                    f'{args.robot!r}?)')
         return output.EXIT_ENVIRONMENT
-    baseline = statuses[-1].last_error
     if args.orientation is not None:
         output.say('note: the planner imposes the orientation of topic goals only with its '
                    'parameter constrain_goal_orientation true (mctraj call sets it per call)')
-    sent, sent_monotonic = time.time(), time.monotonic()
-    publisher.publish(ros_client.pose_stamped(args.frame, position, args.orientation))
+    goal = ros_client.pose_stamped(args.frame, position, args.orientation)
+    sent_monotonic = time.monotonic()
+    publisher.publish(goal)
     output.say(f'goal for {args.robot} at {position} published on {topic}; waiting ...')
 
     def outcome():
-        return ros_client.goal_outcome(statuses, args.robot, sent, baseline)
+        return ros_client.goal_outcome(statuses, args.robot, goal.header.stamp)
 
     if not session.spin_until(lambda: outcome() is not None,
                               max(0.0, deadline - time.monotonic())):
         output.say(f'error: no plan for {args.robot} within {args.wait:g} s (--wait)')
         return output.EXIT_ENVIRONMENT
-    return _report(args, session, outcome(), trajectories, sent, sent_monotonic)
+    return _report(args, session, outcome(), trajectories, sent_monotonic)
 
 
 def main(args: argparse.Namespace) -> int:

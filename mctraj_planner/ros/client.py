@@ -128,11 +128,14 @@ def pose_stamped(frame_id: str, position: Sequence[float],
 
 
 def plan_request(robot: str, goal, orientation: bool, duration: float, knots: int,
-                 timeout: float, terminal: str = '', max_velocity_scaling: float = 0.0):
-    """Return a ``PlanTrajectory.Request`` for ``goal`` (a ``PoseStamped``)."""
+                 timeout: float, terminal: str = '', max_velocity_scaling: float = 0.0,
+                 action: bool = False):
+    """Return a ``PlanTrajectory.Request`` (a ``PlanTrajectory.Goal`` with ``action``)."""
+    from mctraj_msgs.action import PlanTrajectory as PlanAction
     from mctraj_msgs.srv import PlanTrajectory
 
-    return PlanTrajectory.Request(
+    kind = PlanAction.Goal if action else PlanTrajectory.Request
+    return kind(
         robot=robot, goal=goal, constrain_orientation=bool(orientation),
         duration=float(duration), knots=int(knots), timeout=float(timeout),
         terminal=str(terminal), max_velocity_scaling=float(max_velocity_scaling))
@@ -151,9 +154,20 @@ def stamp_seconds(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
-def goal_outcome(statuses: List, robot: str, sent: float, baseline: str):
+def same_stamp(a, b) -> bool:
+    """Return whether two ``builtin_interfaces/Time`` are the same instant."""
+    return (a.sec, a.nanosec) == (b.sec, b.nanosec)
+
+
+def goal_outcome(statuses: List, robot: str, goal_stamp):
     """
-    Return what the planner's status says of a goal published at ``sent``.
+    Return what the planner's status says of the goal sent with ``goal_stamp``.
+
+    The planner reports, per robot, the solve id it gave the latest goal with
+    that goal's own ``header.stamp`` (``last_goal_solve_id``,
+    ``last_goal_stamp``); the outcome is the ``last_summary`` or ``last_error``
+    of that solve id. Only equality of the client's own stamp is used, so
+    planner and client need not share a clock.
 
     Parameters
     ----------
@@ -161,23 +175,100 @@ def goal_outcome(statuses: List, robot: str, sent: float, baseline: str):
         Received so far, oldest first.
     robot : str
         Only its statuses count.
-    sent : float
-        Wall-clock time the goal was published, s.
-    baseline : str
-        The robot's ``last_error`` before the goal.
+    goal_stamp : builtin_interfaces.msg.Time
+        The ``header.stamp`` of the goal as published.
 
     Returns
     -------
     mctraj_msgs.msg.SolveSummary, str or None
-        The first ``last_summary`` stamped at or after ``sent``, else a new
-        ``last_error`` text, else None (no outcome yet).
+        The solve's summary, else its ``last_error`` text, else None (no
+        outcome yet).
 
     """
     mine = [status for status in statuses if status.robot == robot]
+    solve_ids = {status.last_goal_solve_id for status in mine
+                 if status.last_goal_solve_id and same_stamp(status.last_goal_stamp, goal_stamp)}
+    if not solve_ids:
+        return None
+    (solve_id,) = solve_ids
     for status in mine:
-        if status.last_summary.header.stamp.sec and stamp_seconds(status.last_summary) >= sent:
+        if status.last_summary.solve_id == solve_id:
             return status.last_summary
     for status in mine:
-        if status.last_error and status.last_error != baseline:
-            return status.last_error
+        for error in status.last_error.split(' | '):
+            if error.startswith(f'{solve_id}: '):
+                return error
     return None
+
+
+class NoAnswer(Exception):
+    """The planner's action server is not there, or did not answer in time."""
+
+
+def plan_action(session: Session, action_name: str, goal, wait: float,
+                on_feedback: Optional[Callable] = None):
+    """
+    Plan through the ``PlanTrajectory`` action; ``Ctrl-C`` cancels the goal.
+
+    Parameters
+    ----------
+    session : Session
+        The client's node and executor.
+    action_name : str
+        E.g. ``/mctraj_planner/plan``.
+    goal : mctraj_msgs.action.PlanTrajectory.Goal
+        The goal (the service request's fields).
+    wait : float
+        Seconds to wait for the server and for the result.
+    on_feedback : callable, optional
+        ``on_feedback(feedback)`` with every ``PlanTrajectory.Feedback``.
+
+    Returns
+    -------
+    result : mctraj_msgs.action.PlanTrajectory.Result
+        The result; ``ERROR_CANCELLED`` after ``Ctrl-C``.
+    cancelled : bool
+        Whether ``Ctrl-C`` cancelled the goal.
+
+    Raises
+    ------
+    MctrajError
+        ``BUSY`` if the planner rejected the goal (its queue is full or the
+        robot waits for its description).
+    NoAnswer
+        No action server, or no result within ``wait``.
+
+    """
+    from mctraj_msgs.action import PlanTrajectory
+    from rclpy.action import ActionClient
+
+    client = ActionClient(session.node, PlanTrajectory, action_name)
+    deadline = time.monotonic() + wait
+    if not client.wait_for_server(timeout_sec=wait):
+        raise NoAnswer(f'no action server {action_name} after {wait:g} s')
+    callback = (lambda msg: on_feedback(msg.feedback)) if on_feedback else None
+    sent = client.send_goal_async(goal, feedback_callback=callback)
+    cancelled = False
+    try:
+        if not session.spin_until(sent.done, max(0.0, deadline - time.monotonic())):
+            raise NoAnswer(f'{action_name} did not take the goal within {wait:g} s')
+        handle = sent.result()
+        if not handle.accepted:
+            raise MctrajError(ErrorCode.BUSY, f'{action_name} rejected the goal: the robot '
+                              "is busy or not ready (see the planner's status)")
+        result = handle.get_result_async()
+        try:
+            answered = session.spin_until(result.done, max(0.0, deadline - time.monotonic()))
+        except KeyboardInterrupt:
+            cancelled = True
+            handle.cancel_goal_async()
+            answered = session.spin_until(result.done, CANCEL_WAIT)
+        if not answered:
+            raise NoAnswer(f'{action_name} gave no result within {wait:g} s')
+        return result.result().result, cancelled
+    finally:
+        client.destroy()
+
+
+# Seconds to wait for the result of a goal cancelled by Ctrl-C.
+CANCEL_WAIT = 10.0

@@ -43,7 +43,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-SOURCES = ('topic', 'service', 'cli')
+SOURCES = ('topic', 'service', 'action', 'cli')
 
 
 # --------------------------------------------------------------------------- time
@@ -364,7 +364,7 @@ def request_to_msg(request, source, stamp=None, frame_id=''):
     request : PlanRequest
         The core request.
     source : str
-        ``'topic'``, ``'service'`` or ``'cli'``.
+        ``'topic'``, ``'service'``, ``'action'`` or ``'cli'``.
     stamp : builtin_interfaces.msg.Time, optional
         When it was received; now if None.
     frame_id : str

@@ -21,17 +21,18 @@ worker's answer, so the executor keeps spinning meanwhile.
 import functools
 import itertools
 import pathlib
+import signal
 import sys
 import threading
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from mctraj_msgs.msg import LinkTrajectory
 from mctraj_msgs.msg import PlannerStatus
 from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.srv import PlanTrajectory
 from mctraj_planner.core import ipopt_options
-from mctraj_planner.core import mechanism
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.types import PlanResult
@@ -40,10 +41,13 @@ from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.log import writer as log_writer
 from mctraj_planner.ros import convert
+from mctraj_planner.ros import diagnostics
 from mctraj_planner.ros import markers
 from mctraj_planner.ros import parameters
 from mctraj_planner.ros import qos
+from mctraj_planner.ros import robots
 from mctraj_planner.ros.parameters import ParameterError
+from mctraj_planner.ros.plan_action import PlanActionServer
 from mctraj_planner.ros.worker import DEFAULT_PLANNER
 from mctraj_planner.ros.worker import Job
 from mctraj_planner.ros.worker import RobotWorker
@@ -56,12 +60,22 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSPolicyKind
 from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 NODE_NAME = 'mctraj_planner'
+# Seconds between two looks at the stop flag of main() (SIGINT, SIGTERM).
+SIGNAL_POLL = 0.1
+# Most seconds main() spins at shutdown to send the answers of open requests.
+SHUTDOWN_WAIT = 10.0
+# Executor turns after the last open request was answered (action results go out in turns).
+FLUSH_SPINS = 20
+# Seconds between two /diagnostics arrays (1 Hz, as diagnostic_updater publishes).
+DIAGNOSTICS_PERIOD = 1.0
 EXIT_PARAMETERS = 2
 
 
@@ -89,14 +103,16 @@ class PlannerNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self._lock = threading.Lock()
         self._closing = False
+        self._open_answers = 0
         self._counter = itertools.count(1)
         self._run_id = time.strftime('%Y%m%dT%H%M%S')
         self._joint_state = None
         self._config = self._declare_parameters()
-        self._models = self._load_robots()
+        self._models, self._description_topics = robots.load_models(self._config)
         self._log, self._log_error = self._open_log(), ''
         self._log_lock = threading.Lock()
-        self._status = {name: {'last_error': '', 'last_summary': None} for name in self._models}
+        self._status = {name: {'last_error': '', 'last_summary': None, 'last_goal': None}
+                        for name in self._config['robots']}
 
         overridable = QoSOverridingOptions(policy_kinds=(
             QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH, QoSPolicyKind.RELIABILITY,
@@ -104,7 +120,7 @@ class PlannerNode(Node):
         self._service_group = ReentrantCallbackGroup()
         self._input_group = MutuallyExclusiveCallbackGroup()
         self._result_pubs = {}
-        for name in self._models:
+        for name in self._config['robots']:
             self._result_pubs[name] = {
                 # A profile each: rclpy writes a publisher's qos_overrides into the
                 # profile object it is given, which would carry over to the next one.
@@ -128,12 +144,22 @@ class PlannerNode(Node):
             name: self.create_subscription(
                 PoseStamped, f'~/{name}/goal', functools.partial(self._on_goal, name),
                 qos.profile('goal'), callback_group=self._input_group)
-            for name in self._models}
+            for name in self._config['robots']}
+        self._description_subs = {
+            name: self.create_subscription(
+                String, topic, functools.partial(self._on_robot_description, name),
+                qos.profile('robot_description'), callback_group=self._input_group)
+            for name, topic in self._description_topics.items()}
         self._joint_state_sub = self.create_subscription(
             JointState, self._config['joint_states_topic'], self._on_joint_state,
             qos.profile('joint_states'), callback_group=self._input_group)
         self._plan_srv = self.create_service(
             PlanTrajectory, '~/plan', self._on_plan, callback_group=self._service_group)
+        self._plan_action = PlanActionServer(self, self._service_group)
+        self._diagnostics_pub = self.create_publisher(
+            DiagnosticArray, '/diagnostics', qos.profile('diagnostics'))
+        self._diagnostics_timer = self.create_timer(
+            DIAGNOSTICS_PERIOD, self.publish_diagnostics, callback_group=self._input_group)
         self._status_timer = self.create_timer(
             1.0 / self._config['status_rate'], self._publish_all_status,
             callback_group=self._input_group)
@@ -141,22 +167,59 @@ class PlannerNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
+        self._planner_spec = planner_spec
         self.workers = {}
-        for name, model in self._models.items():
-            worker = RobotWorker(
-                model, on_finished=self._on_finished, on_iteration=self._on_iteration,
-                on_started=self._on_started, on_state=self._on_worker_state,
-                queue_depth=self._config['queue_depth'],
-                default_timeout=self._config['timeout'],
-                watchdog_margin=self._config['watchdog_margin'],
-                min_goal_interval=self._goal_interval(self._config['max_goal_rate']),
-                planner_spec=planner_spec)
-            worker.start()
-            self.workers[name] = worker
-        robots = ', '.join(f'{n} ({m.nj} joints, frame {m.root_frame!r})'
-                           for n, m in self._models.items())
+        for model in self._models.values():
+            self._start_worker(model)
+        described = ', '.join(f'{n} ({m.nj} joints, frame {m.root_frame!r})'
+                              for n, m in self._models.items())
+        waiting = ', '.join(f'{n} (waiting for {t})' for n, t in self._description_topics.items())
         where = self._log_directory if self._log is not None else 'off'
-        self.get_logger().info(f'planning for {robots}; MCAP logs: {where}')
+        self.get_logger().info(f'planning for {", ".join(filter(None, (described, waiting)))}; '
+                               f'MCAP logs: {where}')
+
+    def _start_worker(self, model):
+        worker = RobotWorker(
+            model, on_finished=self._on_finished, on_iteration=self._on_iteration,
+            on_started=self._on_started, on_state=self._on_worker_state,
+            queue_depth=self._config['queue_depth'],
+            default_timeout=self._config['timeout'],
+            watchdog_margin=self._config['watchdog_margin'],
+            min_goal_interval=self._goal_interval(self._config['max_goal_rate']),
+            planner_spec=self._planner_spec)
+        worker.start()
+        self.workers[model.name] = worker
+        return worker
+
+    def _on_robot_description(self, robot, msg):
+        """Build (or rebuild, between solves) a robot from a robot_description message."""
+        model = self._models.get(robot)
+        if model is not None and model.urdf == msg.data:
+            return
+        topic = self._description_topics[robot]
+        solve_id = f'{robot}-robot_description'
+        try:
+            model = robots.load_robot(robot, msg.data, self._config[f'robots.{robot}.settings'],
+                                      robots.model_overrides(self._config))
+        except MctrajError as exc:
+            self.get_logger().error(f'robot_description of {robot} on {topic} refused: '
+                                    f'{exc.message}')
+            self._record_error(robot, solve_id, exc)
+            return
+        with self._lock:
+            self._models[robot] = model
+        if self._log is not None:
+            with self._log_lock:
+                self._log.add_robot(robot, model.urdf, robot_settings.thaw(model.settings))
+        if robot in self.workers:
+            self.workers[robot].set_model(model)
+            self.get_logger().info(f'robot_description of {robot} changed: {model.nj} joints; '
+                                   'the solver process is rebuilt before the next solve')
+        else:
+            self._start_worker(model)
+            self.get_logger().info(f'robot_description of {robot} from {topic}: {model.nj} '
+                                   f'joints, frame {model.root_frame!r}')
+        self._publish_status(robot)
 
     @property
     def models(self):
@@ -183,50 +246,6 @@ class PlannerNode(Node):
         config['solver.options'] = parameters.option_items(config['solver.options'])
         config['options'] = ipopt_options.parse(config['solver.options'], field='solver.options')
         return config
-
-    def _load_robots(self):
-        """Build every robot's model from its parameters; raise ParameterError."""
-        overrides = {}
-        if self._config['default_duration'] > 0.0:
-            overrides['duration'] = float(self._config['default_duration'])
-        if self._config['default_knots'] > 0:
-            overrides['knots'] = int(self._config['default_knots'])
-        models = {}
-        for name in self._config['robots']:
-            prefix = f'robots.{name}'
-            urdf = self._config[f'{prefix}.urdf']
-            description = self._config[f'{prefix}.robot_description']
-            settings_path = self._config[f'{prefix}.settings']
-            if urdf and description:
-                raise ParameterError(f'{prefix}.robot_description', '<URDF XML>',
-                                     f'set only one of {prefix}.urdf and '
-                                     f'{prefix}.robot_description')
-            blamed = (f'{prefix}.settings' if settings_path else
-                      f'{prefix}.urdf' if urdf else f'{prefix}.robot_description')
-            try:
-                models[name] = self._load_robot(name, urdf or description, settings_path,
-                                                overrides)
-            except MctrajError as exc:
-                value = urdf or settings_path or ('<URDF XML>' if description else '')
-                if exc.code == ErrorCode.UNKNOWN_ROBOT and settings_path:
-                    raise ParameterError(blamed, value, f'no settings file {settings_path!r}')
-                if exc.code == ErrorCode.UNKNOWN_ROBOT and not (urdf or description):
-                    raise ParameterError(
-                        f'{prefix}.urdf', '', f'robot {name!r} is not shipped (shipped: '
-                        f'{", ".join(mechanism.available_robots())}); set {prefix}.urdf or '
-                        f'{prefix}.robot_description')
-                raise ParameterError(blamed, value, exc.message)
-        return models
-
-    @staticmethod
-    def _load_robot(name, urdf, settings_path, overrides):
-        overrides = dict(overrides, name=name)
-        if not urdf:
-            return mechanism.load_robot(settings_path or name, overrides)
-        settings = robot_settings.read_settings_file(settings_path) if settings_path else {}
-        settings.pop('urdf', None)
-        settings.update(overrides)
-        return mechanism.MechanismModel.from_urdf(urdf, settings)
 
     def _on_set_parameters(self, changes):
         for parameter in changes:
@@ -301,15 +320,28 @@ class PlannerNode(Node):
 
     # ----------------------------------------------------------------------- inputs
 
-    def _new_solve_id(self, robot):
+    def new_solve_id(self, robot):
+        """Return a new solve id for ``robot`` (unique in this node's run)."""
         return f'{robot or "unknown"}-{self._run_id}-{next(self._counter):04d}'
 
     def _model(self, robot):
-        if robot not in self._models:
+        if robot not in self._status:
             raise MctrajError(ErrorCode.UNKNOWN_ROBOT,
                               f'unknown robot {clip_text(repr(robot))}; this planner has '
-                              f'{", ".join(self._models)}', robot=robot)
-        return self._models[robot]
+                              f'{", ".join(self._status)}', robot=robot)
+        model = self._models.get(robot)
+        if model is None:
+            raise MctrajError(ErrorCode.BUSY, f'robot {robot!r} is {self._waiting(robot)}; '
+                              'try again once it is published', robot=robot)
+        return model
+
+    def _waiting(self, robot):
+        """Return why ``robot`` has no model yet, or ''."""
+        if robot in self._models:
+            return ''
+        subscription = getattr(self, '_description_subs', {}).get(robot)
+        topic = subscription.topic_name if subscription else self._description_topics[robot]
+        return f'waiting for robot_description on {topic}'
 
     def _fill_request(self, request, model):
         """Complete a request with the node's start state, timeout and solver settings."""
@@ -339,7 +371,9 @@ class PlannerNode(Node):
             self._joint_state = msg
 
     def _on_goal(self, robot, msg):
-        solve_id = self._new_solve_id(robot)
+        solve_id = self.new_solve_id(robot)
+        with self._lock:
+            self._status[robot]['last_goal'] = (solve_id, msg.header.stamp)
         try:
             model = self._model(robot)
             position, orientation = convert.goal_from_pose_stamped(
@@ -348,54 +382,114 @@ class PlannerNode(Node):
                 robot=robot, goal_position=position, goal_orientation=orientation,
                 solve_id=solve_id), model)
             self.workers[robot].submit(Job(request=request, source='topic', context={
-                'frame_id': msg.header.frame_id, 'stamp': self._now()}))
+                'frame_id': msg.header.frame_id, 'stamp': self._now(),
+                'model': model}))
         except MctrajError as exc:
             self.get_logger().warning(f'goal {solve_id} for {robot} rejected: '
                                       f'{exc.code.name}: {exc.message}')
             self._record_error(robot, solve_id, exc)
             return
         self.get_logger().info(f'goal {solve_id} for {robot}: {position.round(4).tolist()}')
+        self._publish_status(robot)
 
-    async def _on_plan(self, request, response):
+    def submit_request(self, request, solve_id, source='service'):
+        """
+        Validate a service request or action goal and queue it; return (job, future).
+
+        Parameters
+        ----------
+        request : PlanTrajectory.Request or PlanTrajectory.Goal
+            The two have the same fields.
+        solve_id : str
+            The id the solve gets.
+        source : str
+            ``'service'`` or ``'action'`` (both wait in the FIFO).
+
+        Returns
+        -------
+        job : Job
+        finished : rclpy.task.Future
+            Done with the outcome (a PlanResult or an MctrajError).
+
+        Raises
+        ------
+        MctrajError
+            For bad input, an unknown or waiting robot, or a full queue (``BUSY``);
+            the error is already on ``~/status``.
+
+        """
         robot = request.robot
-        solve_id = self._new_solve_id(robot)
         try:
             model = self._model(robot)
             plan_request = self._fill_request(convert.plan_request_from_service(
                 request, model.root_frame, solve_id, joint_names=model.joint_names), model)
-            job = Job(request=plan_request, source='service', context={
-                'frame_id': request.goal.header.frame_id, 'stamp': self._now()})
+            job = Job(request=plan_request, source=source, context={
+                'frame_id': request.goal.header.frame_id, 'stamp': self._now(),
+                'model': model})
             finished = Future(executor=self.executor)
             # A done callback makes set_result (from the worker's thread) wake the executor.
             finished.add_done_callback(_ignore)
             job.done = functools.partial(_resolve, finished)
             self.workers[robot].submit(job)
         except MctrajError as exc:
-            self.get_logger().warning(f'plan request {solve_id} for {robot!r} refused: '
-                                      f'{exc.code.name}: {exc.message}')
+            self.get_logger().warning(f'plan request {solve_id} ({source}) for '
+                                      f'{robot!r} refused: {exc.code.name}: '
+                                      f'{exc.message}')
             self._record_error(robot, solve_id, exc)
-            return self._error_response(response, exc, solve_id, robot)
-        outcome = await finished
-        outcome = job.context.get('error', outcome)
-        if isinstance(outcome, MctrajError):
-            return self._error_response(response, outcome, solve_id, robot)
-        parts = job.context
-        response.success = bool(outcome.success)
-        response.error_code = int(outcome.code)
-        response.message = outcome.message
-        response.summary = parts['summary']
-        if outcome.success:
-            response.trajectory = parts['joint_trajectory']
-            response.link_poses = parts['link_poses']
-        return response
+            raise
+        return job, finished
 
-    def _error_response(self, response, error, solve_id, robot):
-        response.success = False
-        response.error_code = int(error.code)
-        response.message = error.message
-        response.summary = convert.summary_msg(error, solve_id=solve_id, robot=robot,
-                                               stamp=self._now())
-        return response
+    def fill_answer(self, answer, outcome, job=None, solve_id='', robot=''):
+        """
+        Fill a service response or an action result with the outcome of a request.
+
+        Parameters
+        ----------
+        answer : PlanTrajectory.Response or PlanTrajectory.Result
+            The two have the same fields.
+        outcome : PlanResult or MctrajError
+            What the worker answered (or why the request was refused).
+        job : Job, optional
+            The job, after the worker answered it (its messages are in its context).
+        solve_id, robot : str
+            For an error without a job.
+
+        Returns
+        -------
+        The filled ``answer``.
+
+        """
+        if job is not None:
+            outcome = job.context.get('error', outcome)
+            solve_id, robot = job.solve_id, job.request.robot
+        if isinstance(outcome, MctrajError):
+            answer.success = False
+            answer.error_code = int(outcome.code)
+            answer.message = outcome.message
+            answer.summary = convert.summary_msg(outcome, solve_id=solve_id, robot=robot,
+                                                 stamp=self._now())
+            return answer
+        parts = job.context
+        answer.success = bool(outcome.success)
+        answer.error_code = int(outcome.code)
+        answer.message = outcome.message
+        answer.summary = parts['summary']
+        if outcome.success:
+            answer.trajectory = parts['joint_trajectory']
+            answer.link_poses = parts['link_poses']
+        return answer
+
+    async def _on_plan(self, request, response):
+        solve_id = self.new_solve_id(request.robot)
+        try:
+            job, finished = self.submit_request(request, solve_id)
+        except MctrajError as exc:
+            return self.fill_answer(response, exc, solve_id=solve_id, robot=request.robot)
+        self.opened_answer(+1)
+        try:
+            return self.fill_answer(response, await finished, job)
+        finally:
+            self.opened_answer(-1)
 
     # ----------------------------------------------------------------------- worker events
 
@@ -413,6 +507,11 @@ class PlannerNode(Node):
         msg = convert.iteration_msg(info, job.solve_id, job.request.robot, stamp=self._now())
         self._iteration_pub.publish(msg)
         self._log_record(job, 'iteration', msg)
+        if job.source == 'action':
+            try:
+                PlanActionServer.feedback(job, info)
+            except Exception as exc:  # noqa: B902 - a goal handle gone at shutdown
+                self.get_logger().debug(f'no feedback for {job.solve_id}: {exc}')
         self.get_logger().debug(f'{job.solve_id} iteration {info.iteration}: objective '
                                 f'{info.objective:.6g} inf_pr {info.inf_pr:.2e}',
                                 throttle_duration_sec=1.0)
@@ -460,7 +559,7 @@ class PlannerNode(Node):
         if not isinstance(outcome, PlanResult):
             return {'summary': convert.summary_msg(outcome, solve_id=job.solve_id,
                                                    robot=job.request.robot, stamp=stamp)}
-        model = self._models[job.request.robot]
+        model = job.context['model']
         parts = {'summary': convert.summary_msg(outcome, stamp=stamp)}
         if len(outcome.times):
             # The answer and the log: plan time, torques as efforts. The topic: what a
@@ -509,9 +608,13 @@ class PlannerNode(Node):
         msg.header.stamp = self._now()
         msg.robot = robot
         worker = getattr(self, 'workers', {}).get(robot)
-        if worker is not None:
+        waiting = self._waiting(robot)
+        if waiting:
+            msg.state, msg.state_text = PlannerStatus.STATE_WAITING, waiting
+        elif worker is not None:
             current, queued = worker.state()
             msg.state = PlannerStatus.STATE_SOLVING if current else PlannerStatus.STATE_IDLE
+            msg.state_text = 'solving' if current else 'idle'
             msg.current_solve_id = current
             msg.queue_length = queued
         with self._lock:
@@ -520,7 +623,44 @@ class PlannerNode(Node):
             msg.last_error = ' | '.join(e for e in errors if e)
             if status['last_summary'] is not None:
                 msg.last_summary = status['last_summary']
+            if status['last_goal'] is not None:
+                msg.last_goal_solve_id, msg.last_goal_stamp = status['last_goal']
         return msg
+
+    def diagnostics_msg(self):
+        """
+        Return the ``diagnostic_msgs/DiagnosticArray`` of every robot (see :mod:`.diagnostics`).
+
+        Returns
+        -------
+        diagnostic_msgs.msg.DiagnosticArray
+
+        """
+        array = DiagnosticArray()
+        array.header.stamp = self.get_clock().now().to_msg()
+        now = time.monotonic()
+        log_state = 'off' if self._log is None else 'ok'
+        for robot in self._status:
+            worker = getattr(self, 'workers', {}).get(robot)
+            with self._lock:
+                status = dict(self._status[robot])
+                log_error = self._log_error
+            array.status.append(diagnostics.robot_status(
+                f'{self.get_fully_qualified_name()}: {robot}', robot,
+                worker.health() if worker is not None else None, now,
+                restart_warn_period=float(self._config['diagnostics.restart_warn_period']),
+                waiting=self._waiting(robot), last_error=status['last_error'],
+                last_summary=status['last_summary'], log_state=log_state, log_error=log_error))
+        return array
+
+    def publish_diagnostics(self):
+        """Publish :meth:`diagnostics_msg` on ``/diagnostics`` (the 1 Hz timer)."""
+        if self._closing:
+            return
+        try:
+            self._diagnostics_pub.publish(self.diagnostics_msg())
+        except Exception as exc:  # noqa: B902 - the context may be shutting down
+            self.get_logger().debug(f'diagnostics not published: {exc}')
 
     def _publish_status(self, robot):
         if self._closing:
@@ -531,10 +671,44 @@ class PlannerNode(Node):
             self.get_logger().debug(f'status not published: {exc}')
 
     def _publish_all_status(self):
-        for robot in self._models:
+        for robot in self._status:
             self._publish_status(robot)
 
     # ----------------------------------------------------------------------- shutdown
+
+    def answer_open_requests(self, executor, timeout=SHUTDOWN_WAIT):
+        """
+        Stop the workers and spin ``executor`` until every open call and goal is answered.
+
+        Every solve is answered ``ERROR_CANCELLED`` ("the planner shut down");
+        the executor then sends those answers (service responses, action
+        results) before the node and the context go away.
+
+        Parameters
+        ----------
+        executor : rclpy.executors.Executor
+            The executor spinning this node.
+        timeout : float
+            Most seconds to spin for the answers.
+
+        """
+        self._closing = True
+        for worker in getattr(self, 'workers', {}).values():
+            worker.stop()
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self._lock:
+                open_answers = self._open_answers
+            executor.spin_once(timeout_sec=0.05)
+            if not open_answers:
+                break
+        for _ in range(FLUSH_SPINS):  # the result responses of finished action goals
+            executor.spin_once(timeout_sec=0.01)
+
+    def opened_answer(self, delta):
+        """Count a service call or action goal that awaits its answer (+1) or got it (-1)."""
+        with self._lock:
+            self._open_answers += delta
 
     def destroy_node(self):
         """Stop the workers (open requests are answered), close the log, destroy the node."""
@@ -562,14 +736,23 @@ def _resolve(future, outcome):
         pass
 
 
-def main(args=None):
+def main(args=None, node_factory=None):
     """
-    Run the planner node until Ctrl-C; return the exit code.
+    Run the planner node until SIGINT or SIGTERM; return the exit code.
+
+    On either signal the node stops taking work, cancels its running solves
+    (each answered ``ERROR_CANCELLED`` "the planner shut down" with the
+    iterations and time it ran, and logged so), answers every waiting request
+    the same way, spins until those answers are sent, and only then shuts
+    rclpy down (rclpy's own handlers would end the context first, and the
+    callers would never get an answer).
 
     Parameters
     ----------
     args : list of str, optional
         Command-line arguments for rclpy (``--ros-args ...``); sys.argv if None.
+    node_factory : callable, optional
+        Returns the node to run (tests pass a planner double); PlannerNode.
 
     Returns
     -------
@@ -578,20 +761,25 @@ def main(args=None):
 
     """
     try:
-        rclpy.init(args=args)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as exc:  # rclpy's RCLError: unparsable --ros-args
         print(f'{NODE_NAME}: cannot start: bad ROS arguments: {exc}', file=sys.stderr)
         return EXIT_PARAMETERS
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
     node = None
     try:
-        node = PlannerNode()
+        node = (node_factory or PlannerNode)()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=SIGNAL_POLL)
+        node.answer_open_requests(executor)
     except ParameterError as exc:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {exc}')
         return EXIT_PARAMETERS
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:

@@ -310,6 +310,9 @@ SPECS = (
          'header.stamp of ~/<robot>/joint_trajectory: zero ("start now", the '
          "controller's convention) or plan_time (the node clock when the plan was made).",
          choices=('zero', 'plan_time')),
+    Spec('diagnostics.restart_warn_period', 60.0,
+         'Seconds a solver-process restart keeps a robot at WARN on /diagnostics.',
+         low=0.0, high=3600.0),
     Spec('log.enabled', True, 'Write every solve to MCAP files in log_directory.',
          read_only=True),
     Spec('log_directory', '',
@@ -345,6 +348,11 @@ def robot_specs(robot: str) -> Tuple[Spec, ...]:
         Spec(f'{prefix}.robot_description', '',
              f'URDF XML of robot {robot}, an alternative to {prefix}.urdf.',
              note='URDF XML text, or empty.', read_only=True),
+        Spec(f'{prefix}.robot_description_topic', '',
+             f'std_msgs/String topic (transient local, as robot_state_publisher offers '
+             f'/robot_description) whose message is the URDF XML of robot {robot}; the robot '
+             'is built when it arrives and rebuilt, between solves, when it changes.',
+             note='A topic name, or empty (no topic).', read_only=True),
         Spec(f'{prefix}.settings', '',
              f'Planning-settings YAML of robot {robot} (schema: config/robots/*.yaml); '
              'empty: the shipped settings (with the shipped URDF) or the defaults.',

@@ -48,12 +48,14 @@ from mctraj_planner.errors import MctrajError
 LOG = logging.getLogger(__name__)
 
 DEFAULT_PLANNER = 'mctraj_planner.core.solve:Planner'
-SOURCES = ('topic', 'service', 'cli')
+SOURCES = ('topic', 'service', 'action', 'cli')
 # Restart delays after a child died before it was ready: 0.5 s doubling up to 10 s.
 _RESTART_DELAY_MIN = 0.5
 _RESTART_DELAY_MAX = 10.0
 # A child that must stop gets this long to exit before it is killed.
 _STOP_GRACE = 2.0
+# The answer of every job the planner had when it stopped.
+SHUTDOWN = 'the planner shut down'
 # Longest single wait of the supervisor, s: a longer one (a huge request timeout) would
 # overflow the selector's C timeout; waking up early is harmless, the loop recomputes.
 _MAX_WAIT = 3600.0
@@ -246,7 +248,10 @@ class RobotWorker:
         self._fatal = ''
         self._failures = 0
         self._restart_at = 0.0
+        self._next_model = None
+        self._stop_deadline = None
         self.restarts = 0
+        self.last_restart = None
         self._wake_r, self._wake_w = os.pipe()
         self._thread = threading.Thread(target=self._supervise, name=f'worker-{self.robot}',
                                         daemon=True)
@@ -289,6 +294,31 @@ class RobotWorker:
         """Return the process id of the current child, or None."""
         with self._lock:
             return self._pid if self._ready else None
+
+    def health(self):
+        """
+        Return what an operator watches (for ``/diagnostics``).
+
+        Returns
+        -------
+        dict
+            ``alive`` (the child is up and has built its planner), ``pid`` (or
+            None), ``restarts``, ``last_restart`` (``time.monotonic()`` of the
+            latest restart, or None), ``fatal`` (why the child cannot start;
+            '' if it can), ``current`` (running solve id; '') and
+            ``queue_length``.
+
+        """
+        with self._lock:
+            alive = (self._ready and self._process is not None
+                     and self._process.exitcode is None)
+            return {
+                'alive': alive, 'pid': self._pid if alive else None,
+                'restarts': self.restarts, 'last_restart': self.last_restart,
+                'fatal': self._fatal,
+                'current': self._current.solve_id if self._current is not None else '',
+                'queue_length': len(self._queue) + (self._pending_goal is not None),
+            }
 
     def state(self):
         """
@@ -351,20 +381,81 @@ class RobotWorker:
         self._wake()
         self._notify_state()
 
+    def cancel(self, job, reason):
+        """
+        Cancel a job: a waiting one is answered ``CANCELLED`` at once, a running one stops.
+
+        A running solve stops within one iteration (the core polls the cancel
+        event) and is answered through ``on_finished`` as usual, its message
+        ending in ``(reason)``.
+
+        Parameters
+        ----------
+        job : Job
+            A job submitted to this worker.
+        reason : str
+            Why, for the answer's message.
+
+        Returns
+        -------
+        bool
+            False if the job was no longer waiting or running.
+
+        """
+        with self._lock:
+            if self._current is job:
+                if not job.cancel_reason:
+                    job.cancel_reason = reason
+                    self._cancel.set()
+                return True
+            if job in self._queue:
+                self._queue.remove(job)
+            elif self._pending_goal is job:
+                self._pending_goal = None
+            else:
+                return False
+        self._finish(job, MctrajError(
+            ErrorCode.CANCELLED, f'{job.solve_id} was cancelled before it started ({reason})'),
+            current=False)
+        self._wake()
+        return True
+
+    def set_model(self, model):
+        """
+        Plan with ``model`` from the next solve on (its process is rebuilt between solves).
+
+        Parameters
+        ----------
+        model : MechanismModel
+            The robot's new model (e.g. from a new robot_description).
+
+        """
+        with self._lock:
+            self._next_model = model
+        self._wake()
+
     def stop(self, timeout=_STOP_GRACE):
         """
         Stop the child and the supervisor; answer every open job ``CANCELLED``.
 
+        A running solve is cancelled and gets ``timeout`` seconds to come back,
+        so that its answer (``CANCELLED``, "the planner shut down") carries
+        the iterations and time it really ran; waiting jobs are answered the
+        same way without a solve.
+
         Parameters
         ----------
         timeout : float
-            Seconds the child gets to exit before it is killed.
+            Seconds the running solve, then the child, get before they are killed.
 
         """
         with self._lock:
             if self._stopping:
                 return
             self._stopping = True
+            self._stop_deadline = time.monotonic() + timeout
+            if self._current is not None and not self._current.cancel_reason:
+                self._current.cancel_reason = SHUTDOWN
             if self._cancel is not None:
                 self._cancel.set()
         self._wake()
@@ -377,8 +468,7 @@ class RobotWorker:
             self._current, self._pending_goal = None, None
             self._queue.clear()
         for job in jobs:
-            self._finish(job, MctrajError(ErrorCode.CANCELLED, 'the planner shut down'),
-                         current=False)
+            self._finish(job, MctrajError(ErrorCode.CANCELLED, SHUTDOWN), current=False)
         for fd in (self._wake_r, self._wake_w):
             try:
                 os.close(fd)
@@ -430,6 +520,7 @@ class RobotWorker:
                 delay = min(_RESTART_DELAY_MAX, _RESTART_DELAY_MIN * 2 ** (self._failures - 1))
             self._restart_at = time.monotonic() + delay
             self.restarts += 1
+            self.last_restart = time.monotonic()
 
     # ----------------------------------------------------------------------- supervisor
 
@@ -578,11 +669,29 @@ class RobotWorker:
                 ErrorCode.INTERNAL, f'the solver process of {self.robot} cannot start: {fatal}'),
                 current=False)
 
+    def _swap_model(self):
+        """Rebuild the child with the model of :meth:`set_model` (no solve is running)."""
+        with self._lock:
+            self.model, self._next_model = self._next_model, None
+            self._fatal = ''
+        self._halt_child(_STOP_GRACE)
+        self._spawn()
+
     def _supervise(self):
         while True:
             with self._lock:
-                if self._stopping:
+                if self._stopping and (self._current is None or self._process is None
+                                       or time.monotonic() >= self._stop_deadline):
                     return
+                if self._stopping:
+                    swap = False
+                elif self._next_model is not None and self._current is None:
+                    swap = True
+                else:
+                    swap = False
+            if swap:
+                self._swap_model()
+            with self._lock:
                 fatal = self._fatal
                 need_spawn = self._process is None and time.monotonic() >= self._restart_at
                 spawn_wait = max(0.0, self._restart_at - time.monotonic())
@@ -598,6 +707,8 @@ class RobotWorker:
                 handles = [self._wake_r]
             else:
                 handles = [self._conn, self._process.sentinel, self._wake_r]
+            if self._stopping:
+                waits.append(max(0.0, self._stop_deadline - time.monotonic()))
             pending = [w for w in waits if w is not None]
             ready = self._wait(handles, min(pending) if pending else None)
             if self._process is None:

@@ -8,7 +8,7 @@ std_msgs/Header header
 # Identifier of the solve this request started.
 string solve_id
 
-# Where it came from: "topic", "service" or "cli".
+# Where it came from: "topic", "service", "action" or "cli".
 string source
 
 # Robot name, goal (frame_id = planning frame or empty; orientation x,y,z,w,

@@ -508,3 +508,15 @@ def test_orientation_goal_from_a_partial_start(planner, arm):
           f'{np.linalg.norm(end - goal):.2e} m')
     assert np.linalg.norm(end - goal) <= GOAL_TOL
     assert gap <= attitude_tol, f'final attitude {gap:.2e} rad away from the goal'
+
+
+def test_problem_structures_are_kept_least_recently_used_first(arm):
+    """A worker's Planner keeps at most max_problems structures (issue 10: bounded memory)."""
+    planner = Planner(max_problems=2)
+    first, _ = planner.problem(arm, 5, 0.1, False)
+    second, _ = planner.problem(arm, 6, 0.1, False)
+    assert planner.problem(arm, 5, 0.1, False)[0] is first  # a hit, now the most recent
+    planner.problem(arm, 7, 0.1, False)
+    assert planner.problem(arm, 5, 0.1, False)[0] is first
+    assert planner.problem(arm, 6, 0.1, False)[0] is not second  # dropped, rebuilt
+    assert len(planner._problems) == 2

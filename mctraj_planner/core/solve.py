@@ -33,6 +33,7 @@ module; ``auto`` takes the robot setting):
     shape; otherwise its joint trajectory resampled to the new knots).
 """
 
+import collections
 import dataclasses
 import logging
 import threading
@@ -59,6 +60,8 @@ from mctraj_planner.errors import clip_text, ErrorCode, invalid, MctrajError
 import numpy as np
 import yaml
 
+# Problem structures a Planner keeps (least recently used dropped first).
+MAX_CACHED_PROBLEMS = 4
 LOG = logging.getLogger(__name__)
 
 MAX_VIOLATION = 1e-6
@@ -202,12 +205,17 @@ class Planner:
     robots : iterable of MechanismModel, optional
         Robots besides the shipped ones (``acrobot``, ``arm``), which load
         lazily by name.
+    max_problems : int
+        Most problem structures (and gravity variants) kept, least recently
+        used dropped first, so that a long-running worker serving varied knot
+        counts has bounded memory.
 
     """
 
-    def __init__(self, robots=()):
+    def __init__(self, robots=(), max_problems=MAX_CACHED_PROBLEMS):
         self._robots = {}
-        self._problems = {}
+        self.max_problems = int(max_problems)
+        self._problems = collections.OrderedDict()
         self._guesses = {}
         self._lock = threading.Lock()
         for model in robots:
@@ -216,7 +224,8 @@ class Planner:
     def add_robot(self, model: mechanism.MechanismModel) -> None:
         """Make ``model`` plannable under ``model.name`` (replacing any robot of that name)."""
         self._robots[model.name] = model
-        self._problems = {k: v for k, v in self._problems.items() if k[0] != model.name}
+        self._problems = collections.OrderedDict(
+            (k, v) for k, v in self._problems.items() if k[0] != model.name)
         self._guesses = {k: v for k, v in self._guesses.items() if k[0][0] != model.name}
 
     @property
@@ -322,11 +331,15 @@ class Planner:
         key = (model.name, tuple(model.gravity), knots, round(h, 12), orientation_goal,
                coordinates)
         with self._lock:
-            if key not in self._problems:
+            if key in self._problems:
+                self._problems.move_to_end(key)
+            else:
                 weights = nlp.CostWeights(**dict(model.settings['cost']))
                 kind = minimal.MinimalProblem if coordinates == 'minimal' else (
                     nlp.TrajectoryProblem)
                 self._problems[key] = kind(model, knots, h, weights, orientation_goal)
+                while len(self._problems) > self.max_problems:
+                    self._problems.popitem(last=False)
             return self._problems[key], key
 
     def plan(self, request: PlanRequest, on_iteration: Optional[Callable] = None,

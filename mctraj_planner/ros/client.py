@@ -9,6 +9,8 @@ the functions, so importing this module loads no ROS.
 """
 
 import os
+import signal
+import threading
 import time
 from typing import Callable, List, Optional, Sequence, Tuple
 
@@ -257,12 +259,16 @@ def plan_action(session: Session, action_name: str, goal, wait: float,
             raise MctrajError(ErrorCode.BUSY, f'{action_name} rejected the goal: the robot '
                               "is busy or not ready (see the planner's status)")
         result = handle.get_result_async()
-        try:
-            answered = session.spin_until(result.done, max(0.0, deadline - time.monotonic()))
-        except KeyboardInterrupt:
-            cancelled = True
-            handle.cancel_goal_async()
-            answered = session.spin_until(result.done, CANCEL_WAIT)
+        with _SigintFlag() as interrupted:
+            try:
+                answered = session.spin_until(lambda: result.done() or interrupted.is_set(),
+                                              max(0.0, deadline - time.monotonic()))
+            except KeyboardInterrupt:
+                interrupted.set()
+            if interrupted.is_set() and not result.done():
+                cancelled = True
+                handle.cancel_goal_async()
+                answered = session.spin_until(result.done, CANCEL_WAIT)
         if not answered:
             raise NoAnswer(f'{action_name} gave no result within {wait:g} s')
         return result.result().result, cancelled
@@ -272,3 +278,25 @@ def plan_action(session: Session, action_name: str, goal, wait: float,
 
 # Seconds to wait for the result of a goal cancelled by Ctrl-C.
 CANCEL_WAIT = 10.0
+
+
+class _SigintFlag:
+    """
+    Turn ``SIGINT`` into an event while the block runs (main thread only).
+
+    A ``KeyboardInterrupt`` raised wherever rclpy's executor happens to be was
+    seen, once in a full test run, to leave a goal uncancelled until its
+    timeout; a flag that the spin loop polls is handled at a known point. Off
+    the main thread no handler is installed (Python allows none there).
+    """
+
+    def __enter__(self) -> threading.Event:
+        self.event = threading.Event()
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGINT, lambda *_: self.event.set())
+        return self.event
+
+    def __exit__(self, *exc) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)

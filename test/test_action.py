@@ -350,12 +350,14 @@ sys.exit(main(sys.argv, lambda: PlannerNode(planner_spec=functools.partial(HeldP
 @pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT])
 def test_open_requests_are_answered_when_the_node_stops(ros_context, tmp_path, signum):
     """SIGTERM/SIGINT mid-solve: every open request answered, the log holds the real solve."""
+    from mctraj_msgs.msg import PlannerStatus
     from mctraj_msgs.msg import SolverIteration
     from mctraj_msgs.srv import PlanTrajectory
     from rclpy.qos import QoSProfile
     from rclpy.qos import ReliabilityPolicy
 
     from mctraj_planner.log.reader import read_log
+    from mctraj_planner.ros.qos import profile
 
     gate = tmp_path / 'gate'
     gate.mkdir()
@@ -376,6 +378,9 @@ def test_open_requests_are_answered_when_the_node_stops(ros_context, tmp_path, s
         client.node.create_subscription(
             SolverIteration, f'{namespace}/mctraj_planner/iterations', iterations.append,
             QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+        statuses = []
+        client.node.create_subscription(PlannerStatus, f'{namespace}/mctraj_planner/status',
+                                        statuses.append, profile('status'))
         service = client.node.create_client(PlanTrajectory, f'{namespace}/mctraj_planner/plan')
         assert service.wait_for_service(timeout_sec=30.0)
         goal = mechanism.default_goal(mechanism.load_robot(arm))
@@ -387,6 +392,9 @@ def test_open_requests_are_answered_when_the_node_stops(ros_context, tmp_path, s
         goal_handle, _ = client.send('arm', goal)
         assert goal_handle.accepted
         result = goal_handle.get_result_async()
+        # Signal only once the node holds both waiting requests: one that arrives after the
+        # signal may find the node gone, and this test is about the open ones.
+        assert client.spin_until(lambda: any(s.queue_length == 2 for s in statuses), 30.0)
         process.send_signal(signum)
         assert client.spin_until(lambda: running.done() and queued.done() and result.done(),
                                  60.0), 'an open request got no answer at shutdown'

@@ -357,7 +357,7 @@ class RobotWorker:
         superseded = None
         with self._lock:
             if self._stopping:
-                raise MctrajError(ErrorCode.CANCELLED, 'the planner is shutting down')
+                raise MctrajError(ErrorCode.CANCELLED, SHUTDOWN)
             if self._fatal:
                 raise MctrajError(ErrorCode.INTERNAL,
                                   f'the solver process of {self.robot} cannot start: '

@@ -545,9 +545,30 @@ def test_service_calls_queue_then_busy_and_are_not_preempted(harness):
 
 @pytest.mark.slow
 def test_timeout_is_reported(harness):
-    # 101 knots: a solve of several seconds, cut at 0.3 s.
-    response = harness.call(plan_request('arm', default_goal(harness, 'arm'), knots=101,
-                                         timeout=0.3))
+    """
+    A 0.3 s limit ends the arm's solve, which needs far more than HOLD_AT iterations.
+
+    The solve is parked at HOLD_AT until its 0.3 s have passed (it began before
+    this test saw the parked iteration), so it cannot succeed first however fast
+    the machine is; on a loaded one it may reach its limit before HOLD_AT.
+    """
+    hold(harness.gate)
+    try:
+        sent = time.monotonic()
+        future = harness.call_async(plan_request('arm', default_goal(harness, 'arm'),
+                                                 timeout=0.3))
+
+        def parked():
+            return future.done() or any(m.robot == 'arm' and m.iteration == HOLD_AT
+                                        for m in harness.iterations.messages(sent))
+
+        assert harness.spin_until(parked, 90.0), 'the solve neither parked nor ended'
+        seen = time.monotonic()
+        assert harness.spin_until(lambda: time.monotonic() >= seen + 0.3, 30.0)
+    finally:
+        release(harness.gate)
+    assert harness.spin_until(future.done, 90.0)
+    response = future.result()
     assert not response.success
     assert response.error_code == ErrorCode.TIMEOUT, response.message
     assert 'time limit' in response.message
@@ -856,16 +877,26 @@ class StuckPlanner:
 
 
 class StepPlanner:
-    """Test double: 'iterates' every 20 ms for 0.6 s, honouring cancel like the core."""
+    """
+    Test double: 'iterates' every 20 ms, honouring cancel like the core.
+
+    A solve takes 30 steps, and goes on for as long as ``<gate>/hold`` exists
+    (``planner_doubles.hold``), so a test can keep it running for certain.
+    """
+
+    def __init__(self, gate=None):
+        self.hold_file = None if gate is None else pathlib.Path(gate) / 'hold'
 
     def add_robot(self, model):
         self.model = model
 
     def plan(self, request, on_iteration=None, cancel=None):
-        for _ in range(30):
+        step = 0
+        while step < 30 or (self.hold_file is not None and self.hold_file.exists()):
             if cancel is not None and cancel.is_set():
                 return ('cancelled', request.solve_id)
             time.sleep(0.02)
+            step += 1
         return ('done', request.solve_id)
 
 
@@ -916,14 +947,16 @@ def test_watchdog_kills_a_hung_solver_and_restarts_it():
         worker.stop()
 
 
-def test_latest_goal_wins_and_service_jobs_keep_their_place():
+def test_latest_goal_wins_and_service_jobs_keep_their_place(tmp_path):
+    """s1 and g4 are held running (gate) while the jobs that race them are sent."""
     from mctraj_planner.ros.worker import RobotWorker
     outcomes = _Outcomes()
     worker = RobotWorker(mechanism.load_robot('acrobot'), outcomes, queue_depth=1,
-                         planner_spec=StepPlanner)
+                         planner_spec=functools.partial(StepPlanner, str(tmp_path)))
     worker.start()
     try:
         assert worker.wait_ready(30.0)
+        hold(tmp_path)
         worker.submit(_job('s1', 'service'))
         assert harness_wait(lambda: worker.state()[0] == 's1')
         for name in ('g1', 'g2', 'g3'):
@@ -932,6 +965,7 @@ def test_latest_goal_wins_and_service_jobs_keep_their_place():
         with pytest.raises(Exception) as info:
             worker.submit(_job('s3', 'service'))
         assert info.value.code == ErrorCode.BUSY
+        release(tmp_path)
         assert outcomes.wait(5)
         order = [(solve_id, getattr(outcome, 'code', outcome)) for solve_id, outcome in
                  outcomes.items]
@@ -940,13 +974,17 @@ def test_latest_goal_wins_and_service_jobs_keep_their_place():
         # s1 ran to its end (not preempted); then g3 (it arrived before s2), then s2.
         assert [solve_id for solve_id, _ in order[2:]] == ['s1', 'g3', 's2']
         assert order[2][1] == ('done', 's1')
+        hold(tmp_path)
         worker.submit(_job('g4', 'topic'))
         assert harness_wait(lambda: worker.state()[0] == 'g4')
         worker.submit(_job('g5', 'topic'))
+        assert outcomes.wait(6)
+        release(tmp_path)
         assert outcomes.wait(7)
         assert outcomes.items[5] == ('g4', ('cancelled', 'g4'))
         assert outcomes.items[6] == ('g5', ('done', 'g5'))
     finally:
+        release(tmp_path)
         worker.stop()
 
 
@@ -966,7 +1004,7 @@ def test_worker_survives_a_huge_timeout():
         worker.stop()
 
 
-def harness_wait(predicate, timeout=10.0):
+def harness_wait(predicate, timeout=60.0):
     deadline = time.monotonic() + timeout
     while not predicate():
         if time.monotonic() > deadline:

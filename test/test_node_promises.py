@@ -247,36 +247,59 @@ class DyingPlanner:
         os._exit(3)
 
 
-# Restart delays the README promises after children that die before they are ready.
-FIRST_DELAYS = (0.5, 1.0, 2.0)
+def test_restart_back_off_schedule_is_the_readme_one():
+    """0 after a child that was ready; 0.5, 1, 2, 4, 8 s, then 10 s after failed starts."""
+    from mctraj_planner.ros.worker import restart_delay
+
+    assert [restart_delay(n) for n in range(9)] == [0.0, 0.5, 1.0, 2.0, 4.0, 8.0,
+                                                    10.0, 10.0, 10.0]
+    assert restart_delay(10 ** 6) == 10.0
 
 
-def test_restarts_back_off_after_children_that_die_at_start():
+# Children that die at start observed by the worker test (3 restarts: 0.5 + 1 + 2 s).
+DYING_RESTARTS = 3
+
+
+def test_restarts_wait_the_schedule_after_children_that_die_at_start(monkeypatch):
     """
-    Each restart waits at least twice as long as the one before: 0.5, 1, 2 s, ...
+    The worker asks :func:`restart_delay` with its failure count and waits that long.
 
-    The times are when this test sees the worker's restart count go up; each
-    interval holds the back-off delay plus a child's start (about 3 s on the
-    shared development machine), so the delays are checked as lower bounds
-    only: the doubling itself and the 10 s cap are not isolated here.
+    Every restart and every spawn of a real worker is recorded (no timing is
+    guessed): the failure counts asked for are exactly 1, 2, 3; each new child
+    is started at ``last_restart + restart_delay(failures)`` (the worker's own
+    clock reading at the restart) or later, never earlier.
     """
-    from mctraj_planner.ros.worker import RobotWorker
+    from mctraj_planner.ros import worker as worker_module
 
-    worker = RobotWorker(mechanism.load_robot('acrobot'), lambda *args: None,
-                         planner_spec=DyingPlanner)
-    seen = []
-    wake = threading.Event()
+    asked, spawns = [], []
+    spawned = threading.Condition()
+    real_delay, real_spawn = worker_module.restart_delay, worker_module.RobotWorker._spawn
+
+    def recorded_delay(failures):
+        asked.append(failures)
+        return real_delay(failures)
+
+    def recorded_spawn(self):
+        with spawned:
+            spawns.append((time.monotonic(), self._restart_at, self.last_restart))
+            spawned.notify_all()
+        real_spawn(self)
+
+    monkeypatch.setattr(worker_module, 'restart_delay', recorded_delay)
+    monkeypatch.setattr(worker_module.RobotWorker, '_spawn', recorded_spawn)
+    worker = worker_module.RobotWorker(mechanism.load_robot('acrobot'), lambda *args: None,
+                                       planner_spec=DyingPlanner)
     worker.start()
     try:
-        deadline = time.monotonic() + 120.0
-        while len(seen) < len(FIRST_DELAYS) + 1 and time.monotonic() < deadline:
-            if worker.restarts > len(seen):
-                seen.extend([time.monotonic()] * (worker.restarts - len(seen)))
-            wake.wait(0.005)
+        with spawned:
+            done = spawned.wait_for(lambda: len(spawns) > DYING_RESTARTS, 120.0)
         assert worker.wait_ready(0.0) is False
     finally:
         worker.stop()
-    intervals = np.diff(seen)
-    print(f'restart intervals: {np.round(intervals, 3).tolist()} s')
-    assert len(intervals) == len(FIRST_DELAYS), f'restarts seen at {seen}'
-    assert all(got >= want for got, want in zip(intervals, FIRST_DELAYS)), intervals
+    assert done, f'spawns seen: {spawns}'
+    print(f'spawns after each restart, s: '
+          f'{[round(t - last, 3) for t, _, last in spawns[1:DYING_RESTARTS + 1]]}')
+    assert asked[:DYING_RESTARTS] == [1, 2, 3]
+    for failures, (t, restart_at, last) in zip(asked, spawns[1:DYING_RESTARTS + 1]):
+        assert restart_at - last == pytest.approx(real_delay(failures), abs=1e-9)
+        assert t >= restart_at, (failures, t - last)

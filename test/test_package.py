@@ -137,3 +137,41 @@ def test_venv_needs_nothing_sourced(tmp_path):
     assert result.stdout.strip() == str(Path(sys.prefix) / 'share' / PACKAGE)
     for script in ('mctraj', 'planner_node'):
         assert os.access(Path(sys.prefix) / 'bin' / script, os.X_OK), f'no .venv/bin/{script}'
+
+
+def _venv_mtimes(venv):
+    """Return path -> mtime_ns of what ``make setup`` writes: stamps, scripts, libraries."""
+    site = venv / 'lib' / 'python3.11' / 'site-packages'
+    paths = [*venv.iterdir(), *(venv / 'bin').iterdir(), *(venv / 'lib').glob('*.so'),
+             *site.glob('mctraj_env.*'), *site.glob('__editable__*mctraj_planner*'),
+             *(venv / 'share' / PACKAGE).iterdir()]
+    return {str(path): path.lstat().st_mtime_ns for path in paths}
+
+
+def test_second_make_setup_does_nothing():
+    """
+    On a set-up tree ``make setup`` is a no-op: ``make -q`` says so and a real run writes nothing.
+
+    The README promises that a second ``make setup`` does nothing and needs
+    no network: ``pip`` is given no index (it would fail at once instead of
+    downloading), and the modification times of the stamps, scripts and
+    libraries of ``.venv`` must not change.
+    """
+    venv = ROOT / '.venv'
+    if Path(sys.prefix).resolve() != venv.resolve():
+        pytest.skip('not the venv made by `make setup` (e.g. a colcon workspace)')
+    make = shutil.which('make')
+    assert make, 'make is not installed'
+    # A `make test` parent passes its flags and variables down; this must be a plain run.
+    env = {key: value for key, value in os.environ.items()
+           if key not in ('MAKEFLAGS', 'MFLAGS', 'MAKELEVEL', 'MAKEOVERRIDES')}
+    env.update(PIP_NO_INDEX='1', PIP_CONFIG_FILE=os.devnull)
+    before = _venv_mtimes(venv)
+    query = subprocess.run([make, '-q', 'setup'], cwd=ROOT, env=env, capture_output=True,
+                           text=True, timeout=120)
+    assert query.returncode == 0, f'make -q setup: exit {query.returncode} (not up to date)'
+    again = subprocess.run([make, 'setup'], cwd=ROOT, env=env, capture_output=True, text=True,
+                           timeout=120)
+    assert again.returncode == 0, again.stderr
+    assert "Nothing to be done for 'setup'" in again.stdout, again.stdout
+    assert _venv_mtimes(venv) == before

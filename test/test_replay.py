@@ -191,38 +191,50 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
     received = {'summary': [], 'iterations': [], 'joint_trajectory': []}
     latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    node.create_subscription(SolveSummary, topic_name('summary', namespace=NAMESPACE),
-                             lambda msg: received['summary'].append(msg), latched)
-    node.create_subscription(JointTrajectory,
-                             topic_name('joint_trajectory', 'arm', NAMESPACE),
-                             lambda msg: received['joint_trajectory'].append(msg), latched)
-    node.create_subscription(
-        SolverIteration, topic_name('iterations', namespace=NAMESPACE),
-        lambda msg, info: received['iterations'].append((info['source_timestamp'] * 1e-9, msg)),
-        QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
-    # Every replayed topic has a subscriber, so the replay starts as soon as it
-    # sees them all (--discovery-wait is only the cap, for a slow discovery).
-    node.create_subscription(PlanRequest, topic_name('request', namespace=NAMESPACE),
-                             lambda msg: None, QoSProfile(depth=10))
-    node.create_subscription(LinkTrajectory, topic_name('link_poses', 'arm', NAMESPACE),
-                             lambda msg: None, latched)
-    node.create_subscription(MarkerArray, topic_name('markers', 'arm', NAMESPACE),
-                             lambda msg: None, latched)
+    checked = [
+        node.create_subscription(SolveSummary, topic_name('summary', namespace=NAMESPACE),
+                                 lambda msg: received['summary'].append(msg), latched),
+        node.create_subscription(JointTrajectory,
+                                 topic_name('joint_trajectory', 'arm', NAMESPACE),
+                                 lambda msg: received['joint_trajectory'].append(msg), latched),
+        node.create_subscription(
+            SolverIteration, topic_name('iterations', namespace=NAMESPACE),
+            lambda msg, info: received['iterations'].append(
+                (info['source_timestamp'] * 1e-9, msg)),
+            QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)),
+        node.create_subscription(LinkTrajectory, topic_name('link_poses', 'arm', NAMESPACE),
+                                 lambda msg: None, latched),
+        node.create_subscription(MarkerArray, topic_name('markers', 'arm', NAMESPACE),
+                                 lambda msg: None, latched),
+    ]
     env = dict(os.environ)
     proc = subprocess.Popen(
         [sys.executable, '-m', 'mctraj_planner', 'replay', *log_files(log_dir), '--publish',
-         '--rate', '2', '--discovery-wait', '120', '--json'], stdout=subprocess.PIPE,
+         '--rate', '2', '--discovery-wait', '300', '--json'], stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True, env=env, cwd=str(ROOT))
+    # The replay starts once every topic it publishes has a subscriber (it sees its
+    # side of each match). A best-effort message sent before the subscriber's side
+    # has matched that publisher is lost, so the last subscription (the request's,
+    # not checked) is made only once every checked subscription has matched: then
+    # both sides of every checked topic are matched before the first message.
+    out = err = ''
     try:
-        done = spin_until(executor, lambda: len(received['summary']) == 3 and proc.poll()
-                          is not None, timeout=180.0)
-        out, err = proc.communicate(timeout=30)
+        matched = spin_until(executor, lambda: all(sub.get_publisher_count() for sub in checked)
+                             or proc.poll() is not None, timeout=180.0)
+        node.create_subscription(PlanRequest, topic_name('request', namespace=NAMESPACE),
+                                 lambda msg: None, QoSProfile(depth=10))
+        # Topics arrive on their own readers, in no order between them: wait for all.
+        expected = {'summary': len(samples), 'joint_trajectory': len(samples),
+                    'iterations': sum(len(sample['iterations']) for sample in samples)}
+        done = spin_until(executor, lambda: proc.poll() is not None and all(
+            len(received[key]) >= count for key, count in expected.items()), timeout=180.0)
+        out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
         executor.shutdown()
         node.destroy_node()
-    assert done, f'received {[(k, len(v)) for k, v in received.items()]}; {out}; {err}'
+    assert matched and done, f'received {[(k, len(v)) for k, v in received.items()]}; {out}; {err}'
     assert proc.returncode == 0, err
     report = json.loads(out)
     n_messages = sum(len(s['iterations']) + 5 for s in samples)

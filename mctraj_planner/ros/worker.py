@@ -50,8 +50,8 @@ LOG = logging.getLogger(__name__)
 DEFAULT_PLANNER = 'mctraj_planner.core.solve:Planner'
 SOURCES = ('topic', 'service', 'action', 'cli')
 # Restart delays after a child died before it was ready: 0.5 s doubling up to 10 s.
-_RESTART_DELAY_MIN = 0.5
-_RESTART_DELAY_MAX = 10.0
+RESTART_DELAY_MIN = 0.5
+RESTART_DELAY_MAX = 10.0
 # A child that must stop gets this long to exit before it is killed.
 _STOP_GRACE = 2.0
 # The answer of every job the planner had when it stopped.
@@ -59,6 +59,31 @@ SHUTDOWN = 'the planner shut down'
 # Longest single wait of the supervisor, s: a longer one (a huge request timeout) would
 # overflow the selector's C timeout; waking up early is harmless, the loop recomputes.
 _MAX_WAIT = 3600.0
+
+
+def restart_delay(failures):
+    """
+    Return the wait, s, before a new solver process after ``failures`` failed starts.
+
+    A child that dies before it is ready (``failures`` in a row) is restarted
+    after 0.5 s, then 1, 2, 4, 8 s and 10 s from then on; a child that was
+    ready (a crash during a solve, a watchdog kill) is restarted at once
+    (``failures`` 0): the README's back-off.
+
+    Parameters
+    ----------
+    failures : int
+        Children in a row that died before they were ready (>= 0).
+
+    Returns
+    -------
+    float
+
+    """
+    if failures <= 0:
+        return 0.0
+    # The exponent is capped so that a long crash loop cannot overflow the float.
+    return min(RESTART_DELAY_MAX, RESTART_DELAY_MIN * 2.0 ** min(failures - 1, 32))
 
 
 @dataclasses.dataclass(eq=False)
@@ -515,12 +540,10 @@ class RobotWorker:
         with self._lock:
             self._process = self._conn = None
             self._ready = False
-            delay = 0.0
-            if self._failures:
-                delay = min(_RESTART_DELAY_MAX, _RESTART_DELAY_MIN * 2 ** (self._failures - 1))
-            self._restart_at = time.monotonic() + delay
+            now = time.monotonic()
+            self._restart_at = now + restart_delay(self._failures)
             self.restarts += 1
-            self.last_restart = time.monotonic()
+            self.last_restart = now
 
     # ----------------------------------------------------------------------- supervisor
 

@@ -62,7 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='scaling: knot counts (default 51 101 201 401)')
     parser.add_argument('--arm', action='append', metavar='NAME',
                         help='--suite robots: arm to plan (repeatable; default all)')
-    parser.add_argument('--goals', type=int, default=5, help='--suite robots: goals per arm')
+    parser.add_argument('--goals', type=int, default=None,
+                        help='--suite robots: goals per robot (default 20)')
     parser.add_argument('--seed', type=int, default=None,
                         help='--suite robots: seed of the goals (default: the suite seed)')
     add_json_argument(parser)
@@ -102,16 +103,32 @@ def _suite(args: argparse.Namespace) -> int:
                        f'{", ".join(suite.ARMS)})')
             return output.EXIT_USAGE
         seed = suite.SUITE_SEED if args.seed is None else args.seed
-        plans = suite.run(planner, args.arm, args.goals, seed, timeout=args.timeout or 0.0)
-        rows = [p.row() for p in plans]
-        for row in rows:
-            output.say(f'{row["robot"]} {row["goal"]}: {row["status"]} {row["iterations"]} it, '
-                       f'{row["wall_time_s"]:.2f} s, fidelity {row["fidelity"]:.4f}, final '
-                       f'speed {row["final_speed"]:.1e}, excess position '
-                       f'{row["position_excess"]:.1e} velocity {row["velocity_excess"]:.1e} '
-                       f'effort {row["effort_excess"]:.1e} {"; ".join(row["failures"])}')
-        report = {'seed': seed, 'plans': rows}
-        ok = all(row['status'] == 'OK' for row in rows)
+        locked = {}
+
+        def progress(plan):
+            row = plan.row()
+            locked[plan.robot] = planner.robot(plan.robot).auto_locked
+            output.say(f'{row["robot"]} {row["kind"]} {row["goal"]}: {row["status"]} '
+                       f'{row["iterations"]} it, {row["wall_time_s"]:.2f} s, '
+                       f'{row["factorizations"]} factorizations, fidelity '
+                       f'{row["fidelity"]:.4f}, final speed {row["final_speed"]:.1e}'
+                       + ('' if plan.result.success else f'; {row["message"]}'))
+
+        goals = suite.DEFAULT_GOALS if args.goals is None else args.goals
+        plans = suite.run(planner, args.arm, goals, seed, timeout=args.timeout or 0.0,
+                          on_plan=progress)
+        summary = suite.table(plans)
+        for line in suite.markdown(summary, locked):
+            output.say(line)
+        for name, row in summary['robots'].items():
+            for failure in row['failures']:
+                output.say(f'failed {failure}')
+        report = {'seed': seed, 'goals_per_robot': goals,
+                  'robots': {name: dict(row, auto_locked=list(locked.get(name, ())))
+                             for name, row in summary['robots'].items()},
+                  'all': summary['all'], 'plans': [p.row() for p in plans]}
+        # A failed goal is a figure of the suite: exit 0 once every goal was planned.
+        ok = True
     if args.json:
         output.print_json(report)
     return output.EXIT_OK if ok else output.EXIT_FAILED

@@ -115,6 +115,11 @@ class MechanismModel:
     pin_model : pinocchio.Model
         The (reduced) pinocchio model, gravity set to ``gravity``; excluded from
         equality, hash and repr. Treat as read-only.
+    auto_locked : tuple of str
+        Joints off the chain from the root to ``ee_link`` (a gripper's, other
+        branches), locked at their start value without being asked
+        (:func:`~.urdf.off_chain_joints`; they are also in
+        ``settings['locked_joints']``).
 
     """
 
@@ -148,6 +153,7 @@ class MechanismModel:
     gravity: np.ndarray
     start_positions: np.ndarray
     pin_model: pinocchio.Model = dataclasses.field(compare=False, hash=False, repr=False)
+    auto_locked: tuple = ()
 
     def __eq__(self, other):
         """Models are equal when built from the same URDF text and settings."""
@@ -201,10 +207,11 @@ class MechanismModel:
         robot_settings.check_keys(given.get('initial_guess'), robot_settings.INITIAL_GUESS_KEYS,
                                   "settings['initial_guess']")
         physics = _physics(text, {key: given[key] for key in robot_settings.PHYSICS_KEYS
-                                  if key in given})
+                                  if key in given}, given.get('start'))
         full = robot_settings.complete(physics.defaults, given)
         full['locked_joints'] = robot_settings.thaw(physics.locked)
         arrays = physics.arrays
+        _drop_locked(full, arrays['auto_locked'])
         start = robot_settings.check_planning(full, arrays['joint_names'], arrays['lower'],
                                               arrays['upper'])
         name = full.get('name') or physics.robot_name
@@ -250,7 +257,7 @@ def _cached(key, build):
     return value
 
 
-def _physics(text, given):
+def _physics(text, given, start=None):
     """
     Return the physical model of a URDF text under the given physics settings (cached).
 
@@ -258,24 +265,42 @@ def _physics(text, given):
     cache keys on the URDF text and those keys completed with the URDF's
     defaults, so settings that differ in their planning part alone share one
     pinocchio model and one set of arrays, whether they spell the defaults out
-    or not.
+    or not. Joints off the chain to the end effector are locked at their
+    ``start`` value (:func:`~.urdf.off_chain_joints`).
     """
     locked = dict(given.get('locked_joints') or {})
+    explicit = _cached(('urdf', text, robot_settings.hashable(robot_settings.freeze(locked))),
+                       lambda: _parse(text, locked, check=False))
+    ee_link = given.get('ee_link') or explicit.defaults['ee_link']
+    auto = urdf_io.off_chain_joints(explicit.pin_model, ee_link,
+                                    start if isinstance(start, Mapping) else None)
+    locked.update(auto)
     parsed = _cached(('urdf', text, robot_settings.hashable(robot_settings.freeze(locked))),
                      lambda: _parse(text, locked))
-    full = robot_settings.complete(parsed.defaults, given)
+    full = robot_settings.complete(parsed.defaults, dict(given, ee_link=ee_link))
     full['locked_joints'] = parsed.locked
     physics = {key: full[key] for key in robot_settings.PHYSICS_KEYS}
+    _drop_locked(full, auto)
     return _cached(('physics', text, robot_settings.hashable(robot_settings.freeze(physics))),
-                   lambda: _build_physics(parsed, full))
+                   lambda: _build_physics(parsed, full, tuple(auto)))
 
 
-def _parse(text, locked):
-    """Parse the URDF, lock the ``locked`` joints and check the others' kinds."""
+def _drop_locked(settings, auto):
+    """Drop the automatically locked joints from ``start`` and ``actuated_joints`` in place."""
+    if isinstance(settings.get('start'), dict):
+        for name in auto:
+            settings['start'].pop(name, None)
+    if isinstance(settings.get('actuated_joints'), list):
+        settings['actuated_joints'] = [n for n in settings['actuated_joints'] if n not in auto]
+
+
+def _parse(text, locked, check=True):
+    """Parse the URDF, lock the ``locked`` joints and (``check``) check the others' kinds."""
     robot_name, root_frame, joint_types = urdf_io.urdf_tree(text)
     locked = robot_settings.check_keys(locked, tuple(joint_types), 'locked_joints')
-    pin_model = urdf_io.lock_joints(urdf_io.build_pinocchio(text), locked)
-    for jid in range(1, pin_model.njoints):
+    unclashed, renamed = urdf_io.unclash_locked(text, locked)
+    pin_model = urdf_io.lock_joints(urdf_io.build_pinocchio(unclashed), renamed)
+    for jid in range(1, pin_model.njoints if check else 1):
         if urdf_io.joint_kind(pin_model, jid) is None:
             jname = pin_model.names[jid]
             raise invalid(
@@ -287,7 +312,7 @@ def _parse(text, locked):
                  pin_model=pin_model, defaults=robot_settings.default_settings(pin_model))
 
 
-def _build_physics(parsed, full):
+def _build_physics(parsed, full, auto_locked=()):
     """
     Build the model's read-only arrays from a parsed URDF; see :func:`_physics`.
 
@@ -383,6 +408,7 @@ def _build_physics(parsed, full):
         'velocity_limit': _read_only(velocity), 'ee_body': int(ee_body),
         'ee_offset': _read_only(ee_offset), 'gravity': _read_only(gravity),
         'pin_model': pin_model}
+    arrays['auto_locked'] = tuple(auto_locked)
     return _Physics(robot_name=parsed.robot_name, locked=robot_settings.freeze(parsed.locked),
                     defaults=parsed.defaults, arrays=arrays)
 

@@ -22,13 +22,19 @@ listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
     The URDF file, relative to the YAML (used by :func:`load_robot` only).
 ``ee_link`` (str), ``ee_offset`` (3 floats, m)
     End-effector point in the URDF *link* frame of ``ee_link``, which may be a
-    fixed child of a moving link. Default: the child link of the last joint,
-    offset 0.
+    fixed child of a moving link. Default: the child link of the deepest
+    revolute joint that is not a gripper's (:func:`~.urdf.default_ee_link`;
+    on a serial chain the last joint), offset 0. Every joint off the chain
+    from the root to ``ee_link`` (a gripper's fingers, other branches) is
+    locked at its start value (:func:`~.urdf.off_chain_joints`), dropped from
+    ``start`` and ``actuated_joints``, and listed in the model's
+    ``auto_locked``.
 ``actuated_joints`` (list of str)
     Joints with a motor. Default: every joint whose URDF effort limit is not an
     explicit 0.
 ``start`` (mapping joint -> rad)
-    Start angles (at rest); joints not named start at 0.
+    Start angles (at rest); joints not named start at 0 (by default a joint
+    whose limits exclude 0 at the middle of its range).
 ``gravity`` (3 floats, m/s^2)
     Gravity in the planning frame; default ``[0, 0, -9.81]``.
 ``duration`` (float > 0, s), ``knots`` (int >= 3)
@@ -184,8 +190,11 @@ def default_settings(urdf_model: Any) -> dict:
 
     Gravity 9.81 m/s^2 along -z; every joint actuated within its URDF effort
     limit (a joint whose limit is an explicit 0 counts as passive); start at
-    rest at the zero configuration; horizon 2 s with 51 knots; end effector at
-    the origin of the last joint's child link; see the module docstring.
+    rest at the zero configuration (a joint whose limits exclude 0 at the
+    middle of its range); horizon 2 s with 51 knots; end effector at the
+    origin of the child link of the deepest revolute joint that is not a
+    gripper's (:func:`~.urdf.default_ee_link`: the last joint of a serial
+    chain); see the module docstring.
 
     Parameters
     ----------
@@ -205,10 +214,10 @@ def default_settings(urdf_model: Any) -> dict:
     efforts = [float(pin_model.upperEffortLimit[pin_model.joints[jid].idx_v])
                for jid in range(1, pin_model.njoints)]
     return {
-        'ee_link': urdf_io.child_link(pin_model, pin_model.njoints - 1) if names else '',
+        'ee_link': urdf_io.default_ee_link(pin_model),
         'ee_offset': [0.0, 0.0, 0.0],
         'actuated_joints': [n for n, e in zip(names, efforts) if e != 0.0],
-        'start': dict.fromkeys(names, 0.0),
+        'start': urdf_io.default_start(pin_model),
         'gravity': list(DEFAULT_GRAVITY),
         'duration': DEFAULT_DURATION,
         'knots': DEFAULT_KNOTS,

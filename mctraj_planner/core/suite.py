@@ -1,52 +1,73 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
 """
-Real arms from ``example-robot-data``, planned as a user's URDF, with seeded goals.
+The robot suite (issue 9): real arms planned as a user's URDF, with seeded goals.
 
-The robot suite of issue 17 (Done when) and issue 9: serial arms shipped by
-the pinned ``example-robot-data`` wheel (URDFs under its ``cmeel.prefix``
-share folder), each loaded with :meth:`MechanismModel.from_urdf` and the
-default settings of its URDF, as ``mctraj plan --urdf FILE`` does. The only
-settings given are those a user of today's planner must give for that URDF
-(:data:`ARMS`): a gripper's prismatic fingers locked, the end effector on the
-flange instead of a finger, a start inside the limits where zero is not.
+Every fixed-base serial arm shipped by the pinned ``example-robot-data`` wheel
+(URDFs under its ``cmeel.prefix`` share folder), the shipped arm's URDF and
+``test/data/chain5.urdf``, each loaded with :meth:`MechanismModel.from_urdf`
+and the default settings of its URDF alone (:data:`ARMS` holds paths only: no
+per-robot setting). The defaults pick the end effector (the deepest revolute
+joint off any gripper), lock what is off the chain to it (a gripper's joints:
+the model's ``auto_locked``, reported per robot) and start at zero (mid-range
+for a joint whose limits exclude zero).
 
-Goals are the end-effector positions of seeded random configurations within
-the joint limits (reachable by construction; joints with ranges wider than
-+-pi are drawn within +-pi so that a goal is not several turns away).
-:func:`run` plans them and reports, per plan, the figures of issue 17: the
-outcome, iterations, wall time, the fidelity figure, limit excesses and the
-final speed.
+Goals (:func:`suite_goals`) are forward kinematics of seeded configurations
+within the joint limits, so reachable by construction, drawn from a seeded
+pool per robot: most at random, some the farthest from the first joint (near
+the workspace boundary), some with the smallest singular value of the
+end-effector position Jacobian (near singular), and some with the end-effector
+attitude imposed too (:data:`GOAL_PATTERN`). :func:`run` plans them and
+:func:`table` summarises them per robot: DOF, variables, success rate,
+median/p90/max iterations and wall time, time per iteration, factorizations
+per iteration, and why the failures failed.
 """
 
 import dataclasses
 import importlib.metadata
 import pathlib
+import statistics
+import zlib
 
+from mctraj_planner.core import bench
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
-from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.types import PlanRequest
 import numpy as np
 
 SUITE_SEED = 2026
+DEFAULT_GOALS = 20
 DATA_DISTRIBUTION = 'example-robot-data'
 DATA_ROBOTS = 'cmeel.prefix/share/example-robot-data/robots'
+REPO = pathlib.Path(__file__).resolve().parents[2]
 
-# name -> (URDF below DATA_ROBOTS, settings a user must give for it).
+# name -> URDF: below DATA_ROBOTS, or ('repo', path in this repository). Every fixed-base serial
+# arm of example-robot-data 6.0.0 with an actuated revolute chain, one file per arm (the UR
+# *_joint_limited, *_gripper and bare ur3.urdf files repeat the same arms); the data's
+# double_pendulum is left out (no actuated joint: effort limits 0), as are its legged robots,
+# humanoids, hands, flying bases and the dual-arm Baxter (not serial arms).
 ARMS = {
-    'ur3': ('ur_description/urdf/ur3_robot.urdf', {}),
-    'ur5': ('ur_description/urdf/ur5_robot.urdf', {}),
-    'ur10': ('ur_description/urdf/ur10_robot.urdf', {}),
-    'xarm7': ('xarm_description/urdf/xarm7.urdf', {}),
-    'panda': ('panda_description/urdf/panda.urdf',
-              {'locked_joints': {'panda_finger_joint1': 0.0, 'panda_finger_joint2': 0.0},
-               'ee_link': 'panda_link8', 'start': {'panda_joint4': -1.5708}}),
-    'z1': ('z1_description/urdf/z1.urdf',
-           {'locked_joints': {'jointGripper': 0.0}, 'ee_link': 'link06'}),
-    'so101': ('so_arm_description/urdf/so101.urdf',
-              {'locked_joints': {'gripper': 0.0}, 'ee_link': 'gripper_link'}),
+    'ur3': 'ur_description/urdf/ur3_robot.urdf',
+    'ur5': 'ur_description/urdf/ur5_robot.urdf',
+    'ur10': 'ur_description/urdf/ur10_robot.urdf',
+    'panda': 'panda_description/urdf/panda.urdf',
+    'xarm7': 'xarm_description/urdf/xarm7.urdf',
+    'kinova': 'kinova_description/robots/kinova.urdf',
+    'z1': 'z1_description/urdf/z1.urdf',
+    'so100': 'so_arm_description/urdf/so100.urdf',
+    'so101': 'so_arm_description/urdf/so101.urdf',
+    'talos_left_arm': 'talos_data/robots/talos_left_arm.urdf',
+    'finger_edu': 'finger_edu_description/robots/finger_edu.urdf',
+    'twodof': 'asr_twodof_description/urdf/TwoDofs.urdf',
+    'arm': ('repo', 'config/robots/arm.urdf'),
+    'chain5': ('repo', 'test/data/chain5.urdf'),
 }
+
+# Goal kinds, repeated in this order: 20 goals are 12 random, 4 with orientation, 2 near the
+# workspace boundary, 2 near a singular configuration.
+GOAL_PATTERN = ('random', 'orientation', 'boundary', 'random', 'singular',
+                'random', 'orientation', 'random', 'random', 'random')
+POOL = 200  # configurations drawn per robot, from which the boundary and singular goals come
 
 
 def data_dir():
@@ -55,9 +76,17 @@ def data_dir():
     return pathlib.Path(dist.locate_file(DATA_ROBOTS))
 
 
+def urdf_path(name):
+    """Return the URDF file of suite robot ``name`` (a key of :data:`ARMS`)."""
+    where = ARMS[name]
+    if isinstance(where, tuple):
+        return REPO / where[1]
+    return data_dir() / where
+
+
 def load_arm(name):
     """
-    Load a suite arm as a user's URDF: default settings plus :data:`ARMS`' few keys.
+    Load a suite robot as a user's URDF: its default settings, named ``name``.
 
     Parameters
     ----------
@@ -69,20 +98,7 @@ def load_arm(name):
     MechanismModel
 
     """
-    path, given = ARMS[name]
-    urdf = data_dir() / path
-    settings = robot_settings.default_settings(urdf)
-    for joint in given.get('locked_joints', {}):
-        settings['start'].pop(joint, None)
-        if joint in settings['actuated_joints']:
-            settings['actuated_joints'].remove(joint)
-    for key, value in given.items():
-        if key == 'start':
-            settings['start'].update(value)
-        else:
-            settings[key] = value
-    settings['name'] = name
-    return mechanism.MechanismModel.from_urdf(urdf, settings)
+    return mechanism.MechanismModel.from_urdf(urdf_path(name), {'name': name})
 
 
 def random_configurations(model, count, rng):
@@ -110,44 +126,115 @@ def random_goals(model, count, seed=SUITE_SEED):
     return kinematics.end_effector_position(model, kinematics.forward_kinematics(model, theta))
 
 
+def _position_jacobian_sigma(model, theta, eps=1e-6):
+    """Smallest singular value of the end-effector position Jacobian; (count,)."""
+    count, nj = theta.shape
+    bumped = theta[:, None, :] + eps * np.eye(nj)[None]
+    base = kinematics.end_effector_position(model, kinematics.forward_kinematics(model, theta))
+    moved = kinematics.end_effector_position(
+        model, kinematics.forward_kinematics(model, bumped.reshape(-1, nj))).reshape(count, nj, 3)
+    jac = (moved - base[:, None, :]) / eps  # (count, nj, 3)
+    return np.linalg.svd(jac, compute_uv=False)[:, -1]
+
+
+@dataclasses.dataclass
+class Goal:
+    """A suite goal: the configuration it comes from, its kind and the request's goal."""
+
+    kind: str
+    theta: np.ndarray
+    position: np.ndarray
+    orientation: object  # ndarray (4,) (w, x, y, z) or None
+
+
+def suite_goals(model, count, seed=SUITE_SEED):
+    """
+    Seeded goals of one robot (:data:`GOAL_PATTERN`); the same seed gives the same goals.
+
+    The pool of :data:`POOL` configurations within the limits is drawn from a
+    generator seeded by ``seed`` and the robot's name, so a robot's goals do
+    not depend on which other robots run.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    count : int
+        How many goals.
+    seed : int
+        Suite seed.
+
+    Returns
+    -------
+    list of Goal
+
+    """
+    rng = np.random.default_rng([seed, zlib.crc32(model.name.encode())])
+    pool = random_configurations(model, POOL + count, rng)
+    poses = kinematics.forward_kinematics(model, pool)
+    ee = kinematics.end_effector_position(model, poses)
+    reach = np.linalg.norm(ee - model.joint_p1[0], axis=-1)  # from the first joint
+    order = {'boundary': iter(np.argsort(-reach[:POOL])),
+             'singular': iter(np.argsort(_position_jacobian_sigma(model, pool[:POOL])))}
+    fresh = iter(range(POOL, POOL + count))
+    goals = []
+    for i in range(count):
+        kind = GOAL_PATTERN[i % len(GOAL_PATTERN)]
+        k = next(order[kind]) if kind in order else next(fresh)
+        orientation = poses[k, model.ee_body, 3:].copy() if kind == 'orientation' else None
+        goals.append(Goal(kind, pool[k], ee[k], orientation))
+    return goals
+
+
 @dataclasses.dataclass
 class SuitePlan:
     """One planned goal of the suite and its figures."""
 
     robot: str
-    goal: np.ndarray
+    goal: Goal
     result: object
+    split: dict
 
     def row(self):
         """Return the figures as a plain dict (for tables and JSON)."""
         r = self.result
         v = r.validation
-        return {'robot': self.robot, 'goal': [round(float(g), 4) for g in self.goal],
+        return {'robot': self.robot, 'kind': self.goal.kind,
+                'goal': [round(float(g), 4) for g in self.goal.position],
+                'goal_orientation': (None if self.goal.orientation is None else
+                                     [round(float(g), 6) for g in self.goal.orientation]),
                 'status': r.code.name, 'iterations': r.stats.iterations,
-                'wall_time_s': round(r.stats.wall_time, 3), 'fidelity': r.stats.fidelity,
+                'wall_time_s': round(r.stats.wall_time, 3),
+                'factorizations': self.split['factorizations'],
+                'n_variables': r.stats.n_variables, 'fidelity': r.stats.fidelity,
                 'position_excess': v.position_excess, 'velocity_excess': v.velocity_excess,
                 'effort_excess': v.effort_excess, 'final_speed': v.final_speed,
-                'failures': list(v.failures)}
+                'message': r.message, 'failures': list(v.failures)}
 
 
-def run(planner, names=None, goals_per_robot=5, seed=SUITE_SEED, terminal='', timeout=0.0):
+def run(planner, names=None, goals_per_robot=DEFAULT_GOALS, seed=SUITE_SEED, terminal='',
+        timeout=0.0, options=None, on_plan=None):
     """
-    Plan seeded goals for suite arms with default settings.
+    Plan the seeded goals of suite robots with default settings.
 
     Parameters
     ----------
     planner : Planner
-        The planner (arms are added to it).
+        The planner (robots are added to it).
     names : sequence of str, optional
         Keys of :data:`ARMS`; default all.
     goals_per_robot : int
-        Goals per arm.
+        Goals per robot.
     seed : int
         Seed of the goals (the same seed gives the same goals).
     terminal : str
         Request field (``''``: the settings' default, rest).
     timeout : float
         Request timeout (0: default).
+    options : dict, optional
+        Ipopt option overrides of every request (to measure a choice).
+    on_plan : callable, optional
+        Called with each :class:`SuitePlan` as it is done.
 
     Returns
     -------
@@ -158,11 +245,102 @@ def run(planner, names=None, goals_per_robot=5, seed=SUITE_SEED, terminal='', ti
     for name in names or ARMS:
         model = load_arm(name)
         planner.add_robot(model)
-        for i, goal in enumerate(random_goals(model, goals_per_robot, seed)):
-            result = planner.plan(PlanRequest(robot=name, goal_position=goal, terminal=terminal,
-                                              timeout=timeout, solve_id=f'suite-{name}-{i}'))
-            plans.append(SuitePlan(name, goal, result))
+        for i, goal in enumerate(suite_goals(model, goals_per_robot, seed)):
+            request = PlanRequest(robot=name, goal_position=goal.position,
+                                  goal_orientation=goal.orientation, terminal=terminal,
+                                  timeout=timeout, options=dict(options or {}),
+                                  solve_id=f'suite-{name}-{i}')
+            result, split = bench.instrumented_split(planner, request)
+            plans.append(SuitePlan(name, goal, result, split))
+            if on_plan is not None:
+                on_plan(plans[-1])
     return plans
+
+
+def _percentile(values, q):
+    """Return the q-th percentile (linear interpolation) of a non-empty list."""
+    return float(np.percentile(np.asarray(values, dtype=float), q))
+
+
+def table(plans):
+    """
+    Per-robot summary of suite plans (issue 9 item 5).
+
+    Parameters
+    ----------
+    plans : list of SuitePlan
+        What :func:`run` returned.
+
+    Returns
+    -------
+    dict
+        ``{'robots': {name: row}, 'all': row}``; a row has ``dof``,
+        ``variables`` (median over the goals), ``auto_locked``, ``goals``,
+        ``success_rate``, ``iterations`` and ``wall_time_s`` (each
+        ``{median, p90, max}``), ``time_per_iteration_s`` (median),
+        ``factorizations_per_iteration`` (total over total) and ``failures``
+        (``goal index: kind: message`` of each failed goal).
+
+    """
+    by_robot = {}
+    for plan in plans:
+        by_robot.setdefault(plan.robot, []).append(plan)
+    out = {name: _row(group) for name, group in by_robot.items()}
+    return {'robots': out, 'all': _row(plans) if plans else {}}
+
+
+def _row(group):
+    iters = [p.result.stats.iterations for p in group]
+    walls = [p.result.stats.wall_time for p in group]
+    models = {p.robot: p.result for p in group}
+    row = {'goals': len(group),
+           'dof': (len(next(iter(models.values())).joint_names) if len(models) == 1 else None),
+           'variables': int(statistics.median(p.result.stats.n_variables for p in group)),
+           'success_rate': sum(p.result.success for p in group) / len(group)}
+    for key, values in (('iterations', iters), ('wall_time_s', walls)):
+        row[key] = {'median': _percentile(values, 50), 'p90': _percentile(values, 90),
+                    'max': float(max(values))}
+    row['time_per_iteration_s'] = float(statistics.median(
+        w / max(i, 1) for w, i in zip(walls, iters)))
+    row['factorizations_per_iteration'] = (sum(p.split['factorizations'] for p in group)
+                                           / max(sum(iters), 1))
+    row['failures'] = [f'{p.result.solve_id}: {p.goal.kind}: {p.result.message}'
+                       for p in group if not p.result.success]
+    return row
+
+
+def markdown(summary, auto_locked):
+    """
+    Return the per-robot table of :func:`table` as Markdown lines.
+
+    Parameters
+    ----------
+    summary : dict
+        What :func:`table` returns.
+    auto_locked : dict
+        Robot name -> joints locked automatically (the model's ``auto_locked``).
+
+    Returns
+    -------
+    list of str
+
+    """
+    lines = ['| robot | DOF | variables | success | iterations median / p90 / max | '
+             'wall s median / p90 / max | s/it | fact./it | locked automatically |',
+             '| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |']
+    rows = list(summary['robots'].items()) + [('all', summary['all'])]
+    for name, row in rows:
+        if not row:
+            continue
+        it, wall = row['iterations'], row['wall_time_s']
+        lines.append(
+            f'| {name} | {row["dof"] if row["dof"] is not None else ""} | {row["variables"]} | '
+            f'{100 * row["success_rate"]:.0f} % ({row["goals"]}) | '
+            f'{it["median"]:.0f} / {it["p90"]:.0f} / {it["max"]:.0f} | '
+            f'{wall["median"]:.2f} / {wall["p90"]:.2f} / {wall["max"]:.2f} | '
+            f'{row["time_per_iteration_s"]:.3f} | {row["factorizations_per_iteration"]:.2f} | '
+            f'{", ".join(auto_locked.get(name, ())) if name != "all" else ""} |')
+    return lines
 
 
 KNOT_FACTORS = (0.5, 1.0, 2.0)

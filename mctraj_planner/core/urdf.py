@@ -13,6 +13,7 @@ and pinocchio configurations (continuous joints as cos, sin).
 
 import math
 import pathlib
+import re
 from typing import Dict, Mapping, Optional, Tuple, Union
 import xml.etree.ElementTree as ElementTree
 
@@ -92,6 +93,45 @@ def child_link(pin_model: pinocchio.Model, jid: int) -> str:
     raise invalid(f'joint {pin_model.names[jid]!r} has no child link in pinocchio')
 
 
+def unclash_locked(text: str, locked: Mapping) -> Tuple[str, dict]:
+    """
+    Rename locked joints that share a link's name, in the XML and in ``locked``.
+
+    pinocchio's ``buildReducedModel`` refuses to lock a joint whose name is
+    also a link's (SO-100's ``gripper``: "Several frames match"). A locked
+    joint leaves the model, so its name does not matter after the reduction:
+    it is renamed ``<name>__locked`` before pinocchio reads the URDF.
+
+    Parameters
+    ----------
+    text : str
+        URDF XML.
+    locked : mapping
+        joint -> lock value.
+
+    Returns
+    -------
+    text : str
+        The XML (unchanged unless a locked joint was renamed).
+    locked : dict
+        The lock values under the names of the returned XML.
+
+    """
+    root = ElementTree.fromstring(text)
+    links = {link.get('name') for link in root.findall('link')}
+    clash = [name for name in locked if name in links]
+    if not clash:
+        return text, dict(locked)
+    for joint in root.iter('joint'):
+        if joint.get('name') in clash:
+            joint.set('name', joint.get('name') + '__locked')
+    for mimic in root.iter('mimic'):
+        if mimic.get('joint') in clash:
+            mimic.set('joint', mimic.get('joint') + '__locked')
+    renamed = {(name + '__locked' if name in clash else name): v for name, v in locked.items()}
+    return ElementTree.tostring(root, encoding='unicode'), renamed
+
+
 def lock_joints(pin_model: pinocchio.Model, locked: Mapping) -> pinocchio.Model:
     """Reduce the model by freezing ``locked`` ({joint: value}) joints."""
     if not locked:
@@ -112,6 +152,131 @@ def lock_joints(pin_model: pinocchio.Model, locked: Mapping) -> pinocchio.Model:
         q_ref[joint.idx_q:joint.idx_q + joint.nq] = values
         ids.append(jid)
     return pinocchio.buildReducedModel(pin_model, ids, q_ref)
+
+
+# A joint whose name says it belongs to a gripper never carries the end effector.
+GRIPPER_NAME = re.compile(r'finger|gripper|jaw|claw', re.IGNORECASE)
+
+
+def _moving(pin_model, jid):
+    """Whether joint ``jid`` may carry the default end effector (revolute, not a gripper's)."""
+    return joint_kind(pin_model, jid) is not None and not GRIPPER_NAME.search(pin_model.names[jid])
+
+
+def default_ee_link(pin_model: pinocchio.Model) -> str:
+    """
+    Return the default end-effector link: the deepest revolute joint's child, off grippers.
+
+    Depth counts the revolute and continuous joints from the root that are
+    not named like a gripper's (:data:`GRIPPER_NAME`); ties
+    go to the first joint in pinocchio's order. On a serial chain this is the
+    child link of the last joint; on a Panda the flange link ``panda_link7``,
+    not a prismatic finger; on an arm with a revolute gripper joint the link
+    the gripper is mounted on.
+
+    Parameters
+    ----------
+    pin_model : pinocchio.Model
+        The URDF's model (locked joints already removed or not).
+
+    Returns
+    -------
+    str
+        A link name, or ``''`` for a model without joints.
+
+    """
+    depth = [0] * pin_model.njoints
+    best, best_depth = 0, 0
+    for jid in range(1, pin_model.njoints):
+        depth[jid] = depth[pin_model.parents[jid]] + int(_moving(pin_model, jid))
+        if depth[jid] > best_depth and _moving(pin_model, jid):
+            best, best_depth = jid, depth[jid]
+    if best == 0:
+        return child_link(pin_model, pin_model.njoints - 1) if pin_model.njoints > 1 else ''
+    return child_link(pin_model, best)
+
+
+def off_chain_joints(pin_model: pinocchio.Model, ee_link: str,
+                     start: Optional[Mapping] = None) -> Dict[str, object]:
+    """
+    Return the joints off the chain from the root to ``ee_link``, with their lock values.
+
+    Those joints (a gripper's fingers, any other branch of the tree) do not
+    move the end effector, so the planner locks them at their start value
+    (issue 9): ``start[name]`` if given, else 0 clipped into the joint's
+    position limits; a joint of several coordinates (planar, floating, ...)
+    at pinocchio's neutral configuration. A joint on the chain is never
+    locked here, so a prismatic one there still gets the clear error.
+
+    Parameters
+    ----------
+    pin_model : pinocchio.Model
+        The URDF's model (explicitly locked joints already removed).
+    ee_link : str
+        The end-effector link; unknown links lock nothing (the model build
+        reports them).
+    start : mapping, optional
+        The settings' start angles, joint -> value.
+
+    Returns
+    -------
+    dict
+        joint name -> lock value (a float, or a list for multi-coordinate joints).
+
+    """
+    if not pin_model.existFrame(ee_link, pinocchio.FrameType.BODY):
+        return {}
+    jid = pin_model.frames[pin_model.getFrameId(ee_link, pinocchio.FrameType.BODY)].parentJoint
+    chain = set()
+    while jid > 0:
+        chain.add(jid)
+        jid = pin_model.parents[jid]
+    start = start or {}
+    neutral = pinocchio.neutral(pin_model)
+    out = {}
+    for jid in range(1, pin_model.njoints):
+        if jid in chain:
+            continue
+        name, joint = pin_model.names[jid], pin_model.joints[jid]
+        value = start.get(name)
+        if joint.nq == 1 or (joint.nq == 2 and joint_kind(pin_model, jid) == 'continuous'):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                value = 0.0
+            if joint.nq == 1:
+                value = float(np.clip(value, pin_model.lowerPositionLimit[joint.idx_q],
+                                      pin_model.upperPositionLimit[joint.idx_q]))
+            out[name] = float(value)
+        else:
+            out[name] = neutral[joint.idx_q:joint.idx_q + joint.nq].tolist()
+    return out
+
+
+def default_start(pin_model: pinocchio.Model) -> Dict[str, float]:
+    """
+    Return the default start: 0, or mid-range for a joint whose limits exclude 0.
+
+    Parameters
+    ----------
+    pin_model : pinocchio.Model
+        The model.
+
+    Returns
+    -------
+    dict
+        joint name -> angle, rad.
+
+    """
+    out = {}
+    for jid in range(1, pin_model.njoints):
+        joint = pin_model.joints[jid]
+        value = 0.0
+        if joint.nq == 1:
+            lo = pin_model.lowerPositionLimit[joint.idx_q]
+            hi = pin_model.upperPositionLimit[joint.idx_q]
+            if np.isfinite(lo) and np.isfinite(hi) and lo < hi and not lo <= 0.0 <= hi:
+                value = float(0.5 * (lo + hi))
+        out[pin_model.names[jid]] = value
+    return out
 
 
 def to_pinocchio_q(model, theta: ArrayLike) -> np.ndarray:

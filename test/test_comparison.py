@@ -14,6 +14,7 @@ scaling, a process pool against a serial run, and ``mctraj bench --suite`` with
 import json
 
 from mctraj_planner import cli
+from mctraj_planner.cli import figures
 from mctraj_planner.core import baseline
 from mctraj_planner.core import comparison
 from mctraj_planner.core import kinematics
@@ -48,7 +49,13 @@ def test_fit_exponent_recovers_a_power_law():
 
 def test_job_lists():
     paper = comparison.paper_jobs()
-    assert len(paper) == len(comparison.PAPER_PROBLEMS) * len(comparison.FORMULATIONS)
+    problems = len(comparison.PAPER_PROBLEMS)
+    assert len(paper) == problems * (len(comparison.FORMULATIONS) + 2), len(paper)
+    crossed = [job for job in paper if job.warm_from]
+    assert {(job.formulation, job.warm_from) for job in crossed} == {
+        comparison.CROSS, comparison.CROSS[::-1]}
+    assert all(job.initial_guess == 'warm' and job.repeat == 1 for job in crossed)
+    assert len(comparison.paper_jobs(formulations=('maximal_exact',))) == problems
     robust = comparison.robustness_jobs()
     assert len(robust) == 2 * (comparison.ROBUST_ARM_GOALS + comparison.ROBUST_ACROBOT_STARTS)
     assert robust == comparison.robustness_jobs(), 'seeded draws must repeat'
@@ -71,18 +78,34 @@ def without_timings(row):
 
 
 @pytest.mark.slow
-def test_paper_subset_both_coordinates():
+def test_paper_subset_both_coordinates(tmp_path):
     jobs = comparison.paper_jobs(problems=('acrobot',),
                                  formulations=('maximal_exact', 'minimal_lbfgs'), repeat=1,
                                  timeout=SOLVE_TIMEOUT)
     rows = comparison.run_jobs(jobs, 1)
+    assert len(rows) == 4, [(r['formulation'], r['warm_from']) for r in rows]
     for row in rows:
         assert row['success'], f'{row["formulation"]}: {row["status"]} {row["message"]}'
+        assert np.isfinite(row['fidelity']) and row['fidelity'] > 0.0, row['fidelity']
+    maximal, minimal, max_from_min, min_from_max = rows
+    for row in (maximal, minimal):
         assert row['factorizations_per_iteration'] >= 1.0, row
         assert len(row['trace']['iteration']) >= row['iterations'], row['formulation']
-    maximal, minimal = rows
     assert minimal['nnz_hess'] == 0 and maximal['nnz_hess'] > 0
     assert minimal['n_variables'] == 100 * 5, minimal['n_variables']
+    # The cross-check: its first (untimed) solve is the other row's solve, iterate for iterate.
+    assert (max_from_min['warm_from'], min_from_max['warm_from']) == (
+        'minimal_lbfgs', 'maximal_exact')
+    assert max_from_min['warm_from_iterations'] == minimal['iterations']
+    assert max_from_min['warm_from_cost'] == minimal['cost']
+    assert min_from_max['warm_from_iterations'] == maximal['iterations']
+    assert max_from_min['trace'] is False, 'the cross-check keeps no trace'
+    assert 'factorizations_per_iteration' not in max_from_min
+    # Figs. 2-5 from the traced rows only (Fig. 6 needs the arm).
+    paths = figures.write_figures('paper', rows, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        'fig2_acrobot_ee_path.png', 'fig3_acrobot_elbow_torque.png', 'fig4_objective.png',
+        'fig5_infeasibility.png'], paths
 
 
 @pytest.mark.slow

@@ -51,7 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         choices=('maximal_exact', 'maximal_lbfgs', 'minimal_lbfgs'),
                         help='formulations to run (repeatable; default: per suite)')
     parser.add_argument('--timeout', type=float, default=None,
-                        help='per-solve time limit in s (default 300)')
+                        help='per-solve time limit in s; of CPU time for paper, robustness and '
+                        'scaling (default 240, 60, 60); of wall time (default: the robot '
+                        'settings) otherwise')
     parser.add_argument('--arm-goals', type=int, default=None,
                         help='robustness: random arm goals (default 30)')
     parser.add_argument('--acrobot-starts', type=int, default=None,
@@ -171,6 +173,7 @@ PAPER_ROWS = (
     ('Variables', 'n_variables', 'd'), ('Constraints', 'n_constraints', 'd'),
     ('nnz(jac)', 'nnz_jac', 'd'), ('Jac density', 'jac_density', '%'),
     ('nnz(hess)', 'nnz_hess', 'd'), ('Iterations', 'iterations', 'd'), ('Cost', 'cost', 'g'),
+    ('Fidelity (RNEA gap)', 'fidelity', '.3g'), ('EE error (m)', 'ee_error', '.2g'),
     ('Run time (s)', 'wall_time_s', '.3g'), ('Time/iter (ms)', 'time_per_iteration_ms', '.3g'),
     ('Callbacks (s)', 'time_callbacks_s', '.3g'), ('Ipopt (s)', 'time_ipopt_s', '.3g'),
     ('Linear solver (s)', 'time_linear_solver_s', '.3g'),
@@ -200,6 +203,8 @@ def _table(header, rows):
 def paper_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
     """Tables I and II as measured here, with the paper's columns and footnotes."""
     parts = [f'## Paper suite (Tables I and II), measured here\n\n{machine}\n']
+    crossed = [r for r in rows if r.get('warm_from')]
+    rows = [r for r in rows if not r.get('warm_from')]
     for problem in dict.fromkeys(r['problem'] for r in rows):
         mine = [r for r in rows if r['problem'] == problem]
         published = comparison.PAPER_TABLES.get(problem, {})
@@ -214,6 +219,8 @@ def paper_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
                  'arm_nograv': 'arm reach without gravity (as in the paper)'}[problem]
         parts.append(f'### {problem}: {title} (paper Table {number})\n\n'
                      + _table(header, table) + '\n')
+    if crossed:
+        parts.append(cross_markdown(crossed))
     parts.append('Not run: ' + '; '.join(f'{k}: {v}' for k, v in comparison.UNAVAILABLE.items())
                  + '\n')
     parts.append('Notes on the published figures:\n\n' + '\n'.join(
@@ -221,6 +228,22 @@ def paper_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
     parts.append('What differs between our two formulations:\n\n' + '\n'.join(
         f'- {note}' for note in comparison.DIFFERENCES) + '\n')
     return '\n'.join(parts)
+
+
+def cross_markdown(rows: List[dict]) -> str:
+    """Tabulate the cross-check: each formulation started from the other's optimum."""
+    table = [[r['problem'], r['formulation'], r['warm_from'],
+              _cell(r.get('warm_from_status'), 's'), _cell(r.get('warm_from_cost'), 'g'),
+              _cell(r.get('iterations'), 'd'), _cell(r.get('cost'), 'g'),
+              _cell(r.get('fidelity'), '.3g'), _cell(r.get('status'), 's')] for r in rows]
+    return ("### Cross-check: each formulation started from the other's optimum\n\n"
+            "The second solve starts from the first one's joint path (torques from gravity "
+            "compensation along it: `warm_start` across coordinates). Reaching the other's "
+            'cost means the costs above differ by local minima; stopping above it means the '
+            'discretisation (or the limits) differ. Fidelity: RMS gap between the planned '
+            'torques and those of continuous-time RNEA on the planned path, relative.\n\n'
+            + _table(['problem', 'formulation', 'started from', 'its status', 'its cost',
+                      'iterations', 'cost', 'fidelity', 'status'], table) + '\n')
 
 
 def robustness_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
@@ -313,9 +336,14 @@ def run_suite(args: argparse.Namespace) -> int:
                    f'{row.get("wall_time_s", float("nan")):.3g} s')
 
     progress.done = 0
+    load = os.getloadavg()[0]
     rows = comparison.run_jobs(jobs, workers, on_result=progress)
+    limits = sorted({job.timeout for job in jobs})
     machine = (f'Machine: {os.cpu_count()} cores, shared with other users while measured '
-               f'(--jobs {workers}); compare figures within one run.')
+               f'(--jobs {workers}; 1-min load average {load:.1f} at the start, '
+               f'{os.getloadavg()[0]:.1f} at the end): wall times are noisy, iteration counts '
+               f'are exact. Per-solve limit: {", ".join(f"{t:g}" for t in limits)} s of CPU '
+               f'time (Ipopt max_cpu_time).')
     if args.suite == 'paper':
         text = paper_markdown(rows, comparison, machine)
     elif args.suite == 'robustness':

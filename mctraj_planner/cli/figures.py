@@ -29,7 +29,7 @@ def _save(fig, path):
 
 
 def _traced(rows, problem):
-    return [r for r in rows if r['problem'] == problem and 'trace' in r]
+    return [r for r in rows if r['problem'] == problem and isinstance(r.get('trace'), dict)]
 
 
 def end_effector_paths(rows: List[dict], directory: pathlib.Path,
@@ -92,7 +92,8 @@ def elbow_torque(rows: List[dict], directory: pathlib.Path,
 
 def objective_history(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
     """Fig. 4: objective against iteration, one axes per paper problem."""
-    problems = list(dict.fromkeys(r['problem'] for r in rows if 'trace' in r))
+    problems = list(dict.fromkeys(r['problem'] for r in rows
+                                  if isinstance(r.get('trace'), dict)))
     if not problems:
         return None
     fig = _figure(figsize=(5 * len(problems), 4))
@@ -115,7 +116,8 @@ def objective_history(rows: List[dict], directory: pathlib.Path) -> Optional[str
 
 def infeasibility_history(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
     """Fig. 5: primal (top) and dual (bottom) infeasibility against iteration, per problem."""
-    problems = list(dict.fromkeys(r['problem'] for r in rows if 'trace' in r))
+    problems = list(dict.fromkeys(r['problem'] for r in rows
+                                  if isinstance(r.get('trace'), dict)))
     if not problems:
         return None
     fig = _figure(figsize=(5 * len(problems), 6.5))

@@ -38,7 +38,7 @@ from mctraj_planner.core import bench
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.solve import Planner
-from mctraj_planner.core.types import JointStart, PlanRequest
+from mctraj_planner.core.types import JointStart, MAX_TIMEOUT, PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 
@@ -61,6 +61,12 @@ PAPER_PROBLEMS = {
     'arm': ('arm', None, 'II'),
 }
 DEFAULT_TIMEOUT = 300.0
+# Per-solve limits of each suite in s of CPU time (Ipopt's max_cpu_time: the process's CPU
+# time, so that the load of a shared machine does not decide which solves finish; the wall
+# limit is types.MAX_TIMEOUT). Chosen above the slowest solve that converges in each suite
+# (paper: the maximal limited-memory arm), so that a limit only ends solves that stall, and
+# a full run with --jobs 2 takes at most about 20-30 min on an idle 2-core machine.
+SUITE_TIMEOUTS = {'paper': 240.0, 'robustness': 60.0, 'scaling': 60.0}
 # The paper's problems as published: no terminal condition; the acrobot from the paper's guess.
 PAPER_TERMINAL = 'free'
 PAPER_GUESS = {'acrobot': 'paper'}
@@ -80,6 +86,10 @@ CHAIN_RADIUS = 0.02
 CHAIN_DENSITY = 2700.0
 CHAIN_EFFORT = 50.0
 SCALING_FORMULATIONS = ('maximal_exact', 'minimal_lbfgs')
+# Ipopt's status Maximum_CpuTime_Exceeded.
+IPOPT_CPU_LIMIT = -4
+# The paper suite's cross-check: each of these started from the other's optimum.
+CROSS = ('maximal_exact', 'minimal_lbfgs')
 
 # The paper's published figures (Jackson, "Trajectory Optimization in Maximal
 # Coordinates", Tables I and II), as printed. Keys as in our rows.
@@ -127,8 +137,9 @@ DIFFERENCES = (
     'Step limit: maximal bounds the turn of every body per knot by max_joint_step / 2 '
     '(against the one-step flip of the maximal DEL); minimal bounds the step of every joint '
     'by max_joint_step. Relaxing the maximal limit did not lower its arm cost (measured).',
-    'Angle limits: minimal bounds the joint angles by the URDF position limits; the maximal '
-    'problem does not (yet) have them.',
+    'Angle and velocity limits: both bound the joint angles by the URDF position limits and '
+    'the joint steps by the URDF velocity limits times h (maximal: through its joint-angle '
+    'variables and rows, core/joint_limits.py).',
     'Hessian: maximal exact or limited-memory; minimal limited-memory only.',
 )
 
@@ -164,7 +175,8 @@ class Job:
     trace : bool
         Keep the iteration history and trajectory of the first solve (plots).
     timeout : float
-        Per-solve limit, s.
+        Per-solve limit, s of CPU time (Ipopt's ``max_cpu_time``; the wall
+        limit is ``types.MAX_TIMEOUT``).
     urdf : str or None
         URDF text of a generated robot (``ee_link`` and ``ee_offset`` with it).
     ee_link : str or None
@@ -175,6 +187,12 @@ class Job:
         ``PlanRequest.terminal`` (``''``: the robot's setting).
     initial_guess : str
         ``PlanRequest.initial_guess``.
+    warm_from : str
+        Key of :data:`FORMULATIONS` (or ``''``): first solve the problem in that
+        formulation (untimed), then start this one from its joint trajectory
+        (``PlanRequest.warm_start``; across coordinates the path is carried
+        over, the torques restart from gravity compensation along it). The
+        cross-check of :func:`paper_jobs`: local minimum or discretisation?
 
     """
 
@@ -197,6 +215,7 @@ class Job:
     links: int = 0
     terminal: str = ''
     initial_guess: str = 'auto'
+    warm_from: str = ''
 
 
 # --------------------------------------------------------------------------- robots
@@ -266,13 +285,18 @@ def chain_model(links, knots=SCALING_BASE_KNOTS, duration=SCALING_DURATION):
 
 
 def paper_jobs(problems=tuple(PAPER_PROBLEMS), formulations=tuple(FORMULATIONS), repeat=3,
-               timeout=DEFAULT_TIMEOUT):
+               timeout=SUITE_TIMEOUTS['paper'], cross=True):
     """
-    Jobs of the ``paper`` suite: every problem in every formulation.
+    Jobs of the ``paper`` suite: every problem in every formulation, and the cross-check.
 
     As in the paper: no terminal condition (``terminal`` free) and, for the
     acrobot, the paper's initial guess (``u(t) = 5 t``); the arm keeps its
-    setting (interpolation towards an inverse-kinematics goal).
+    setting (interpolation towards an inverse-kinematics goal). The
+    cross-check (``cross``, when both formulations of :data:`CROSS` are
+    asked for) starts each of them from the other's optimum (``Job.warm_from``,
+    one untimed solve each): if the maximal solve then reaches the minimal
+    cost, the costs differed by local minima; if it climbs back, by the
+    discretisation or the limits.
 
     Parameters
     ----------
@@ -283,7 +307,9 @@ def paper_jobs(problems=tuple(PAPER_PROBLEMS), formulations=tuple(FORMULATIONS),
     repeat : int
         Timed solves per job (medians).
     timeout : float
-        Per-solve limit, s.
+        Per-solve limit, s of CPU time.
+    cross : bool
+        Add the cross-check jobs (after the others).
 
     Returns
     -------
@@ -291,20 +317,24 @@ def paper_jobs(problems=tuple(PAPER_PROBLEMS), formulations=tuple(FORMULATIONS),
 
     """
     jobs = []
+    crossed = []
     for name in problems:
         robot, gravity, _ = PAPER_PROBLEMS[name]
         goal = tuple(float(v) for v in mechanism.default_goal(mechanism.load_robot(robot)))
-        for form in formulations:
-            jobs.append(Job(suite='paper', problem=name, formulation=form, robot=robot,
-                            goal=goal, gravity=gravity, repeat=repeat, trace=True,
-                            timeout=timeout, terminal=PAPER_TERMINAL,
-                            initial_guess=PAPER_GUESS.get(robot, 'auto')))
-    return jobs
+        base = Job(suite='paper', problem=name, formulation='', robot=robot, goal=goal,
+                   gravity=gravity, repeat=repeat, trace=True, timeout=timeout,
+                   terminal=PAPER_TERMINAL, initial_guess=PAPER_GUESS.get(robot, 'auto'))
+        jobs += [dataclasses.replace(base, formulation=form) for form in formulations]
+        if cross and set(CROSS) <= set(formulations):
+            crossed += [dataclasses.replace(base, formulation=form, warm_from=other, repeat=1,
+                                            trace=False, instrument=False, initial_guess='warm')
+                        for form, other in (CROSS, CROSS[::-1])]
+    return jobs + crossed
 
 
 def robustness_jobs(arm_goals=ROBUST_ARM_GOALS, acrobot_starts=ROBUST_ACROBOT_STARTS,
                     formulations=('maximal_exact', 'minimal_lbfgs'), seed=ROBUST_SEED,
-                    timeout=DEFAULT_TIMEOUT):
+                    timeout=SUITE_TIMEOUTS['robustness']):
     """
     Jobs of the ``robustness`` suite, drawn from one seeded generator.
 
@@ -322,7 +352,7 @@ def robustness_jobs(arm_goals=ROBUST_ARM_GOALS, acrobot_starts=ROBUST_ACROBOT_ST
     seed : int
         Of ``numpy.random.default_rng``.
     timeout : float
-        Per-solve limit, s.
+        Per-solve limit, s of CPU time.
 
     Returns
     -------
@@ -350,7 +380,7 @@ def robustness_jobs(arm_goals=ROBUST_ARM_GOALS, acrobot_starts=ROBUST_ACROBOT_ST
 
 def scaling_jobs(links=SCALING_LINKS, knots=SCALING_KNOTS, base_links=SCALING_BASE_LINKS,
                  base_knots=SCALING_BASE_KNOTS, formulations=SCALING_FORMULATIONS,
-                 timeout=DEFAULT_TIMEOUT):
+                 timeout=SUITE_TIMEOUTS['scaling']):
     """
     Jobs of the ``scaling`` suite: links at ``base_knots``, knots at ``base_links``.
 
@@ -367,7 +397,7 @@ def scaling_jobs(links=SCALING_LINKS, knots=SCALING_KNOTS, base_links=SCALING_BA
     formulations : sequence of str
         Keys of :data:`FORMULATIONS`.
     timeout : float
-        Per-solve limit, s.
+        Per-solve limit, s of CPU time.
 
     Returns
     -------
@@ -402,17 +432,30 @@ def suite_jobs(suite, **params):
 # --------------------------------------------------------------------------- running
 
 
-def _request(job, planner):
-    coordinates, hessian = FORMULATIONS[job.formulation]
+def _request(job, planner, formulation=None, warm_start=None):
+    """Build the job's request (in ``formulation`` instead, with the guess the job would use)."""
+    form = formulation or job.formulation
+    coordinates, hessian = FORMULATIONS[form]
     model = planner.robot(job.robot)
     start = None
     if job.start is not None:
         start = JointStart(names=model.joint_names, positions=np.array(job.start))
+    guess = job.initial_guess
+    if formulation is not None and guess == 'warm':
+        guess = PAPER_GUESS.get(job.robot, 'auto')
     return PlanRequest(robot=job.robot, goal_position=np.array(job.goal), start=start,
-                       duration=job.duration, knots=job.knots, timeout=job.timeout,
+                       duration=job.duration, knots=job.knots, timeout=MAX_TIMEOUT,
+                       options={'max_cpu_time': float(job.timeout)},
                        hessian=hessian, coordinates=coordinates, gravity=job.gravity,
-                       terminal=job.terminal, initial_guess=job.initial_guess,
-                       solve_id=f'{job.suite}-{job.problem}-{job.formulation}')
+                       terminal=job.terminal, initial_guess=guess, warm_start=warm_start,
+                       solve_id=f'{job.suite}-{job.problem}-{form}')
+
+
+def _status(result):
+    """Return the row status: the result code, ``cpu_limit`` at Ipopt's max_cpu_time."""
+    if result.stats.solver_status == IPOPT_CPU_LIMIT:
+        return 'cpu_limit'
+    return result.code.name.lower()
 
 
 def run_job(job):
@@ -430,13 +473,16 @@ def run_job(job):
         The job's fields; ``status``, ``success``, ``iterations``, ``cost``,
         ``ee_error``, ``max_violation``, ``n_variables``, ``n_constraints``,
         ``nnz_jac``, ``nnz_hess``, ``nnz_kkt`` (Jacobian, Hessian lower triangle
-        and the diagonal), ``jac_density``; medians over the timed solves of
+        and the diagonal), ``jac_density``; medians over the timed solves (just
+        the first when it fails: a failed solve is not repeated and gets no
+        instrumented solve, it would only end at its status or limit again) of
         ``wall_time_s``, ``time_solve_s`` (callbacks plus Ipopt),
         ``time_callbacks_s``, ``time_ipopt_s`` and ``time_per_iteration_ms``
         (solve time / iterations); with ``instrument`` the keys of
         ``bench.instrumented_split``; with ``trace`` the ``trace`` dict
         (iterations, times, end-effector path, torques). A request the core
-        refuses gives ``status`` = its error code and no figures.
+        refuses gives ``status`` = its error code and no figures; a solve
+        ended by the CPU-time limit gives ``status`` ``cpu_limit``.
 
     """
     planner = Planner()
@@ -448,18 +494,29 @@ def run_job(job):
     out['coordinates'], out['hessian'] = FORMULATIONS[job.formulation]
     iterations = []
     results = []
+    warm = None
     try:
         split = {}
+        if job.warm_from:
+            warm = planner.plan(_request(job, planner, formulation=job.warm_from))
+            out.update(warm_from_status=warm.code.name.lower(),
+                       warm_from_iterations=warm.stats.iterations, warm_from_cost=warm.stats.cost)
         if job.instrument and job.repeat <= 1 and not job.trace:
             # One solve gives every figure (its timings include Ipopt's output file).
-            result, split = bench.instrumented_split(planner, _request(job, planner))
+            result, split = bench.instrumented_split(planner,
+                                                     _request(job, planner, warm_start=warm))
             results.append(result)
         else:
             for i in range(max(1, job.repeat)):
                 results.append(planner.plan(
-                    _request(job, planner), on_iteration=iterations.append if i == 0 else None))
-            if job.instrument:
-                split = bench.instrumented_split(planner, _request(job, planner))[1]
+                    _request(job, planner, warm_start=warm),
+                    on_iteration=iterations.append if i == 0 else None))
+                if not results[0].success:
+                    # A failed solve repeats identically (to its limit): one run measures it.
+                    break
+            if job.instrument and results[0].success:
+                split = bench.instrumented_split(planner,
+                                                 _request(job, planner, warm_start=warm))[1]
     except MctrajError as exc:
         out.update({'status': exc.code.name.lower(), 'success': False, 'message': exc.message})
         return out
@@ -467,9 +524,9 @@ def run_job(job):
     s = first.stats
     solve = [r.stats.time_callbacks + r.stats.time_ipopt for r in results]
     out.update({
-        'status': first.code.name.lower(), 'success': all(r.success for r in results),
+        'status': _status(first), 'success': all(r.success for r in results),
         'message': first.message, 'iterations': s.iterations, 'cost': s.cost,
-        'ee_error': s.ee_error, 'max_violation': s.max_violation,
+        'ee_error': s.ee_error, 'max_violation': s.max_violation, 'fidelity': s.fidelity,
         'n_variables': s.n_variables, 'n_constraints': s.n_constraints, 'nnz_jac': s.nnz_jac,
         'nnz_hess': s.nnz_hess, 'nnz_kkt': s.nnz_jac + s.nnz_hess + s.n_variables
         + s.n_constraints, 'jac_density': s.nnz_jac / max(1, s.n_variables * s.n_constraints),

@@ -37,7 +37,7 @@ def check_summary_keys(obj):
 
 
 def test_verbs_are_modules_with_add_arguments_and_main():
-    assert cli.VERBS == ('plan', 'bench', 'goal', 'call', 'demo', 'replay')
+    assert cli.VERBS == ('plan', 'bench', 'goal', 'call', 'demo', 'replay', 'stress')
     for name in cli.VERBS:
         module = __import__(f'mctraj_planner.cli.{name}', fromlist=['main'])
         assert callable(module.add_arguments) and callable(module.main), name

@@ -6,7 +6,7 @@ The ``mctraj`` command: one module per verb, as ros2cli's verbs are laid out.
 Each verb module (:data:`VERBS`) has a docstring whose first line is its help,
 ``add_arguments(parser)`` and ``main(args) -> int`` (the exit code, see
 :mod:`mctraj_planner.cli.output`). The verbs hand off to library functions
-that take explicit parameters. Only ``goal``, ``call``, ``demo`` and
+that take explicit parameters. Only ``goal``, ``call``, ``demo``, ``stress`` and
 ``replay --publish`` import rclpy, inside ``main``; the ROS arguments
 (``--ros-args ... [--]``) never reach argparse and go to rclpy whole.
 """
@@ -18,7 +18,7 @@ from typing import List, Optional
 
 from mctraj_planner.cli.arguments import split_ros_args
 
-VERBS = ('plan', 'bench', 'goal', 'call', 'demo', 'replay')
+VERBS = ('plan', 'bench', 'goal', 'call', 'demo', 'replay', 'stress')
 
 
 def _verb_module(name):

@@ -1,0 +1,749 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+Stress runs against a planner node started for the run (issue 10 items 2, 5, 6).
+
+:func:`run` starts ``planner_node`` (:class:`~.stress_node.NodeProcess`: its
+own namespace and domain id, ``LOCALHOST`` discovery, logs in the run's
+folder), drives it with :class:`~.stress_client.Harness` through the scenarios
+asked for, in this order, and stops it:
+
+- ``storm``: goals on ``~/arm/goal`` as fast as a publisher with a queue as
+  deep as the storm sends them, then goals spread evenly over a few seconds
+  (one in ten names an unknown frame, so it is refused). Meanwhile a service
+  request (one the node refuses at once: an unknown frame) and a parameter get
+  go out back to back; their latencies are the node's responsiveness (target
+  :data:`LATENCY_TARGET`). At the end the node must have planned the last goal
+  sent: its status names that goal's solve, and the last trajectory ends
+  there.
+- ``concurrency``: several service clients call at once for a while, each
+  waiting for its answer before the next call, the robot changing every two
+  calls; an answer is a plan or ``BUSY`` (each robot queues only
+  ``queue_depth`` requests behind its solve); none may hang.
+- ``soak``: consecutive solves through the :data:`SOAK_CYCLE` of ten cheap
+  problems (both robots, five knot counts of the arm, two unreachable goals and
+  a tiny timeout); resident memory, open file descriptors and threads of node
+  and workers at the start, after the first cycle and at the end, and the
+  drift of the solve time (first against last :data:`DRIFT_WINDOW`).
+- ``faults``: a worker killed with ``SIGKILL`` mid-solve (``ERROR_INTERNAL``,
+  and the next call plans), a tiny timeout, an unreachable goal, and last
+  ``SIGTERM`` to the node mid-solve (the caller gets ``ERROR_CANCELLED`` "the
+  planner shut down", the node exits 0).
+
+After the node exited, its MCAP logs are read: every solve that a call saw
+start (any answer but ``BUSY``) must be there, complete, with the same error
+code. Each scenario returns figures and checks; a check of kind ``answer``
+is a guarantee (it fails the run), one of kind ``target`` is a goal that a
+loaded machine may miss (reported only).
+"""
+
+import dataclasses
+import math
+import os
+import pathlib
+import signal
+import statistics
+import threading
+import time
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from mctraj_planner.core import kinematics
+from mctraj_planner.core import mechanism
+from mctraj_planner.errors import ErrorCode
+from mctraj_planner.log import reader as log_reader
+from mctraj_planner.ros import client as ros_client
+from mctraj_planner.ros.stress_client import Answer
+from mctraj_planner.ros.stress_client import Harness
+from mctraj_planner.ros.stress_node import NodeProcess
+from mctraj_planner.ros.stress_node import UsageSampler
+import numpy as np
+
+SCENARIOS = ('storm', 'concurrency', 'soak', 'faults')
+# The node answers a service request and a parameter get within this during a storm, s.
+LATENCY_TARGET = 0.2
+# Solves at each end of the soak whose times are compared.
+DRIFT_WINDOW = 50
+# Caps of the waits (generous: the machine may be loaded), s.
+START_WAIT = 90.0
+CALL_WAIT = 180.0
+PLAN_WAIT = 240.0
+STOP_WAIT = 60.0
+# A frame the node does not have (the refused probes and storm goals name it).
+NO_FRAME = 'stress_no_such_frame'
+# Knots of the node's topic goals (its default_knots parameter) and of the fault solves.
+STORM_KNOTS = 21
+LONG_KNOTS = 51
+
+
+@dataclasses.dataclass
+class StressOptions:
+    """
+    What a stress run does.
+
+    Attributes
+    ----------
+    only : tuple of str
+        Scenarios to run (a subset of :data:`SCENARIOS`), run in that order.
+    storm : int
+        Goals of the storm's burst.
+    spread, spread_time : int, float
+        Goals sent after the burst, evenly over ``spread_time`` s.
+    duration : float
+        Seconds the concurrent clients call.
+    clients : int
+        Concurrent service clients.
+    solves : int
+        Consecutive solves of the soak.
+    domain_id : int
+        ROS domain of the node and of the run's clients.
+    workdir : pathlib.Path
+        Folder for the node's output and logs.
+    seed : int
+        Seed of the goals.
+
+    """
+
+    workdir: pathlib.Path
+    only: Tuple[str, ...] = SCENARIOS
+    storm: int = 500
+    spread: int = 50
+    spread_time: float = 10.0
+    duration: float = 120.0
+    clients: int = 4
+    solves: int = 300
+    domain_id: int = 0
+    seed: int = 10
+
+
+def quick_options(workdir: pathlib.Path, domain_id: int = 0) -> StressOptions:
+    """Return the short run of the test command (every scenario, small counts)."""
+    return StressOptions(workdir=pathlib.Path(workdir), storm=50, spread=5, spread_time=1.0,
+                         duration=3.0, clients=4, solves=20, domain_id=domain_id)
+
+
+@dataclasses.dataclass
+class Check:
+    """One verdict of a scenario: ``kind`` ``answer`` (a guarantee) or ``target``."""
+
+    scenario: str
+    name: str
+    ok: bool
+    detail: str
+    kind: str = 'answer'
+
+
+class Report:
+    """The figures (scenario -> name -> value) and checks of a run."""
+
+    def __init__(self):
+        self.figures: Dict[str, Dict[str, object]] = {}
+        self.checks: List[Check] = []
+
+    def figure(self, scenario: str, name: str, value) -> None:
+        """Record one figure."""
+        self.figures.setdefault(scenario, {})[name] = value
+
+    def check(self, scenario: str, name: str, ok: bool, detail: str,
+              kind: str = 'answer') -> None:
+        """Record one check."""
+        self.checks.append(Check(scenario, name, bool(ok), detail, kind))
+
+    @property
+    def success(self) -> bool:
+        """Tell whether every guarantee held (targets do not count)."""
+        return all(c.ok for c in self.checks if c.kind == 'answer')
+
+    def as_dict(self) -> dict:
+        """Return the JSON form: ``success``, ``figures``, ``checks``."""
+        return {'success': self.success, 'figures': self.figures,
+                'checks': [dataclasses.asdict(c) for c in self.checks]}
+
+
+# --------------------------------------------------------------------------- problems
+
+
+def percentiles(values: Sequence[float]) -> Dict[str, Optional[float]]:
+    """Return p50, p90, p99 and max of ``values`` in ms (None if empty)."""
+    if not values:
+        return dict.fromkeys(('p50_ms', 'p90_ms', 'p99_ms', 'max_ms'))
+    ordered = np.sort(np.asarray(values, dtype=float)) * 1000.0
+    return {'p50_ms': round(float(np.percentile(ordered, 50)), 1),
+            'p90_ms': round(float(np.percentile(ordered, 90)), 1),
+            'p99_ms': round(float(np.percentile(ordered, 99)), 1),
+            'max_ms': round(float(ordered[-1]), 1)}
+
+
+def _reach(model, fraction: float, angles_deg: Sequence[float]) -> List[float]:
+    """Return the end-effector position at ``fraction`` of the joint angles (degrees)."""
+    theta = np.deg2rad(np.asarray(angles_deg, dtype=float)) * fraction
+    poses = kinematics.forward_kinematics(model, theta + _start_angles(model))
+    return [float(v) for v in kinematics.end_effector_position(model, poses)]
+
+
+def _start_angles(model) -> np.ndarray:
+    start = model.settings.get('start') or {}
+    return np.array([float(start.get(name, 0.0)) for name in model.joint_names])
+
+
+class Problems:
+    """
+    The cheap problems of the run: goals by forward kinematics of joint angles.
+
+    Arm goals are the end-effector positions at a fraction (at most 0.3) of
+    the arm's default goal angles, reached at rest; acrobot goals at small
+    swings from hanging down, with a free final velocity (at rest, an acrobot
+    with one motor can hold only configurations with its centre of mass below
+    the pivot). Few knots suffice for both. Unreachable goals lie far outside
+    either robot.
+    """
+
+    ARM_ANGLES = (0.0, 45.0, 90.0, -70.0, 90.0, 45.0)
+    ACROBOT_ANGLES = (16.0, 12.0)
+
+    def __init__(self, seed: int):
+        self.models = {name: mechanism.load_robot(name) for name in ('acrobot', 'arm')}
+        self.rng = np.random.default_rng(seed)
+
+    def frame(self, robot: str) -> str:
+        """Return the planning frame of ``robot``."""
+        return self.models[robot].root_frame
+
+    def goal(self, robot: str, fraction: float) -> List[float]:
+        """Return a reachable goal of ``robot`` at ``fraction`` of its motion."""
+        angles = self.ARM_ANGLES if robot == 'arm' else self.ACROBOT_ANGLES
+        return _reach(self.models[robot], fraction, angles)
+
+    # Range of the random fractions of the motion per robot.
+    FRACTIONS = {'arm': (0.1, 0.3), 'acrobot': (0.5, 1.0)}
+
+    def random_goal(self, robot: str) -> List[float]:
+        """Return a reachable goal at a random fraction in :data:`FRACTIONS`."""
+        return self.goal(robot, float(self.rng.uniform(*self.FRACTIONS[robot])))
+
+    def request(self, robot: str, position: Sequence[float], knots: int,
+                timeout: float = 0.0, frame: Optional[str] = None):
+        """Return a ``PlanTrajectory.Request`` (duration: the robot's default)."""
+        goal = ros_client.pose_stamped(self.frame(robot) if frame is None else frame, position)
+        return ros_client.plan_request(robot, goal, False, 0.0, knots, timeout,
+                                       terminal='free' if robot == 'acrobot' else '')
+
+    def end_point(self, robot: str, joint_names: Sequence[str],
+                  positions: Sequence[float]) -> List[float]:
+        """Return the end-effector position of a trajectory's final joint angles."""
+        model = self.models[robot]
+        by_name = dict(zip(joint_names, positions))
+        theta = np.array([by_name.get(name, 0.0) for name in model.joint_names])
+        return [float(v) for v in kinematics.end_effector_position(
+            model, kinematics.forward_kinematics(model, theta))]
+
+
+# Soak: (label, robot, fraction of the motion or None for unreachable, knots, timeout).
+SOAK_CYCLE = (
+    ('arm 21 knots', 'arm', 0.2, 21, 0.0),
+    ('acrobot 31 knots', 'acrobot', 0.6, 31, 0.0),
+    ('arm 15 knots', 'arm', 0.3, 15, 0.0),
+    ('acrobot 41 knots', 'acrobot', 1.0, 41, 0.0),
+    ('arm 25 knots', 'arm', 0.15, 25, 0.0),
+    ('arm unreachable', 'arm', None, 21, 0.0),
+    ('arm 11 knots', 'arm', 0.3, 11, 0.0),
+    ('acrobot tiny timeout', 'acrobot', 1.0, 31, 0.01),
+    ('arm 31 knots', 'arm', 0.15, 31, 0.0),
+    ('acrobot unreachable', 'acrobot', None, 21, 0.0),
+)
+UNREACHABLE = {'arm': (5.0, 0.0, 0.0), 'acrobot': (0.0, 0.0, 3.0)}
+
+
+# --------------------------------------------------------------------------- scenarios
+
+
+class Run:
+    """
+    One stress run: the node, the clients, the sampler, the report.
+
+    Parameters
+    ----------
+    options : StressOptions
+        What to do.
+
+    """
+
+    def __init__(self, options: StressOptions):
+        self.options = options
+        self.report = Report()
+        self.problems = Problems(options.seed)
+        self.answers: List[Tuple[str, Answer]] = []
+        self.node = None
+        self.harness = None
+        self.sampler = None
+        self.exit_code = None
+
+    # ----------------------------------------------------------------------- plumbing
+
+    def start(self) -> bool:
+        """Start the node and the clients; return whether the node answers."""
+        options = self.options
+        logs = options.workdir / 'logs'
+        namespace = f'/mctraj_stress_{os.getpid()}'
+        self.node = NodeProcess(namespace, options.domain_id, [
+            'robots:=[acrobot, arm]', f'default_knots:={STORM_KNOTS}',
+            f'log_directory:={logs}'], options.workdir / 'node.log')
+        self.sampler = UsageSampler(self.node.pid)
+        self.sampler.start()
+        self.harness = Harness(self.node.fqn, options.domain_id, ['arm'], options.clients)
+        started = time.monotonic()
+        if not self.harness.wait_for_service(START_WAIT):
+            return False
+        ready = self.harness.wait_for(lambda: self._workers_ready(), START_WAIT)
+        self.report.figure('node', 'start_s', round(time.monotonic() - started, 2))
+        self.report.figure('node', 'usage_start', self.node.usage())
+        return ready
+
+    def _workers_ready(self):
+        diagnostics = self.harness.diagnostics
+        return all(diagnostics.get(robot, {}).get('worker_pid') for robot in ('arm', 'acrobot'))
+
+    def _worker_pid(self, robot, since):
+        """Return the worker pid of ``robot`` on a /diagnostics received after ``since``."""
+        values = {}
+
+        def fresh():
+            values.update(self.harness.diagnostics.get(robot, {}))
+            return values.get('received', -math.inf) > since and bool(values.get('worker_pid'))
+
+        if not self.harness.wait_for(fresh, CALL_WAIT):
+            return None
+        return int(values['worker_pid'])
+
+    def _call(self, scenario, request, client=0, label='', wait=CALL_WAIT):
+        answer = self.harness.call(request, client=client, wait=wait, label=label)
+        self.answers.append((scenario, answer))
+        return answer
+
+    def _usage_figures(self, scenario, before, since):
+        after = self.node.usage()
+        self.report.figure(scenario, 'rss_mb', {
+            'before': before['total_rss_mb'], 'peak': self.sampler.peak(since),
+            'after': after['total_rss_mb']})
+        return after
+
+    # ----------------------------------------------------------------------- storm
+
+    def storm(self) -> None:
+        """Send the goal storm and its probes; check the last goal was planned."""
+        options, harness, report = self.options, self.harness, self.report
+        count = options.storm + options.spread
+        goals = [(self.problems.random_goal('arm'), i % 10 != 9 or i == count - 1)
+                 for i in range(count)]
+        publisher = harness.goal_publisher('arm', count)
+        if not harness.wait_for(lambda: publisher.get_subscription_count() > 0, START_WAIT):
+            report.check('storm', 'goal topic', False, 'the node does not subscribe')
+            return
+        before, since = self.node.usage(), time.monotonic()
+        probe = _Prober(self, harness)
+        probe.start()
+        sent = []
+        for position, valid in goals[:options.storm]:
+            sent.append(self._publish(publisher, position, valid))
+        burst = time.monotonic() - since
+        interval = options.spread_time / max(1, options.spread)
+        for position, valid in goals[options.storm:]:
+            time.sleep(interval)  # pacing of the spread goals, not a wait for an event
+            sent.append(self._publish(publisher, position, valid))
+        probe.stop()
+        last_goal, last_position = sent[-1], goals[-1][0]
+
+        def outcome():
+            statuses = [msg for _, msg in harness.statuses]
+            return ros_client.goal_outcome(statuses, 'arm', last_goal.header.stamp)
+
+        planned = harness.wait_for(lambda: outcome() is not None, PLAN_WAIT)
+        result = outcome()
+        self._usage_figures('storm', before, since)
+        report.figure('storm', 'goals', {'burst': options.storm, 'spread': options.spread,
+                                         'refused_frame': sum(not v for _, v in goals),
+                                         'burst_s': round(burst, 3),
+                                         'burst_rate_hz': round(options.storm / burst, 1)})
+        probe.report('storm')
+        ok = planned and not isinstance(result, str) and result is not None and result.success
+        detail = ('no outcome' if result is None else result if isinstance(result, str)
+                  else f'{result.solve_id}: {result.message}')
+        report.check('storm', 'last goal planned', ok, detail)
+        if ok:
+            self._check_end_point(last_position, since)
+        report.figure('storm', 'last_solve_id', getattr(result, 'solve_id', ''))
+
+    def _publish(self, publisher, position, valid):
+        msg = ros_client.pose_stamped(self.problems.frame('arm') if valid else NO_FRAME,
+                                      position)
+        publisher.publish(msg)
+        return msg
+
+    def _check_end_point(self, position, since):
+        """
+        Check that the latest trajectory ends at ``position``.
+
+        Trajectory and status are different topics, so the last plan's
+        trajectory may arrive after its status: the wait is for the latest
+        one to end there (nothing is published after the last plan, so the
+        latest is eventually the last plan's), capped.
+        """
+        harness, problems = self.harness, self.problems
+        tolerance = float(problems.models['arm'].settings['goal_tolerance']) * math.sqrt(3)
+        distance = []
+
+        def ends_there():
+            arrived = [t for t in harness.trajectories['arm'] if t[0] >= since]
+            if arrived:
+                _, names, final = arrived[-1]
+                end = problems.end_point('arm', names, final)
+                distance[:] = [float(np.linalg.norm(np.subtract(end, position)))]
+            return bool(distance) and distance[0] <= tolerance * 1.01
+
+        ok = harness.wait_for(ends_there, CALL_WAIT)
+        self.report.figure('storm', 'last_goal_distance_m', distance[0] if distance else None)
+        self.report.check('storm', 'last trajectory ends at the last goal', ok,
+                          f'{distance[0]:.2e} m from the last goal sent (tolerance '
+                          f'{tolerance:.2e} m)' if distance else 'no trajectory arrived')
+
+    # ----------------------------------------------------------------------- concurrency
+
+    def concurrency(self) -> None:
+        """Let the concurrent clients call for the duration; check every call was answered."""
+        options, report = self.options, self.report
+        before, since = self.node.usage(), time.monotonic()
+        end = since + options.duration
+        answers = [[] for _ in range(options.clients)]
+
+        def client(index):
+            calls = 0
+            while time.monotonic() < end:
+                # All start on the arm and change robot every two calls, so at times
+                # three or four clients ask one robot and its queue overflows into BUSY.
+                robot = ('arm', 'acrobot')[(calls // 2) % 2]
+                calls += 1
+                request = self.problems.request(robot, self.problems.random_goal(robot),
+                                                STORM_KNOTS if robot == 'arm' else 31)
+                answer = self._call('concurrency', request, client=index, label=robot)
+                answers[index].append(answer)
+                if answer.answered is None:
+                    return
+
+        threads = [threading.Thread(target=client, args=(i,), name=f'stress-client{i}')
+                   for i in range(options.clients)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        elapsed = time.monotonic() - since
+        self._usage_figures('concurrency', before, since)
+        flat = [a for per in answers for a in per]
+        hung = [a for a in flat if a.answered is None]
+        codes = _code_counts(flat)
+        report.figure('concurrency', 'calls', len(flat))
+        report.figure('concurrency', 'calls_per_s', round(len(flat) / elapsed, 2))
+        report.figure('concurrency', 'answers', codes)
+        report.figure('concurrency', 'latency', percentiles(
+            [a.latency for a in flat if a.answered is not None]))
+        report.figure('concurrency', 'plan_latency', percentiles(
+            [a.latency for a in flat if a.answered is not None and a.code != ErrorCode.BUSY]))
+        report.check('concurrency', 'every call answered', not hung,
+                     f'{len(flat) - len(hung)} of {len(flat)} answered within {CALL_WAIT:g} s')
+        allowed = {ErrorCode.OK, ErrorCode.BUSY, ErrorCode.SOLVER_FAILED}
+        odd = {name: n for name, n in codes.items() if ErrorCode[name] not in allowed}
+        report.check('concurrency', 'answers are plans or BUSY', not odd,
+                     f'other codes: {odd}' if odd else 'OK, SOLVER_FAILED or BUSY only')
+
+    # ----------------------------------------------------------------------- soak
+
+    def soak(self) -> None:
+        """Make the consecutive solves of the soak; record usage and drift."""
+        options, report = self.options, self.report
+        before, since = self.node.usage(), time.monotonic()
+        usage = {'start': before}
+        outcomes: Dict[str, set] = {}
+        answers = []
+        for i in range(options.solves):
+            label, robot, fraction, knots, timeout = SOAK_CYCLE[i % len(SOAK_CYCLE)]
+            position = (UNREACHABLE[robot] if fraction is None
+                        else self.problems.goal(robot, fraction))
+            answer = self._call('soak', self.problems.request(robot, position, knots, timeout),
+                                label=label)
+            answers.append(answer)
+            outcomes.setdefault(label, set()).add(answer.code)
+            if answer.answered is None:
+                break
+            if i == len(SOAK_CYCLE) - 1:
+                usage['first_cycle'] = self.node.usage()
+        usage['end'] = self.node.usage()
+        self._usage_figures('soak', before, since)
+        report.figure('soak', 'solves', len(answers))
+        report.figure('soak', 'answers', _code_counts(answers))
+        report.figure('soak', 'usage', {
+            stage: {'node': value['node'], 'workers': value['workers'],
+                    'total_rss_mb': value['total_rss_mb']} for stage, value in usage.items()})
+        report.check('soak', 'every call answered', all(a.answered is not None for a in answers),
+                     f'{sum(a.answered is not None for a in answers)} of {len(answers)}')
+        mixed = {label: sorted(_name(c) for c in codes) for label, codes in outcomes.items()
+                 if len(codes) > 1}
+        report.check('soak', 'each problem answers the same way every time', not mixed,
+                     f'differing: {mixed}' if mixed else
+                     ', '.join(f'{label}: {_name(next(iter(codes)))}'
+                               for label, codes in outcomes.items()))
+        self._drift(answers)
+        warm = usage.get('first_cycle')
+        if warm is not None:
+            end = usage['end']
+            growth = {key: end['node'][key] + end['workers'][key]
+                      - warm['node'][key] - warm['workers'][key]
+                      for key in ('rss_mb', 'fds', 'threads')}
+            report.figure('soak', 'growth_after_first_cycle', growth)
+            report.check('soak', 'no fd or thread growth after the first cycle',
+                         growth['fds'] <= 0 and growth['threads'] <= 0,
+                         f'fds {growth["fds"]:+d}, threads {growth["threads"]:+d}, RSS '
+                         f'{growth["rss_mb"]:+.1f} MB', kind='target')
+
+    def _drift(self, answers):
+        window = min(DRIFT_WINDOW, len(answers) // 2)
+        if window < len(SOAK_CYCLE):
+            return
+        solved = [a for a in answers if a.response is not None]
+
+        def median(part, key):
+            values = [key(a) for a in part if a.response is not None]
+            return round(statistics.median(values), 4) if values else None
+
+        first, last = solved[:window], solved[-window:]
+        self.report.figure('soak', 'drift', {
+            'window': window,
+            'answer_s_first': median(first, lambda a: a.latency),
+            'answer_s_last': median(last, lambda a: a.latency),
+            'solver_wall_s_first': median(first, lambda a: a.response.summary.wall_time),
+            'solver_wall_s_last': median(last, lambda a: a.response.summary.wall_time),
+            'iterations_first': sum(a.response.summary.iterations for a in first),
+            'iterations_last': sum(a.response.summary.iterations for a in last)})
+
+    # ----------------------------------------------------------------------- faults
+
+    def faults(self) -> None:
+        """Run the fault rows; the last one stops the node with SIGTERM mid-solve."""
+        report, problems = self.report, self.problems
+        arm_goal = problems.goal('arm', 1.0)
+        rows = {}
+        # A worker killed mid-solve.
+        answer, pid, killed_at = self._kill_worker_mid_solve(arm_goal)
+        rows['worker SIGKILL mid-solve'] = self._fault_row(answer, ErrorCode.INTERNAL, killed_at)
+        report.figure('faults', 'killed_pid', pid)
+        nxt = self._call('faults', problems.request('arm', problems.goal('arm', 0.2),
+                                                    STORM_KNOTS), label='after kill')
+        rows['next call after the kill'] = self._fault_row(nxt, ErrorCode.OK, nxt.sent)
+        timed = self._call('faults', problems.request('arm', arm_goal, LONG_KNOTS, 0.3),
+                           label='tiny timeout')
+        rows['timeout 0.3 s'] = self._fault_row(timed, ErrorCode.TIMEOUT, timed.sent)
+        far = self._call('faults', problems.request('arm', UNREACHABLE['arm'], STORM_KNOTS),
+                         label='unreachable')
+        rows['unreachable goal'] = self._fault_row(far, ErrorCode.UNREACHABLE, far.sent)
+        answer, signalled = self._sigterm_mid_solve(arm_goal)
+        row = self._fault_row(answer, ErrorCode.CANCELLED, signalled)
+        row['node_exit_code'] = self.exit_code
+        rows['SIGTERM to the node mid-solve'] = row
+        report.figure('faults', 'rows', rows)
+        for name, row in rows.items():
+            report.check('faults', name, row['ok'], f'{row["answer"]}: {row["message"]}')
+        report.check('faults', 'node exits 0 after SIGTERM', self.exit_code == 0,
+                     f'exit code {self.exit_code}')
+
+    def _fault_row(self, answer, expected, since):
+        ok = answer.code == int(expected)
+        if expected == ErrorCode.CANCELLED and answer.response is not None:
+            ok = ok and 'the planner shut down' in answer.response.message
+        return {'expected': expected.name, 'answer': _name(answer.code), 'ok': ok,
+                'message': '' if answer.response is None else answer.response.message[:160],
+                'answer_ms': None if answer.answered is None or since is None
+                else round((answer.answered - since) * 1000.0, 1)}
+
+    def _long_call(self, label, goal):
+        """Start an arm solve of LONG_KNOTS in a thread; return (holder, thread, sent)."""
+        holder = []
+        sent = time.monotonic()
+        request = self.problems.request('arm', goal, LONG_KNOTS)
+        thread = threading.Thread(target=lambda: holder.append(
+            self._call('faults', request, client=0, label=label)), name=f'stress-{label}')
+        thread.start()
+        return holder, thread, sent
+
+    def _first_iteration(self, sent):
+        """Wait for the first iteration of an arm solve seen after ``sent``; its arrival."""
+        found = []
+
+        def iterating():
+            found[:] = [seen['first'] for seen in self.harness.iterations.values()
+                        if seen['robot'] == 'arm' and seen['first'] > sent]
+            return bool(found)
+
+        return found[0] if self.harness.wait_for(iterating, PLAN_WAIT) else None
+
+    def _kill_worker_mid_solve(self, goal):
+        holder, thread, sent = self._long_call('worker SIGKILL', goal)
+        iterating = self._first_iteration(sent)
+        pid = None if iterating is None else self._worker_pid('arm', iterating)
+        killed_at = None
+        # Only a process of the node this run started is ever signalled.
+        if pid is not None and pid in self.node.usage()['pids'][1:]:
+            os.kill(pid, signal.SIGKILL)
+            killed_at = time.monotonic()
+        thread.join()
+        return holder[0], pid, killed_at
+
+    def _sigterm_mid_solve(self, goal):
+        holder, thread, sent = self._long_call('SIGTERM', goal)
+        iterating = self._first_iteration(sent)
+        signalled = time.monotonic()
+        self.exit_code = self.node.stop(signal.SIGTERM, STOP_WAIT)
+        thread.join()
+        return holder[0], signalled if iterating is not None else None
+
+    # ----------------------------------------------------------------------- log
+
+    def check_log(self) -> None:
+        """After the node exited: every started solve is in its logs, complete, same code."""
+        report = self.report
+        files = sorted((self.options.workdir / 'logs').glob('*.mcap'))
+        solves = {}
+        for solve in log_reader.iter_solves(files):
+            solves[solve.solve_id] = solve
+        incomplete = [sid for sid, s in solves.items() if not s.complete]
+        started = [(scenario, a) for scenario, a in self.answers
+                   if a.response is not None and a.code != ErrorCode.BUSY]
+        missing = [a.solve_id for _, a in started if a.solve_id not in solves]
+        differing = [a.solve_id for _, a in started if a.solve_id in solves
+                     and solves[a.solve_id].complete
+                     and int(solves[a.solve_id].summary.error_code) != a.code]
+        sources = {}
+        for solve in solves.values():
+            source = solve.request.source if solve.request is not None else '?'
+            sources[source] = sources.get(source, 0) + 1
+        report.figure('log', 'files', len(files))
+        report.figure('log', 'solves', len(solves))
+        report.figure('log', 'solves_by_source', sources)
+        report.figure('log', 'incomplete', len(incomplete))
+        report.check('log', 'every started call is logged with its answer',
+                     not missing and not differing,
+                     f'{len(started)} calls started a solve; missing {missing[:5]}, '
+                     f'different code {differing[:5]}')
+        report.check('log', 'no incomplete solve', not incomplete, f'incomplete: {incomplete[:5]}')
+        if 'faults' in self.options.only:
+            cancelled = [a for s, a in self.answers if s == 'faults' and a.label == 'SIGTERM']
+            logged = solves.get(cancelled[0].solve_id) if cancelled else None
+            ok = logged is not None and logged.complete and logged.summary.iterations > 0
+            report.check('log', 'the solve stopped by SIGTERM is logged with its iterations',
+                         ok, 'not logged' if logged is None else
+                         f'{logged.summary.iterations} iterations, '
+                         f'{logged.summary.wall_time:.2f} s')
+
+    # ----------------------------------------------------------------------- run
+
+    def close(self) -> None:
+        """Stop the node (SIGINT, if still running), the clients and the sampler."""
+        if self.node is not None and self.exit_code is None:
+            self.exit_code = self.node.stop(signal.SIGINT, STOP_WAIT)
+        if self.harness is not None:
+            self.harness.close()
+        if self.sampler is not None:
+            self.sampler.stop()
+
+
+class _Prober:
+    """Service requests and parameter gets back to back in a thread (the storm's probes)."""
+
+    def __init__(self, run: Run, harness: Harness):
+        self.run, self.harness = run, harness
+        self.service, self.parameter, self.unanswered = [], [], 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name='stress-probe', daemon=True)
+
+    def start(self):
+        self._thread.start()
+
+    def stop(self):
+        self._stop.set()
+        self._thread.join()
+
+    def _loop(self):
+        problems = self.run.problems
+        while not self._stop.is_set():
+            request = problems.request('arm', problems.goal('arm', 0.5), STORM_KNOTS,
+                                       frame=NO_FRAME)
+            answer = self.harness.call(request, client=0, wait=CALL_WAIT, label='probe')
+            if answer.answered is None:
+                self.unanswered += 1
+            else:
+                self.service.append(answer.latency)
+            latency = self.harness.get_parameter('timeout', wait=CALL_WAIT)
+            if latency is None:
+                self.unanswered += 1
+            else:
+                self.parameter.append(latency)
+
+    def report(self, scenario):
+        report = self.run.report
+        service, parameter = percentiles(self.service), percentiles(self.parameter)
+        report.figure(scenario, 'service_probe', {'count': len(self.service), **service})
+        report.figure(scenario, 'parameter_get', {'count': len(self.parameter), **parameter})
+        report.check(scenario, 'service request and parameter get answered during the storm',
+                     not self.unanswered and self.service and self.parameter,
+                     f'{len(self.service)} service, {len(self.parameter)} parameter answers, '
+                     f'{self.unanswered} unanswered')
+        worst = max(service['max_ms'] or math.inf, parameter['max_ms'] or math.inf)
+        report.check(scenario, f'answered within {LATENCY_TARGET * 1000:g} ms',
+                     worst <= LATENCY_TARGET * 1000.0, f'slowest {worst:g} ms', kind='target')
+
+
+def _name(code) -> str:
+    if code is None:
+        return 'NO_ANSWER'
+    try:
+        return ErrorCode(code).name
+    except ValueError:
+        return f'ERROR_{code}'
+
+
+def _code_counts(answers) -> Dict[str, int]:
+    counts = {}
+    for answer in answers:
+        counts[_name(answer.code)] = counts.get(_name(answer.code), 0) + 1
+    return counts
+
+
+def run(options: StressOptions) -> Tuple[Report, Optional[str]]:
+    """
+    Start a node, run the scenarios of ``options.only``, stop it, check its logs.
+
+    Parameters
+    ----------
+    options : StressOptions
+        What to do; ``options.workdir`` must exist.
+
+    Returns
+    -------
+    report : Report
+        Figures and checks.
+    problem : str or None
+        Why the run could not be made (the node did not start), else None.
+
+    """
+    stress = Run(options)
+    try:
+        if not stress.start():
+            return stress.report, (f'the planner node did not come up within {START_WAIT:g} s:\n'
+                                   f'{stress.node.tail()}')
+        for scenario in SCENARIOS:
+            if scenario in options.only:
+                getattr(stress, scenario)()
+    finally:
+        stress.close()
+    stress.report.figure('node', 'exit_code', stress.exit_code)
+    if 'faults' not in options.only:
+        stress.report.check('node', 'node exits 0 after SIGINT', stress.exit_code == 0,
+                            f'exit code {stress.exit_code}')
+    stress.check_log()
+    return stress.report, None

@@ -14,7 +14,7 @@ interface (no effort). It returns the reason the controller would log, or None.
 :func:`limit_violations` adds the URDF checks the controller leaves to the
 hardware: every point within the position limits and the velocity limits,
 and the planned torques within the effort limits, beyond the solver's
-tolerance (``solve.LIMIT_TOL``).
+tolerance (``validation.LIMIT_TOL``).
 
 Plans (full solves, marked ``slow``; default settings, goals reached at rest):
 both shipped robots to their default goals, ``test/data/chain5.urdf`` and two
@@ -30,8 +30,9 @@ import pathlib
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import suite
-from mctraj_planner.core.solve import LIMIT_TOL, Planner
+from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
+from mctraj_planner.core.validation import LIMIT_TOL
 from mctraj_planner.ros import convert
 import numpy as np
 import pytest

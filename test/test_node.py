@@ -917,7 +917,7 @@ class _Outcomes:
 
 
 def _job(solve_id, source, timeout=0.0):
-    from mctraj_planner.ros.worker import Job
+    from mctraj_planner.ros.job_queue import Job
     return Job(request=PlanRequest(robot='acrobot', goal_position=np.zeros(3),
                                    timeout=timeout, solve_id=solve_id), source=source)
 

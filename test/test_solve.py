@@ -13,13 +13,14 @@ import math
 import threading
 import time
 
+from mctraj_planner.core import ipopt_run
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
 from mctraj_planner.core import quaternion
-from mctraj_planner.core import solve
 from mctraj_planner.core import urdf
-from mctraj_planner.core.solve import Planner, validate_plan
+from mctraj_planner.core import validation
+from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import IterationInfo, JointStart, PlanRequest, PlanResult
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
@@ -395,7 +396,7 @@ def test_bad_request_raises_before_any_solve(name, planner, monkeypatch):
     def no_solve(*args, **kwargs):
         raise AssertionError(f'{name}: an Ipopt problem was created for a bad request')
 
-    monkeypatch.setattr(solve.cyipopt, 'Problem', no_solve)
+    monkeypatch.setattr(ipopt_run.cyipopt, 'Problem', no_solve)
     calls = []
     for check in (planner.validate,
                   lambda req: planner.plan(req, on_iteration=calls.append)):
@@ -417,14 +418,14 @@ def test_validate_plan_flags_tampered_plans(planner, short_result, short_goal, a
     prep = planner._prepare(short_request(short_goal))
     x, u, angles = r.link_poses, r.torques, r.joint_positions
     violation = r.stats.max_violation
-    clean = validate_plan(acrobot, prep, x, u, angles, violation)
+    clean = validation.validate_plan(acrobot, prep, x, u, angles, violation)
     assert clean.ok, f'the planned trajectory fails validation: {clean.failures}'
-    assert clean.sim_error <= solve.SIM_CHECK_TOL, clean
+    assert clean.sim_error <= validation.SIM_CHECK_TOL, clean
 
-    tampered = validate_plan(acrobot, prep, x, u + TORQUE_OFFSET, angles, violation)
+    tampered = validation.validate_plan(acrobot, prep, x, u + TORQUE_OFFSET, angles, violation)
     print(f'torques + {TORQUE_OFFSET} N m: sim error {tampered.sim_error:.3e} rad '
           f'(clean {clean.sim_error:.1e}); {tampered.failures}')
-    assert not tampered.ok and tampered.sim_error > solve.SIM_CHECK_TOL, tampered
+    assert not tampered.ok and tampered.sim_error > validation.SIM_CHECK_TOL, tampered
     assert any('forward simulation' in f for f in tampered.failures), tampered.failures
 
     knot = SHORT_KNOTS - 3
@@ -433,14 +434,14 @@ def test_validate_plan_flags_tampered_plans(planner, short_result, short_goal, a
     flipped_x = np.array(x)
     flipped_x[knot] = kinematics.forward_kinematics(acrobot, theta[knot])
     flipped_angles = kinematics.joint_angles(acrobot, flipped_x)
-    flipped = validate_plan(acrobot, prep, flipped_x, u, flipped_angles, violation)
+    flipped = validation.validate_plan(acrobot, prep, flipped_x, u, flipped_angles, violation)
     print(f'joint 2 flipped by {FLIP_ANGLE} rad at knot {knot}: max step '
           f'{flipped.max_joint_step:.3f} rad (clean {clean.max_joint_step:.3f}); '
           f'{flipped.failures}')
     assert not flipped.ok and flipped.max_joint_step > float(acrobot.settings['max_joint_step'])
     assert any('moves' in f for f in flipped.failures), flipped.failures
 
-    violated = validate_plan(acrobot, prep, x, u, angles, 10 * CONSTR_VIOL_TOL)
+    violated = validation.validate_plan(acrobot, prep, x, u, angles, 10 * CONSTR_VIOL_TOL)
     assert not violated.ok and any('violation' in f for f in violated.failures), violated
 
 

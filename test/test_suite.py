@@ -17,7 +17,7 @@ from mctraj_planner import cli
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import suite
-from mctraj_planner.core.solve import LIMIT_TOL
+from mctraj_planner.core.validation import LIMIT_TOL
 from mctraj_planner.errors import MctrajError
 import numpy as np
 import pytest

@@ -46,11 +46,11 @@ from mctraj_planner.ros import markers
 from mctraj_planner.ros import parameters
 from mctraj_planner.ros import qos
 from mctraj_planner.ros import robots
+from mctraj_planner.ros.job_queue import Job
 from mctraj_planner.ros.parameters import ParameterError
 from mctraj_planner.ros.plan_action import PlanActionServer
-from mctraj_planner.ros.worker import DEFAULT_PLANNER
-from mctraj_planner.ros.worker import Job
 from mctraj_planner.ros.worker import RobotWorker
+from mctraj_planner.ros.worker_child import DEFAULT_PLANNER
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup

@@ -14,46 +14,35 @@ more than a margin (the core stops itself at the timeout, so this means it is
 stuck in native code) is answered ``TIMEOUT`` and its child is killed and
 restarted the same way.
 
-Scheduling per robot (all under one lock):
-
-- at most one solve runs; service requests wait in a FIFO of ``queue_depth``
-  (a full queue answers ``BUSY`` at once);
-- topic goals keep only the latest: a new goal replaces a waiting one and
-  cancels a running topic-goal solve (through a ``multiprocessing.Event``
-  the core polls every iteration), at most once per ``min_goal_interval``;
-  service solves are never cancelled by a goal;
-- the waiting request that arrived first runs next.
+Scheduling per robot is :class:`~.job_queue.JobQueue`'s, under one lock;
+a new topic goal also cancels a running topic-goal solve (through a
+``multiprocessing.Event`` the core polls every iteration) once it may start;
+service solves are never cancelled by a goal. The child's side (its loop,
+the pipe protocol, starting and stopping it) is :mod:`.worker_child`'s; the
+restart back-off (:func:`restart_delay`) is the supervisor's.
 
 This module imports no ROS package; the node passes callbacks.
 """
 
-import collections
-import dataclasses
-import importlib
 import itertools
 import logging
 import multiprocessing
 from multiprocessing import connection
 import os
-import signal
 import threading
 import time
-import traceback
-from typing import Any, Callable, Optional
 
-from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+from mctraj_planner.ros import worker_child
+from mctraj_planner.ros.job_queue import JobQueue
+from mctraj_planner.ros.worker_child import DEFAULT_PLANNER, STOP_GRACE
 
 LOG = logging.getLogger(__name__)
 
-DEFAULT_PLANNER = 'mctraj_planner.core.solve:Planner'
-SOURCES = ('topic', 'service', 'action', 'cli')
 # Restart delays after a child died before it was ready: 0.5 s doubling up to 10 s.
 RESTART_DELAY_MIN = 0.5
 RESTART_DELAY_MAX = 10.0
-# A child that must stop gets this long to exit before it is killed.
-_STOP_GRACE = 2.0
 # The answer of every job the planner had when it stopped.
 SHUTDOWN = 'the planner shut down'
 # Longest single wait of the supervisor, s: a longer one (a huge request timeout) would
@@ -84,129 +73,6 @@ def restart_delay(failures):
         return 0.0
     # The exponent is capped so that a long crash loop cannot overflow the float.
     return min(RESTART_DELAY_MAX, RESTART_DELAY_MIN * 2.0 ** min(failures - 1, 32))
-
-
-@dataclasses.dataclass(eq=False)
-class Job:
-    """
-    One request for a worker.
-
-    Attributes
-    ----------
-    request : PlanRequest
-        What to plan; ``request.solve_id`` names the job.
-    source : str
-        ``'topic'`` (latest wins, may be preempted) or ``'service'`` (queued).
-    done : callable or None
-        ``done(outcome)``, called once after the worker's ``on_finished``.
-    context : object
-        Anything the caller wants back (e.g. the received message).
-    received, started : float
-        ``time.monotonic()`` when it was submitted and dispatched.
-    cancel_reason : str
-        Why a cancel was requested; empty if none.
-
-    """
-
-    request: PlanRequest
-    source: str
-    done: Optional[Callable[[Any], None]] = None
-    context: Any = None
-    received: float = dataclasses.field(default_factory=time.monotonic)
-    started: Optional[float] = None
-    cancel_reason: str = ''
-
-    @property
-    def solve_id(self):
-        """Return the request's solve id."""
-        return self.request.solve_id
-
-
-def _load(spec):
-    """Return the object ``'module:attribute'`` names (or spec itself if callable)."""
-    if callable(spec):
-        return spec
-    module_name, _, attribute = spec.partition(':')
-    return getattr(importlib.import_module(module_name), attribute)
-
-
-def serve(conn, cancel, model, planner_spec=DEFAULT_PLANNER):
-    """
-    Run the child's loop: build a planner for ``model`` and solve on request.
-
-    Messages from the parent: ``('solve', job_id, PlanRequest)`` and
-    ``('stop',)``. To the parent: ``('ready', pid)``, ``('fatal', text)``,
-    ``('iteration', job_id, IterationInfo)``, ``('result', job_id,
-    PlanResult)`` and ``('error', job_id, code, message)``.
-
-    Parameters
-    ----------
-    conn : multiprocessing.connection.Connection
-        The child's end of the pipe.
-    cancel : multiprocessing.Event
-        Set by the parent to stop the running solve (the core polls it).
-    model : MechanismModel
-        The robot (pickled as its URDF and settings, rebuilt here).
-    planner_spec : str or callable
-        ``'module:Class'`` of the planner (the core's Planner by default).
-
-    """
-    # Ctrl-C reaches the whole process group; the node decides when we stop.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        planner = _load(planner_spec)()
-        planner.add_robot(model)
-    except Exception as exc:  # noqa: B902 - reported to the parent, which gives up on us
-        conn.send(('fatal', f'{type(exc).__name__}: {exc}'))
-        return
-    conn.send(('ready', os.getpid()))
-    while True:
-        try:
-            message = conn.recv()
-        except (EOFError, OSError):
-            return
-        if message[0] == 'stop':
-            return
-        _, job_id, request = message
-
-        def on_iteration(info, job_id=job_id):
-            conn.send(('iteration', job_id, info))
-
-        try:
-            result = planner.plan(request, on_iteration=on_iteration, cancel=cancel)
-        except MctrajError as exc:
-            conn.send(('error', job_id, int(exc.code), exc.message))
-        except Exception as exc:  # noqa: B902 - any bug is answered, the child stays usable
-            where = traceback.extract_tb(exc.__traceback__)[-1]
-            conn.send(('error', job_id, int(ErrorCode.INTERNAL),
-                       f'{type(exc).__name__} in the solver: {exc} '
-                       f'({os.path.basename(where.filename)}:{where.lineno})'))
-        else:
-            conn.send(('result', job_id, result))
-
-
-def describe_exit(exitcode):
-    """
-    Return how a child process ended, for messages.
-
-    Parameters
-    ----------
-    exitcode : int or None
-        ``multiprocessing.Process.exitcode`` (negative: killed by a signal).
-
-    Returns
-    -------
-    str
-
-    """
-    if exitcode is None:
-        return 'still running'
-    if exitcode < 0:
-        try:
-            return f'killed by {signal.Signals(-exitcode).name}'
-        except ValueError:
-            return f'killed by signal {-exitcode}'
-    return f'exit code {exitcode}'
 
 
 class RobotWorker:
@@ -247,10 +113,8 @@ class RobotWorker:
                  min_goal_interval=0.0, planner_spec=DEFAULT_PLANNER):
         self.model = model
         self.robot = model.name
-        self.queue_depth = int(queue_depth)
         self.default_timeout = float(default_timeout)
         self.watchdog_margin = float(watchdog_margin)
-        self.min_goal_interval = float(min_goal_interval)
         self._on_finished = on_finished
         self._on_iteration = on_iteration
         self._on_started = on_started
@@ -258,12 +122,10 @@ class RobotWorker:
         self._planner_spec = planner_spec
         self._context = multiprocessing.get_context('spawn')
         self._lock = threading.Lock()
-        self._queue = collections.deque()
-        self._pending_goal = None
+        self._jobs = JobQueue(self.robot, queue_depth, min_goal_interval)
         self._current = None
         self._job_ids = itertools.count(1)
         self._current_job_id = 0
-        self._last_goal_start = -float('inf')
         self._stopping = False
         self._process = None
         self._conn = None
@@ -282,6 +144,24 @@ class RobotWorker:
                                         daemon=True)
 
     # ----------------------------------------------------------------------- public
+
+    @property
+    def queue_depth(self):
+        """Service requests that may wait behind the running solve."""
+        return self._jobs.queue_depth
+
+    @queue_depth.setter
+    def queue_depth(self, value):
+        self._jobs.queue_depth = int(value)
+
+    @property
+    def min_goal_interval(self):
+        """Least seconds between two topic goals starting."""
+        return self._jobs.min_goal_interval
+
+    @min_goal_interval.setter
+    def min_goal_interval(self, value):
+        self._jobs.min_goal_interval = float(value)
 
     def start(self):
         """Start the child process and the supervisor thread."""
@@ -342,7 +222,7 @@ class RobotWorker:
                 'restarts': self.restarts, 'last_restart': self.last_restart,
                 'fatal': self._fatal,
                 'current': self._current.solve_id if self._current is not None else '',
-                'queue_length': len(self._queue) + (self._pending_goal is not None),
+                'queue_length': len(self._jobs),
             }
 
     def state(self):
@@ -359,7 +239,7 @@ class RobotWorker:
         """
         with self._lock:
             current = self._current.solve_id if self._current is not None else ''
-            return current, len(self._queue) + (self._pending_goal is not None)
+            return current, len(self._jobs)
 
     def submit(self, job):
         """
@@ -387,18 +267,7 @@ class RobotWorker:
                 raise MctrajError(ErrorCode.INTERNAL,
                                   f'the solver process of {self.robot} cannot start: '
                                   f'{self._fatal}')
-            if job.source == 'topic':
-                superseded, self._pending_goal = self._pending_goal, job
-            else:
-                busy = self._current is not None or self._queue
-                if busy and len(self._queue) >= self.queue_depth:
-                    running = self._current.solve_id if self._current else 'a solve'
-                    raise MctrajError(
-                        ErrorCode.BUSY,
-                        f'{self.robot} is busy with {running} and {len(self._queue)} '
-                        f'request(s) wait (queue_depth {self.queue_depth}); try again later',
-                        queue_length=len(self._queue))
-                self._queue.append(job)
+            superseded = self._jobs.add(job, self._current)
         if superseded is not None:
             self._finish(superseded, MctrajError(
                 ErrorCode.CANCELLED, f'goal {superseded.solve_id} was superseded by goal '
@@ -433,11 +302,7 @@ class RobotWorker:
                     job.cancel_reason = reason
                     self._cancel.set()
                 return True
-            if job in self._queue:
-                self._queue.remove(job)
-            elif self._pending_goal is job:
-                self._pending_goal = None
-            else:
+            if not self._jobs.remove(job):
                 return False
         self._finish(job, MctrajError(
             ErrorCode.CANCELLED, f'{job.solve_id} was cancelled before it started ({reason})'),
@@ -459,7 +324,7 @@ class RobotWorker:
             self._next_model = model
         self._wake()
 
-    def stop(self, timeout=_STOP_GRACE):
+    def stop(self, timeout=STOP_GRACE):
         """
         Stop the child and the supervisor; answer every open job ``CANCELLED``.
 
@@ -488,10 +353,8 @@ class RobotWorker:
             self._thread.join(timeout + 1.0)
         self._halt_child(timeout)
         with self._lock:
-            jobs = [job for job in (self._current, *self._queue, self._pending_goal)
-                    if job is not None]
-            self._current, self._pending_goal = None, None
-            self._queue.clear()
+            jobs = [job for job in (self._current, *self._jobs.drain()) if job is not None]
+            self._current = None
         for job in jobs:
             self._finish(job, MctrajError(ErrorCode.CANCELLED, SHUTDOWN), current=False)
         for fd in (self._wake_r, self._wake_w):
@@ -503,40 +366,19 @@ class RobotWorker:
     # ----------------------------------------------------------------------- child
 
     def _spawn(self):
-        parent_conn, child_conn = self._context.Pipe(duplex=True)
-        cancel = self._context.Event()
-        process = self._context.Process(
-            target=serve, args=(child_conn, cancel, self.model, self._planner_spec),
-            name=f'mctraj-worker-{self.robot}', daemon=True)
-        process.start()
-        child_conn.close()
+        process, parent_conn, cancel = worker_child.start_child(
+            self._context, self.model, self._planner_spec, self.robot)
         with self._lock:
             self._process, self._conn, self._cancel = process, parent_conn, cancel
             self._ready = False
             self._pid = process.pid
 
     def _halt_child(self, timeout):
-        process, conn = self._process, self._conn
-        if process is None:
-            return
-        try:
-            conn.send(('stop',))
-        except (OSError, ValueError):
-            pass
-        process.join(timeout)
-        if process.is_alive():
-            process.kill()
-            process.join(timeout)
-        conn.close()
+        worker_child.halt_child(self._process, self._conn, timeout)
 
     def _restart(self, reason):
         """Replace a dead or stuck child (on the supervisor thread)."""
-        process = self._process
-        if process is not None and process.is_alive():
-            process.kill()
-            process.join(_STOP_GRACE)
-        if self._conn is not None:
-            self._conn.close()
+        worker_child.kill_child(self._process, self._conn)
         with self._lock:
             self._process = self._conn = None
             self._ready = False
@@ -582,9 +424,8 @@ class RobotWorker:
         with self._lock:
             if self._stopping or not self._ready:
                 return None
-            goal = self._pending_goal
-            goal_due = self._last_goal_start + self.min_goal_interval
-            goal_wait = max(0.0, goal_due - now) if goal is not None else None
+            goal = self._jobs.goal
+            goal_wait = self._jobs.goal_wait(now)
             if self._current is not None:
                 running = self._current
                 if (goal is not None and goal_wait == 0.0 and running.source == 'topic'
@@ -593,19 +434,9 @@ class RobotWorker:
                     self._cancel.set()
                 # Wake up when a coalesced goal falls due; else the pipe wakes us.
                 return goal_wait or None
-            candidates = []
-            if self._queue:
-                candidates.append(self._queue[0])
-            if goal is not None and goal_wait == 0.0:
-                candidates.append(goal)
-            if not candidates:
+            job = self._jobs.take(now)
+            if job is None:
                 return goal_wait
-            job = min(candidates, key=lambda j: j.received)
-            if job is goal:
-                self._pending_goal = None
-                self._last_goal_start = now
-            else:
-                self._queue.popleft()
             self._cancel.clear()
             self._current = started = job
             job.started = now
@@ -672,7 +503,7 @@ class RobotWorker:
             was_ready = self._ready
             if not was_ready:
                 self._failures += 1
-        exit_text = describe_exit(process.exitcode)
+        exit_text = worker_child.describe_exit(process.exitcode)
         self._restart(exit_text)
         if job is not None:
             self._finish(job, MctrajError(
@@ -683,9 +514,7 @@ class RobotWorker:
     def _fail_open_jobs(self):
         """After a fatal start-up error, answer everything that waits."""
         with self._lock:
-            jobs = [job for job in (*self._queue, self._pending_goal) if job is not None]
-            self._queue.clear()
-            self._pending_goal = None
+            jobs = self._jobs.drain()
             fatal = self._fatal
         for job in jobs:
             self._finish(job, MctrajError(
@@ -697,7 +526,7 @@ class RobotWorker:
         with self._lock:
             self.model, self._next_model = self._next_model, None
             self._fatal = ''
-        self._halt_child(_STOP_GRACE)
+        self._halt_child(STOP_GRACE)
         self._spawn()
 
     def _supervise(self):

@@ -1,0 +1,133 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+One Ipopt run on a problem: the callback adapter, the iteration stream and the stop.
+
+:class:`IpoptAdapter` is the object cyipopt calls: it times the problem's
+callbacks, turns a non-finite value into an evaluation error (Ipopt then
+shortens the step), streams an :class:`IterationInfo` after every iteration
+and stops the solve within one iteration on cancel or at its deadline.
+:func:`run_ipopt` sets a problem up for Ipopt (bounds, options, scaling,
+warm-start duals) and solves it once. :data:`IPOPT_STATUS` names Ipopt's
+return codes.
+"""
+
+import time
+
+import cyipopt
+from mctraj_planner.core import ipopt_options
+from mctraj_planner.core.types import IterationInfo
+from mctraj_planner.errors import ErrorCode
+import numpy as np
+
+IPOPT_STATUS = {
+    0: 'Solve_Succeeded', 1: 'Solved_To_Acceptable_Level', 2: 'Infeasible_Problem_Detected',
+    3: 'Search_Direction_Becomes_Too_Small', 4: 'Diverging_Iterates', 5: 'User_Requested_Stop',
+    6: 'Feasible_Point_Found', -1: 'Maximum_Iterations_Exceeded', -2: 'Restoration_Failed',
+    -3: 'Error_In_Step_Computation', -4: 'Maximum_CpuTime_Exceeded',
+    -5: 'Maximum_WallTime_Exceeded', -10: 'Not_Enough_Degrees_Of_Freedom',
+    -11: 'Invalid_Problem_Definition', -12: 'Invalid_Option', -13: 'Invalid_Number_Detected',
+    -100: 'Unrecoverable_Exception', -101: 'NonIpopt_Exception_Thrown',
+    -102: 'Insufficient_Memory', -199: 'Internal_Error'}
+
+
+class IpoptAdapter:
+    """cyipopt's problem object: times our callbacks, streams iterations, stops on request."""
+
+    def __init__(self, problem, on_iteration, cancel, deadline, exact_hessian):
+        self.problem = problem
+        self.on_iteration = on_iteration
+        self.cancel = cancel
+        self.deadline = deadline
+        self.time_callbacks = 0.0
+        self.iterations = 0
+        self.regularised = 0
+        self.stop_reason = None
+        self.start = time.perf_counter()
+        # With hessian_approximation limited-memory Ipopt never calls hessian().
+        self.exact_hessian = bool(exact_hessian)
+
+    def _timed(self, fun, *args):
+        t = time.perf_counter()
+        try:
+            return fun(*args)
+        finally:
+            self.time_callbacks += time.perf_counter() - t
+
+    def objective(self, z):
+        f = self._timed(self.problem.objective, z)
+        if not np.isfinite(f):
+            raise cyipopt.CyIpoptEvaluationError()
+        return f
+
+    def gradient(self, z):
+        return self._timed(self.problem.gradient, z)
+
+    def constraints(self, z):
+        c = self._timed(self.problem.constraints, z)
+        if not np.all(np.isfinite(c)):
+            raise cyipopt.CyIpoptEvaluationError()
+        return c
+
+    def jacobianstructure(self):
+        return self.problem.jacobianstructure()
+
+    def jacobian(self, z):
+        return self._timed(self.problem.jacobian, z)
+
+    def hessianstructure(self):
+        return self.problem.hessianstructure()
+
+    def hessian(self, z, lagrange, obj_factor):
+        return self._timed(self.problem.hessian, z, lagrange, obj_factor)
+
+    def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
+                     regularization_size, alpha_du, alpha_pr, ls_trials):
+        self.iterations = int(iter_count)
+        if regularization_size > 0:
+            self.regularised += 1
+        elapsed = time.perf_counter() - self.start
+        if self.on_iteration is not None:
+            self.on_iteration(IterationInfo(
+                iteration=int(iter_count), objective=float(obj_value), inf_pr=float(inf_pr),
+                inf_du=float(inf_du), mu=float(mu), d_norm=float(d_norm),
+                regularization_size=float(regularization_size), alpha_du=float(alpha_du),
+                alpha_pr=float(alpha_pr), ls_trials=int(ls_trials), elapsed=elapsed,
+                restoration=alg_mod == 1))
+        if self.cancel is not None and self.cancel.is_set():
+            self.stop_reason = ErrorCode.CANCELLED
+            return False
+        if time.perf_counter() > self.deadline:
+            self.stop_reason = ErrorCode.TIMEOUT
+            return False
+        return True
+
+
+def run_ipopt(problem, adapter, options, z0, warm, effort_limit):
+    """
+    Run Ipopt on ``problem`` through ``adapter``; return ``(z, info, t_setup, t_solve)``.
+
+    ``options`` are checked (:func:`ipopt_options.check`); ``warm`` holds the
+    duals of a warm start (or None). Times are wall seconds of setting the
+    problem up and of the solve itself.
+    """
+    t_setup = time.perf_counter()
+    lb, ub, cl, cu = problem.bounds(effort_limit)
+    ipopt = cyipopt.Problem(n=problem.n, m=problem.m, problem_obj=adapter,
+                            lb=lb, ub=ub, cl=cl, cu=cu)
+    ipopt_options.apply(ipopt, options)
+    # Ipopt applies these only with nlp_scaling_method user-scaling (our default).
+    ipopt.set_problem_scaling(1.0, problem.variable_scaling(), None)
+    solve_kwargs = {}
+    if warm is not None:
+        ipopt.add_option('warm_start_init_point', 'yes')
+        solve_kwargs = {'lagrange': warm['mult_g'], 'zl': warm['mult_x_l'],
+                        'zu': warm['mult_x_u']}
+    t_setup = time.perf_counter() - t_setup
+    t_solve = time.perf_counter()
+    try:
+        z, info = ipopt.solve(z0, **solve_kwargs)
+    finally:
+        t_solve = time.perf_counter() - t_solve
+        ipopt.close()
+    return z, info, t_setup, t_solve

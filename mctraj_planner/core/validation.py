@@ -1,0 +1,157 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+Validation of a solved plan: the goal, the constraints, a forward simulation, the limits.
+
+:func:`validate_plan` runs the checks a plan must pass before a solve is
+called a success (issue 4 item 7); :func:`check_limits` holds the joint
+angles, rates and torques to the URDF limits and the terminal mode (issue 17
+item 3); :func:`active_limits` names the limits at their bound, for the
+message of a failed solve.
+"""
+
+from typing import Callable
+
+from mctraj_planner.core import joint_limits
+from mctraj_planner.core import kinematics
+from mctraj_planner.core import mechanism
+from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core import simulate
+from mctraj_planner.core.request import Prepared
+from mctraj_planner.core.types import Validation
+from mctraj_planner.errors import MctrajError
+import numpy as np
+
+MAX_VIOLATION = 1e-6
+SIM_CHECK_TOL = 1e-2
+SIM_CHECK_FRACTION = 0.25
+# Limits hold beyond the solver's tolerance: the angle rows meet constr_viol_tol (1e-6), i.e.
+# the angle read from the attitudes is within 2e-6 rad of the bounded angle variable; ten times
+# that is the slack of plan validation (rad, per interval for velocities, relative for efforts).
+LIMIT_TOL = 2e-5
+
+
+def validate_plan(model: mechanism.MechanismModel, prep: Prepared, x: np.ndarray,
+                  u: np.ndarray, angles: np.ndarray, violation: float,
+                  simulator: Callable = simulate.simulate) -> Validation:
+    """
+    Run the checks of issue 4 item 7; returns a :class:`Validation`.
+
+    ``simulator(model, x0, x1, u, h) -> (poses, ...)`` is the forward simulation
+    of the formulation's own integrator: the variational integrator for maximal
+    coordinates, ``MinimalProblem.simulate`` (implicit midpoint) for minimal ones.
+    """
+    failures = []
+    ee_error = float(np.linalg.norm(kinematics.end_effector_position(model, x[-1]) - prep.goal))
+    if not ee_error <= prep.tolerance:
+        failures.append(f'end-effector error {ee_error:.3e} m exceeds the goal tolerance '
+                        f'{prep.tolerance:.1e} m')
+    if prep.orientation is not None:
+        rot_err = float(np.linalg.norm(quat.mul(quat.conj(prep.orientation),
+                                                x[-1, model.ee_body, 3:])[1:]))
+        if not rot_err <= prep.tolerance:
+            failures.append(f'end-effector attitude error {rot_err:.3e} exceeds the tolerance')
+    if not violation <= MAX_VIOLATION:
+        failures.append(f'max constraint violation {violation:.3e} exceeds {MAX_VIOLATION:.0e}')
+    step = float(np.max(np.abs(np.diff(angles, axis=0)))) if len(angles) > 1 else 0.0
+    max_step = float(model.settings['max_joint_step'])
+    if not step <= max_step:
+        failures.append(f'a joint moves {step:.3f} rad between two knots (limit {max_step} rad)')
+    k = max(3, int(np.ceil(SIM_CHECK_FRACTION * (prep.knots - 1))) + 1)
+    try:
+        xs, _ = simulator(model, x[0], x[1], u[:k - 1], prep.h)
+        sim_error = float(np.max(np.abs(kinematics.joint_angles(model, xs, reference=prep.theta0)
+                                        - angles[:k])))
+    except MctrajError as exc:
+        sim_error = float('inf')
+        failures.append(f'forward simulation of the plan failed: {exc.message}')
+    if not sim_error <= SIM_CHECK_TOL:
+        failures.append(f'forward simulation departs from the plan by {sim_error:.3e} rad '
+                        f'(limit {SIM_CHECK_TOL:.0e}) over the first quarter')
+    limits = check_limits(model, angles, u, prep.h, prep.velocity_scaling, prep.terminal)
+    failures.extend(limits['failures'])
+    return Validation(ok=not failures, ee_error=ee_error, max_violation=violation,
+                      max_joint_step=step, sim_error=sim_error,
+                      position_excess=limits['position'], velocity_excess=limits['velocity'],
+                      effort_excess=limits['effort'], final_speed=limits['final_speed'],
+                      failures=failures)
+
+
+def _worst(excess, names, what, unit, tol):
+    """Largest excess over a limit, and a failure line naming the joint if beyond tol."""
+    flat = np.max(excess, axis=0) if excess.ndim > 1 else excess
+    j = int(np.argmax(flat))
+    worst = float(max(flat[j], 0.0))
+    line = (f'joint {names[j]!r} leaves its {what} by {worst:.3g} {unit}'
+            if worst > tol else None)
+    return worst, line
+
+
+def check_limits(model, angles, torques, h, scaling=1.0, terminal='free'):
+    """
+    Check a plan against the URDF limits and the terminal mode (issue 17 item 3).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    angles : ndarray, shape (N, nj)
+        Joint angles tracked through their winding.
+    torques : ndarray, shape (N-1, nu)
+        Planned torques.
+    h : float
+        Time step, s.
+    scaling : float
+        ``max_velocity_scaling`` the plan was made with; the planned intervals
+        (all but the start's, which the request gives) are held to it.
+    terminal : str
+        ``'rest'`` also requires the last interval to stand still.
+
+    Returns
+    -------
+    dict
+        ``position`` (rad), ``velocity`` (rad/s), ``effort`` (N m): the largest
+        excess over a limit (0 inside); ``final_speed`` (rad/s); ``failures``:
+        one line per limit left by more than :data:`LIMIT_TOL` (relative for
+        efforts), naming the joint and the amount.
+
+    """
+    failures = []
+    lower, upper = joint_limits.position_bounds(model)
+    excess = np.maximum(angles - upper, lower - angles)
+    position, line = _worst(excess, model.joint_names, 'position limits', 'rad', LIMIT_TOL)
+    failures += [line] if line else []
+    rates = joint_limits.interval_rates(angles, h)
+    vmax = joint_limits.velocity_limit(model, scaling)
+    excess = np.abs(rates[1:]) - vmax if len(rates) > 1 else np.zeros((1, model.nj))
+    velocity, line = _worst(excess, model.joint_names, 'velocity limit', 'rad/s', LIMIT_TOL / h)
+    failures += [line] if line else []
+    limit = np.where(np.isfinite(model.effort_limit), model.effort_limit, np.inf)
+    excess = np.abs(np.asarray(torques)) - limit
+    effort, line = _worst(excess if excess.size else np.zeros(1), model.actuated_names or ('',),
+                          'effort limit', 'N m', LIMIT_TOL * max(1.0, float(np.min(limit))))
+    failures += [line] if line else []
+    final = np.abs(rates[-1])
+    final_speed = float(np.max(final))
+    if terminal == 'rest' and final_speed * h > LIMIT_TOL:
+        j = int(np.argmax(final))
+        failures.append(f'the plan ends moving (rest was asked): joint '
+                        f'{model.joint_names[j]!r} at {final_speed:.3g} rad/s over the last '
+                        'interval')
+    return {'position': position, 'velocity': velocity, 'effort': effort,
+            'final_speed': final_speed, 'failures': failures}
+
+
+def active_limits(problem, z, c, lb, ub, cl, cu, tol=1e-6):
+    """Names of the joint position and velocity limits at or beyond their bound at z."""
+    names = problem.model.joint_names
+    out = []
+    theta = z[problem.idx_theta[2:]]
+    lo, hi = lb[problem.idx_theta[2:]], ub[problem.idx_theta[2:]]
+    at = (theta <= lo + tol) | (theta >= hi - tol)
+    out += [f'{names[j]} position' for j in np.flatnonzero(np.any(at, axis=0))]
+    rows = problem.row_joint_step[:-1] if problem.terminal == 'rest' else problem.row_joint_step
+    at = (c[rows] <= cl[rows] + tol) | (c[rows] >= cu[rows] - tol)
+    at &= cu[rows] < joint_limits.WINDING_STEP
+    out += [f'{names[j]} velocity' for j in np.flatnonzero(np.any(at, axis=0))]
+    return out

@@ -1,0 +1,171 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+A robot's solver process: the child's loop, its pipe protocol, starting and stopping it.
+
+The child is made with the ``spawn`` start method (forking a process that has
+initialised rclpy and DDS is unsafe). :func:`serve` is its whole life: build
+the planner, then answer one ``('solve', job_id, PlanRequest)`` at a time
+with its iterations and its result. :func:`start_child`, :func:`halt_child`
+and :func:`kill_child` are the parent's side.
+
+This module imports no ROS package.
+"""
+
+import importlib
+import os
+import signal
+import traceback
+
+from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import MctrajError
+
+DEFAULT_PLANNER = 'mctraj_planner.core.solve:Planner'
+# A child that must stop gets this long to exit before it is killed.
+STOP_GRACE = 2.0
+
+
+def _load(spec):
+    """Return the object ``'module:attribute'`` names (or spec itself if callable)."""
+    if callable(spec):
+        return spec
+    module_name, _, attribute = spec.partition(':')
+    return getattr(importlib.import_module(module_name), attribute)
+
+
+def serve(conn, cancel, model, planner_spec=DEFAULT_PLANNER):
+    """
+    Run the child's loop: build a planner for ``model`` and solve on request.
+
+    Messages from the parent: ``('solve', job_id, PlanRequest)`` and
+    ``('stop',)``. To the parent: ``('ready', pid)``, ``('fatal', text)``,
+    ``('iteration', job_id, IterationInfo)``, ``('result', job_id,
+    PlanResult)`` and ``('error', job_id, code, message)``.
+
+    Parameters
+    ----------
+    conn : multiprocessing.connection.Connection
+        The child's end of the pipe.
+    cancel : multiprocessing.Event
+        Set by the parent to stop the running solve (the core polls it).
+    model : MechanismModel
+        The robot (pickled as its URDF and settings, rebuilt here).
+    planner_spec : str or callable
+        ``'module:Class'`` of the planner (the core's Planner by default).
+
+    """
+    # Ctrl-C reaches the whole process group; the node decides when we stop.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        planner = _load(planner_spec)()
+        planner.add_robot(model)
+    except Exception as exc:  # noqa: B902 - reported to the parent, which gives up on us
+        conn.send(('fatal', f'{type(exc).__name__}: {exc}'))
+        return
+    conn.send(('ready', os.getpid()))
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        if message[0] == 'stop':
+            return
+        _, job_id, request = message
+
+        def on_iteration(info, job_id=job_id):
+            conn.send(('iteration', job_id, info))
+
+        try:
+            result = planner.plan(request, on_iteration=on_iteration, cancel=cancel)
+        except MctrajError as exc:
+            conn.send(('error', job_id, int(exc.code), exc.message))
+        except Exception as exc:  # noqa: B902 - any bug is answered, the child stays usable
+            where = traceback.extract_tb(exc.__traceback__)[-1]
+            conn.send(('error', job_id, int(ErrorCode.INTERNAL),
+                       f'{type(exc).__name__} in the solver: {exc} '
+                       f'({os.path.basename(where.filename)}:{where.lineno})'))
+        else:
+            conn.send(('result', job_id, result))
+
+
+def describe_exit(exitcode):
+    """
+    Return how a child process ended, for messages.
+
+    Parameters
+    ----------
+    exitcode : int or None
+        ``multiprocessing.Process.exitcode`` (negative: killed by a signal).
+
+    Returns
+    -------
+    str
+
+    """
+    if exitcode is None:
+        return 'still running'
+    if exitcode < 0:
+        try:
+            return f'killed by {signal.Signals(-exitcode).name}'
+        except ValueError:
+            return f'killed by signal {-exitcode}'
+    return f'exit code {exitcode}'
+
+
+def start_child(context, model, planner_spec, robot):
+    """
+    Start the solver process of one robot.
+
+    Parameters
+    ----------
+    context : multiprocessing context
+        A ``spawn`` context.
+    model : MechanismModel
+        The robot, sent to the child.
+    planner_spec : str or callable
+        The planner class the child builds (``'module:Class'``).
+    robot : str
+        The robot's name, for the process name.
+
+    Returns
+    -------
+    process : multiprocessing.Process
+        The started child.
+    conn : multiprocessing.connection.Connection
+        The parent's end of the pipe.
+    cancel : multiprocessing.Event
+        Set to stop the running solve (the core polls it every iteration).
+
+    """
+    parent_conn, child_conn = context.Pipe(duplex=True)
+    cancel = context.Event()
+    process = context.Process(
+        target=serve, args=(child_conn, cancel, model, planner_spec),
+        name=f'mctraj-worker-{robot}', daemon=True)
+    process.start()
+    child_conn.close()
+    return process, parent_conn, cancel
+
+
+def halt_child(process, conn, timeout):
+    """Ask a child to stop, kill it if it has not within ``timeout`` s, close its pipe."""
+    if process is None:
+        return
+    try:
+        conn.send(('stop',))
+    except (OSError, ValueError):
+        pass
+    process.join(timeout)
+    if process.is_alive():
+        process.kill()
+        process.join(timeout)
+    conn.close()
+
+
+def kill_child(process, conn):
+    """Kill a dead or stuck child at once and close its pipe (either may be None)."""
+    if process is not None and process.is_alive():
+        process.kill()
+        process.join(STOP_GRACE)
+    if conn is not None:
+        conn.close()

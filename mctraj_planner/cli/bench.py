@@ -9,7 +9,9 @@ its first solve plus the figures of :func:`mctraj_planner.core.bench.figures`.
 With ``--suite shipped`` it plans both shipped robots at rest and free and at
 0.5x, 1x, 2x their knots (issue 17's figures; :func:`mctraj_planner.core.suite.shipped_figures`),
 with ``--suite robots`` real arms of ``example-robot-data`` with default settings
-and seeded goals (:func:`mctraj_planner.core.suite.run`).
+and seeded goals (:func:`mctraj_planner.core.suite.run`), with ``--suite warm``
+a stream of nudged arm goals warm-started from the previous solve and planned
+cold (:func:`mctraj_planner.core.warm.stream_figures`).
 
 With ``--suite paper|robustness|scaling`` it runs the comparison of maximal and
 minimal coordinates (:mod:`mctraj_planner.core.comparison`) over ``--jobs``
@@ -21,6 +23,7 @@ stderr); ``--plots DIR`` writes the PNGs of :mod:`.figures`.
 import argparse
 import math
 import os
+import statistics
 from typing import Any, List
 
 from mctraj_planner.cli import output
@@ -37,12 +40,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--hessian', choices=('exact', 'lbfgs'), default='exact',
                         help='without --suite: the Hessian of every solve')
     parser.add_argument('--suite',
-                        choices=('paper', 'robustness', 'scaling', 'shipped', 'robots'),
+                        choices=('paper', 'robustness', 'scaling', 'shipped', 'robots', 'warm'),
                         help='maximal against minimal coordinates: the paper tables, random '
                         'goals and starts, or n-link chains against knots and links; '
                         'shipped: both shipped robots at rest and free, and the fidelity figure '
                         'at 0.5x, 1x, 2x their knots; robots: real arms of example-robot-data '
-                        'with default settings and seeded goals (--arm, --goals, --seed)')
+                        'with default settings and seeded goals (--arm, --goals, --seed); warm: '
+                        'a stream of --goals goals on the arm, each 2 cm from the previous one, '
+                        'warm-started from the previous solve and planned cold')
     parser.add_argument('--jobs', type=int, default=None,
                         help='worker processes (default: the cores of this machine); results '
                         'are those of a serial run, only the timings compete for cores')
@@ -65,9 +70,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--arm', action='append', metavar='NAME',
                         help='--suite robots: arm to plan (repeatable; default all)')
     parser.add_argument('--goals', type=int, default=None,
-                        help='--suite robots: goals per robot (default 20)')
+                        help='--suite robots: goals per robot (default 20); --suite warm: '
+                        'nudged goals (default 4)')
     parser.add_argument('--seed', type=int, default=None,
-                        help='--suite robots: seed of the goals (default: the suite seed)')
+                        help='--suite robots|warm: seed of the goals (default: the suite seed)')
     add_json_argument(parser)
 
 
@@ -80,6 +86,34 @@ def _line(name, entry):
             f'{entry["time_linear_solver_s"]:.3f}); {entry["factorizations_per_iteration"]:.2f}'
             f' factorizations/it; build first {entry["first_build_s"]:.3f} s, repeat '
             f'{entry["repeat_build_s"]:.3f} s; cost {cost:.6g}')
+
+
+def _warm(args: argparse.Namespace) -> int:
+    """Run ``mctraj bench --suite warm`` (issue 14 item 5)."""
+    from mctraj_planner.core import warm
+    from mctraj_planner.core.solve import Planner
+
+    seed = warm.STREAM_SEED if args.seed is None else args.seed
+    rows = warm.stream_figures(Planner(), count=args.goals or warm.STREAM_GOALS, seed=seed,
+                               timeout=args.timeout or 300.0)
+
+    def text(fig):
+        if fig is None:
+            return 'n/a'
+        return (f'{fig["status"]} {fig["iterations"]} it {fig["wall_time_s"]:.2f} s cost '
+                f'{fig["cost"]:.6g}')
+
+    for i, row in enumerate(rows):
+        output.say(f'arm goal {i} ({row["distance"] * 100:.1f} cm from the previous): warm '
+                   f'{text(row["warm"])}; cold {text(row["cold"])}')
+    nudged = [row['warm']['iterations'] for row in rows if row['warm'] is not None]
+    if nudged:
+        output.say(f'warm starts: median {statistics.median(nudged):g} it, worst {max(nudged)}'
+                   f' it over {len(nudged)} nudged goals')
+    if args.json:
+        output.print_json({'seed': seed, 'step_m': warm.STREAM_STEP, 'goals': rows})
+    ok = all(fig['status'] == 'OK' for row in rows for fig in (row['warm'], row['cold']) if fig)
+    return output.EXIT_OK if ok else output.EXIT_FAILED
 
 
 def _suite(args: argparse.Namespace) -> int:
@@ -144,6 +178,8 @@ def main(args: argparse.Namespace) -> int:
     once every job ran (a failed solve is a figure of the comparison), 1 if
     the core refused one, 2 for bad arguments.
     """
+    if args.suite == 'warm':
+        return _warm(args)
     if args.suite in ('shipped', 'robots'):
         return _suite(args)
     if args.suite:

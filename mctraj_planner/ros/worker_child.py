@@ -17,6 +17,7 @@ import os
 import signal
 import traceback
 
+from mctraj_planner.core.warm import WarmStarts
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 
@@ -36,6 +37,10 @@ def _load(spec):
 def serve(conn, cancel, model, planner_spec=DEFAULT_PLANNER):
     """
     Run the child's loop: build a planner for ``model`` and solve on request.
+
+    A request with ``initial_guess: auto`` whose goal is near one this child
+    solved before, for the same problem otherwise, starts from the closest such
+    solve (:class:`~mctraj_planner.core.warm.WarmStarts`).
 
     Messages from the parent: ``('solve', job_id, PlanRequest)`` and
     ``('stop',)``. To the parent: ``('ready', pid)``, ``('fatal', text)``,
@@ -63,6 +68,8 @@ def serve(conn, cancel, model, planner_spec=DEFAULT_PLANNER):
         conn.send(('fatal', f'{type(exc).__name__}: {exc}'))
         return
     conn.send(('ready', os.getpid()))
+    # A goal near one this child solved before starts from that solve (docs/method.md §22).
+    warm_starts = WarmStarts()
     while True:
         try:
             message = conn.recv()
@@ -76,7 +83,9 @@ def serve(conn, cancel, model, planner_spec=DEFAULT_PLANNER):
             conn.send(('iteration', job_id, info))
 
         try:
-            result = planner.plan(request, on_iteration=on_iteration, cancel=cancel)
+            result = planner.plan(warm_starts.complete(request), on_iteration=on_iteration,
+                                  cancel=cancel)
+            warm_starts.remember(request, result)
         except MctrajError as exc:
             conn.send(('error', job_id, int(exc.code), exc.message))
         except Exception as exc:  # noqa: B902 - any bug is answered, the child stays usable

@@ -1,0 +1,125 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+Warm starts from the closest previous solve (core/warm.py) and the worker that uses them.
+
+The choice is tested on stand-in results; one test runs a real worker on the
+arm: a goal 2 cm from the one it solved before starts from that solve and
+takes fewer iterations, exactly as many as the core's warm start from it.
+"""
+
+import dataclasses
+import threading
+import types
+
+from mctraj_planner.core import mechanism
+from mctraj_planner.core import warm
+from mctraj_planner.core.solve import Planner
+from mctraj_planner.core.types import JointStart, PlanRequest
+import numpy as np
+
+
+def _request(goal, **fields):
+    fields.setdefault('robot', 'arm')
+    return PlanRequest(goal_position=np.asarray(goal, dtype=float), **fields)
+
+
+def _result(name, success=True):
+    return types.SimpleNamespace(solve_id=name, success=success, solution={'z': np.zeros(3)})
+
+
+def test_the_closest_goal_of_the_same_problem_is_chosen():
+    starts = warm.WarmStarts(radius=0.1)
+    starts.remember(_request([0.5, 0.0, 0.5], timeout=5.0), _result('far'))
+    starts.remember(_request([0.52, 0.0, 0.5]), _result('near'))
+    starts.remember(_request([0.51, 0.0, 0.5], knots=31), _result('other knots'))
+    starts.remember(_request([0.505, 0.0, 0.5]), _result('failed', success=False))
+    request = _request([0.51, 0.0, 0.5], solve_id='new', timeout=9.0)
+    assert starts.choose(request).solve_id == 'near'
+    completed = starts.complete(request)
+    assert completed.warm_start.solve_id == 'near' and completed.solve_id == 'new'
+    assert request.warm_start is None
+
+
+def test_no_warm_start_beyond_the_radius_or_for_another_problem():
+    starts = warm.WarmStarts(radius=0.1)
+    starts.remember(_request([0.5, 0.0, 0.5]), _result('a'))
+    assert starts.choose(_request([0.5, 0.0, 0.65])) is None
+    start = JointStart(names=('joint1',), positions=np.array([0.1]))
+    for fields in ({'terminal': 'free'}, {'options': {'tol': 1e-7}}, {'gravity': 0.0},
+                   {'start': start}, {'goal_orientation': np.array([1.0, 0.0, 0.0, 0.0])},
+                   {'hessian': 'lbfgs'}, {'robot': 'acrobot'}):
+        assert starts.choose(_request([0.51, 0.0, 0.5], **fields)) is None, fields
+
+
+def test_a_named_guess_an_own_warm_start_or_the_same_goal_solve_cold():
+    starts = warm.WarmStarts(radius=0.1)
+    starts.remember(_request([0.5, 0.0, 0.5]), _result('a'))
+    starts.remember(_request([0.52, 0.0, 0.5]), _result('b'))
+    assert starts.choose(_request([0.5, 0.0, 0.5])) is None
+    assert starts.choose(_request([0.51, 0.0, 0.5], initial_guess='interpolation')) is None
+    assert starts.choose(_request([0.51, 0.0, 0.5], warm_start=_result('own'))) is None
+    assert warm.WarmStarts(radius=0.0).choose(_request([0.51, 0.0, 0.5])) is None
+
+
+def test_the_history_is_bounded():
+    starts = warm.WarmStarts(radius=1.0, size=2)
+    for i in range(3):
+        starts.remember(_request([0.5 + 0.01 * i, 0.0, 0.5]), _result(str(i)))
+    assert starts.choose(_request([0.499, 0.0, 0.5])).solve_id == '1'
+
+
+def test_nudged_goals_step_from_each_other():
+    goals = warm.nudged_goals(np.zeros(3), count=4, step=0.02, seed=1)
+    steps = np.linalg.norm(np.diff(np.vstack([np.zeros(3), goals]), axis=0), axis=1)
+    np.testing.assert_allclose(steps, 0.02)
+    np.testing.assert_array_equal(goals, warm.nudged_goals(np.zeros(3), 4, 0.02, 1))
+
+
+class _Outcomes:
+
+    def __init__(self):
+        self.items = []
+        self.event = threading.Condition()
+
+    def __call__(self, job, outcome):
+        with self.event:
+            self.items.append(outcome)
+            self.event.notify_all()
+
+    def wait(self, count, timeout=300.0):
+        with self.event:
+            return self.event.wait_for(lambda: len(self.items) >= count, timeout)
+
+
+def test_worker_warm_starts_a_nudged_goal_from_its_previous_solve():
+    from mctraj_planner.ros.worker import Job, RobotWorker
+
+    model = mechanism.load_robot('arm')
+    goal = np.asarray(mechanism.default_goal(model), dtype=float)
+    nudged = goal + np.array([0.012, 0.0, -0.016])  # 2 cm
+    outcomes = _Outcomes()
+    worker = RobotWorker(model, outcomes)
+    worker.start()
+    try:
+        assert worker.wait_ready(90.0)
+        # Generous time limits: the iteration counts, not the time, are the figures.
+        worker.submit(Job(request=_request(goal, timeout=600.0, solve_id='first'),
+                          source='service'))
+        assert outcomes.wait(1), 'the first solve did not finish'
+        worker.submit(Job(request=_request(nudged, timeout=600.0, solve_id='second'),
+                          source='service'))
+        assert outcomes.wait(2), 'the second solve did not finish'
+    finally:
+        worker.stop()
+    first, second = outcomes.items
+    assert first.success and second.success, (first.message, second.message)
+    assert second.stats.iterations < first.stats.iterations, (
+        second.stats.iterations, first.stats.iterations)
+    # Exactly the core's warm start from the first solve.
+    again = Planner().plan(dataclasses.replace(_request(nudged, timeout=600.0),
+                                               warm_start=first))
+    assert again.success
+    assert again.stats.iterations == second.stats.iterations
+    print(f'arm, 2 cm nudge through the worker: {second.stats.iterations} iterations warm, '
+          f'{first.stats.iterations} for the first goal cold')

@@ -93,7 +93,8 @@ class _Outcomes:
 
 
 def test_worker_warm_starts_a_nudged_goal_from_its_previous_solve():
-    from mctraj_planner.ros.worker import Job, RobotWorker
+    from mctraj_planner.ros.job_queue import Job
+    from mctraj_planner.ros.worker import RobotWorker
 
     model = mechanism.load_robot('arm')
     goal = np.asarray(mechanism.default_goal(model), dtype=float)

@@ -546,34 +546,67 @@ def test_service_calls_queue_then_busy_and_are_not_preempted(harness):
 @pytest.mark.slow
 def test_timeout_is_reported(harness):
     """
-    A 0.3 s limit ends the arm's solve, which needs far more than HOLD_AT iterations.
+    A time limit ends the arm's solve, which needs far more than HOLD_AT iterations.
 
-    The solve is parked at HOLD_AT until its 0.3 s have passed (it began before
+    The solve is parked at HOLD_AT until its limit has passed (it began before
     this test saw the parked iteration), so it cannot succeed first however fast
-    the machine is; on a loaded one it may reach its limit before HOLD_AT.
+    the machine is. The set-up counts against the limit too (issue 10 defect 2),
+    so the limit is seconds, not a fraction: the solve reaches HOLD_AT within
+    it even on a loaded machine, and stops there.
     """
+    timeout = 5.0
     hold(harness.gate)
     try:
         sent = time.monotonic()
         future = harness.call_async(plan_request('arm', default_goal(harness, 'arm'),
-                                                 timeout=0.3))
-
-        def parked():
-            return future.done() or any(m.robot == 'arm' and m.iteration == HOLD_AT
-                                        for m in harness.iterations.messages(sent))
-
-        assert harness.spin_until(parked, 90.0), 'the solve neither parked nor ended'
-        seen = time.monotonic()
-        assert harness.spin_until(lambda: time.monotonic() >= seen + 0.3, 30.0)
+                                                 timeout=timeout))
+        harness.parked(sent, 'arm')
+        # The solve began before its iteration came in: its deadline has passed after this.
+        parked = time.monotonic()
+        assert harness.spin_until(lambda: time.monotonic() > parked + timeout, 2 * timeout)
     finally:
         release(harness.gate)
-    assert harness.spin_until(future.done, 90.0)
+    assert harness.spin_until(future.done, 60.0), 'no answer from ~/plan'
     response = future.result()
     assert not response.success
     assert response.error_code == ErrorCode.TIMEOUT, response.message
-    assert 'time limit' in response.message
+    assert f'time limit of {timeout:g} s' in response.message
     assert response.summary.error_code == ErrorCode.TIMEOUT
-    assert response.summary.wall_time >= 0.3
+    assert response.summary.iterations == HOLD_AT
+    assert response.summary.wall_time >= timeout
+
+
+@pytest.mark.slow
+def test_timeout_bounds_the_set_up_of_a_big_request(harness):
+    """
+    Issue 10 defect 2: 2001 knots in 2 s runs out in its set-up, and the worker stays.
+
+    Building the structure and the guess count against the timeout and stop
+    between their steps, so the core answers ``TIMEOUT`` itself, naming the
+    phase (also in the log), and the watchdog never kills the worker. The
+    time to the answer is a lower bound here; its figure is in the README.
+    """
+    from mctraj_planner.log.reader import read_log
+    worker = harness.node.workers['arm']
+    pid, restarts = worker.pid, worker.restarts
+    sent = time.monotonic()
+    response = harness.call(plan_request('arm', default_goal(harness, 'arm'), knots=2001,
+                                         timeout=2.0))
+    elapsed = time.monotonic() - sent
+    assert response.error_code == ErrorCode.TIMEOUT, response.message
+    phases = ('checking the request', 'building the problem structure (2001 knots)',
+              'computing the initial guess', 'setting up Ipopt')
+    assert (any(f'timeout while {phase}' in response.message for phase in phases)
+            or 'stopped at its time limit of 2 s' in response.message), response.message
+    assert elapsed >= 2.0
+    assert worker.pid == pid and worker.restarts == restarts, 'the watchdog killed the worker'
+    solves = [solve for path in harness.node.log_paths for solve in read_log(path).solves]
+    mine = [s for s in solves if s.solve_id == response.summary.solve_id]
+    assert len(mine) == 1 and mine[0].summary.message == response.message
+    # No time limit on the next one: a loaded machine may need more than the default's 30 s.
+    again = harness.call(plan_request('arm', default_goal(harness, 'arm'), timeout=3600.0),
+                         timeout=3600.0)
+    assert again.success, again.message
 
 
 @pytest.mark.slow
@@ -594,7 +627,9 @@ def test_solver_crash_is_answered_and_the_worker_restarts(harness):
     assert 'SIGSEGV' in response.message and 'restarted' in response.message
     assert 'SIGSEGV' in harness.node.status_msg('arm').last_error
     assert worker.wait_ready(30.0) and worker.pid != pid
-    again = harness.call(plan_request('arm', default_goal(harness, 'arm')))
+    # No time limit: a loaded machine may need more than the default's 30 s for this solve.
+    again = harness.call(plan_request('arm', default_goal(harness, 'arm'), timeout=3600.0),
+                         timeout=3600.0)
     assert again.success, again.message
 
 

@@ -16,6 +16,9 @@ from typing import Optional, Tuple
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import simulate
 from mctraj_planner.core.baseline import inverse_kinematics
+from mctraj_planner.core.deadline import check as deadline_check
+from mctraj_planner.core.deadline import CHECK_EVERY
+from mctraj_planner.core.deadline import Deadline
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
@@ -24,6 +27,7 @@ INITIAL_GUESSES = ('paper', 'gravity_compensation', 'interpolation', 'warm')
 IK_REACH_TOL = 1e-4
 IK_RESTARTS = 8
 IK_SEED = 7
+GUESS_PHASE = 'computing the initial guess'
 
 
 def reach_bound(model) -> Tuple[float, np.ndarray]:
@@ -85,18 +89,30 @@ def goal_configuration(model, goal: np.ndarray, orientation: Optional[np.ndarray
     return best
 
 
-def static_guess(model, x: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """Gravity-compensating torques and multipliers for each pose; (K, nu), (K, nj, 5)."""
-    pairs = [simulate.gravity_compensation(model, xk) for xk in x]
+def static_guess(model, x: np.ndarray,
+                 deadline: Optional[Deadline] = None) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Gravity-compensating torques and multipliers for each pose; (K, nu), (K, nj, 5).
+
+    ``deadline`` is checked every :data:`.deadline.CHECK_EVERY` poses.
+    """
+    pairs = []
+    for k, xk in enumerate(x):
+        if k % CHECK_EVERY == 0:
+            deadline_check(deadline, GUESS_PHASE)
+        pairs.append(simulate.gravity_compensation(model, xk))
     return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
 
-def initial_guess(prep, problem, request: PlanRequest, sim_cache: dict) -> tuple:
+def initial_guess(prep, problem, request: PlanRequest, sim_cache,
+                  deadline: Optional[Deadline] = None) -> tuple:
     """
     Build poses, torques, multipliers, reference attitudes and warm-start duals.
 
-    ``sim_cache`` keeps the paper guess's forward simulations (deterministic
-    in robot, shape, start and torque slope), so a repeat solve redoes none.
+    ``sim_cache`` (a mapping; the planner's is a :class:`~.lru.LRU`) keeps the
+    paper guess's forward simulations (deterministic in robot, shape, start
+    and torque slope), so a repeat solve redoes none. ``deadline`` is checked
+    between the steps of the per-knot loops (:mod:`.deadline`).
     """
     model, n, h = prep.model, prep.knots, prep.h
     lim = np.where(np.isfinite(model.effort_limit), model.effort_limit, np.inf)
@@ -115,7 +131,7 @@ def initial_guess(prep, problem, request: PlanRequest, sim_cache: dict) -> tuple
                              axis=-1)
             theta[0] = prep.theta0
             x = kinematics.forward_kinematics(model, theta)
-            u, lam = static_guess(model, x[1:-1])
+            u, lam = static_guess(model, x[1:-1], deadline)
             u = np.concatenate([u, u[-1:]])
     elif prep.guess == 'interpolation':
         theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
@@ -123,7 +139,7 @@ def initial_guess(prep, problem, request: PlanRequest, sim_cache: dict) -> tuple
         ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
         x = kinematics.forward_kinematics(model, ref_theta)
         x[:2] = prep.x_start
-        u, lam = static_guess(model, x[1:-1])
+        u, lam = static_guess(model, x[1:-1], deadline)
         u = np.concatenate([u, u[-1:]])
     else:
         x = np.broadcast_to(prep.x_start[0], (n, model.nb, 7)).copy()
@@ -135,8 +151,11 @@ def initial_guess(prep, problem, request: PlanRequest, sim_cache: dict) -> tuple
             if key not in sim_cache:
                 try:
                     sim_cache[key] = simulate.simulate(
-                        model, prep.x_start[0], prep.x_start[1], u, h)[1]
-                except MctrajError:
+                        model, prep.x_start[0], prep.x_start[1], u, h,
+                        check=lambda: deadline_check(deadline, GUESS_PHASE))[1]
+                except MctrajError as exc:
+                    if exc.code in (ErrorCode.TIMEOUT, ErrorCode.CANCELLED):
+                        raise  # the request's deadline, not a failed simulation
                     sim_cache[key] = np.broadcast_to(
                         simulate.gravity_compensation(model, x[1])[1], (n - 2, model.nj, 5))
             lam = sim_cache[key].copy()

@@ -6,7 +6,8 @@ One Ipopt run on a problem: the callback adapter, the iteration stream and the s
 :class:`IpoptAdapter` is the object cyipopt calls: it times the problem's
 callbacks, turns a non-finite value into an evaluation error (Ipopt then
 shortens the step), streams an :class:`IterationInfo` after every iteration
-and stops the solve within one iteration on cancel or at its deadline.
+and stops the solve within one iteration on cancel or at its deadline (or before
+an iteration as long as the last that would end past it).
 :func:`run_ipopt` sets a problem up for Ipopt (bounds, options, scaling,
 warm-start duals) and solves it once. :data:`IPOPT_STATUS` names Ipopt's
 return codes.
@@ -43,7 +44,10 @@ class IpoptAdapter:
         self.iterations = 0
         self.regularised = 0
         self.stop_reason = None
-        self.start = time.perf_counter()
+        self.start = self._resumed = time.perf_counter()
+        # Ipopt's time to its first iteration, then of its latest iteration (ours excluded).
+        self.first_iteration = None
+        self.iteration_time = 0.0
         # With hessian_approximation limited-memory Ipopt never calls hessian().
         self.exact_hessian = bool(exact_hessian)
 
@@ -86,7 +90,12 @@ class IpoptAdapter:
         self.iterations = int(iter_count)
         if regularization_size > 0:
             self.regularised += 1
-        elapsed = time.perf_counter() - self.start
+        now = time.perf_counter()
+        if self.first_iteration is None:
+            self.first_iteration = now - self.start
+        else:
+            self.iteration_time = now - self._resumed
+        elapsed = now - self.start
         if self.on_iteration is not None:
             self.on_iteration(IterationInfo(
                 iteration=int(iter_count), objective=float(obj_value), inf_pr=float(inf_pr),
@@ -97,9 +106,11 @@ class IpoptAdapter:
         if self.cancel is not None and self.cancel.is_set():
             self.stop_reason = ErrorCode.CANCELLED
             return False
-        if time.perf_counter() > self.deadline:
+        # Past the deadline, or the next iteration (as long as this one) would end past it.
+        if time.perf_counter() + self.iteration_time > self.deadline:
             self.stop_reason = ErrorCode.TIMEOUT
             return False
+        self._resumed = time.perf_counter()
         return True
 
 

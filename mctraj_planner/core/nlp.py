@@ -64,7 +64,11 @@ from mctraj_planner.core.constraints import CONSTRAINTS
 from mctraj_planner.core.constraints import INF
 from mctraj_planner.core.constraints import LAST_STAGE
 from mctraj_planner.core.costs import COSTS
+from mctraj_planner.core.deadline import check as deadline_check
 import numpy as np
+
+# Entries of a sparsity pattern merged between two deadline checks (some 10 ms of work).
+FINISH_CHUNK = 2**17
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,16 +131,41 @@ class _Assembler:
         self._rows.append(r)
         self._cols.append(c)
 
-    def finish(self):
-        """Merge the registered entries into the unique nonzeros (``rows``, ``cols``, ``nnz``)."""
+    def finish(self, deadline=None, phase='merging the sparsity'):
+        """
+        Merge the registered entries into the unique nonzeros (``rows``, ``cols``, ``nnz``).
+
+        The entries are merged in buckets of consecutive rows of at most about
+        :data:`FINISH_CHUNK` entries each, so the ``deadline``
+        (:class:`~.deadline.Deadline`) is checked between steps of bounded
+        size whatever the problem's size; the result is that of one
+        ``np.unique`` over every key ``row * n_cols + col`` (a bucket's keys
+        all precede the next bucket's).
+        """
         rows = np.concatenate(self._rows)
         cols = np.concatenate(self._cols)
-        key = rows * self.n_cols + cols
-        uniq, self.inverse = np.unique(key, return_inverse=True)
+        del self._rows, self._cols
+        per_row = np.bincount(rows)
+        row_bucket = (np.cumsum(per_row) - per_row) // FINISH_CHUNK
+        n_buckets = int(row_bucket[-1]) + 1 if row_bucket.size else 0
+        bucket = row_bucket[rows].astype(np.uint16 if n_buckets <= 2**16 else np.int64)
+        # A stable sort of 16-bit keys is a radix sort: linear in the entries.
+        order = np.argsort(bucket, kind='stable')
+        bounds = np.concatenate([[0], np.cumsum(np.bincount(bucket, minlength=n_buckets))])
+        self.inverse = np.empty(rows.size, dtype=np.intp)
+        uniq, offset = [], 0
+        for b in range(n_buckets):
+            deadline_check(deadline, phase)
+            entries = order[bounds[b]:bounds[b + 1]]
+            keys, inverse = np.unique(rows[entries] * self.n_cols + cols[entries],
+                                      return_inverse=True)
+            self.inverse[entries] = inverse + offset
+            offset += keys.size
+            uniq.append(keys)
+        uniq = np.concatenate(uniq) if uniq else np.zeros(0, dtype=np.int64)
         self.rows = (uniq // self.n_cols).astype(np.int32)
         self.cols = (uniq % self.n_cols).astype(np.int32)
         self.nnz = uniq.size
-        del self._rows, self._cols
 
     def assemble(self, values):
         """Sum the piece values (a list in registration order, each broadcastable to (K, a, b))."""
@@ -161,6 +190,9 @@ class TrajectoryProblem:
     weights : CostWeights
     orientation_goal : bool
         Whether the goal constrains the end-effector body attitude.
+    deadline : Deadline, optional
+        Checked between the steps of building the structure
+        (:mod:`.deadline`): a request out of time stops here with ``TIMEOUT``.
 
     Per-solve data (start state, goal, reference attitudes, tolerance) are
     set with :meth:`set_parameters` without touching the structure. The
@@ -169,12 +201,13 @@ class TrajectoryProblem:
 
     """
 
-    def __init__(self, model, knots, h, weights, orientation_goal=False):
+    def __init__(self, model, knots, h, weights, orientation_goal=False, deadline=None):
         if knots < 3:
             raise ValueError('knots must be >= 3')
         self.model = model
         self.knots = n = int(knots)
         self.h = float(h)
+        self._deadline = deadline
         self.weights = weights
         self.orientation_goal = bool(orientation_goal)
         nb, nj, nu = model.nb, model.nj, model.nu
@@ -207,6 +240,7 @@ class TrajectoryProblem:
         self.row_angle, self.row_joint_step = rows['angle'], rows['joint_step']
         self.terms = [term() for term in COSTS]
         self._build_structure()
+        self._deadline = None
         self._cache_key = None
         self.x_start = None
 
@@ -233,10 +267,12 @@ class TrajectoryProblem:
         the last bits: the stages keep the order with which the benchmark
         figures were measured (the discrete Lagrangian and joint rows first).
         """
+        phase = f'building the problem structure ({self.knots} knots)'
         self.jac = _Assembler(self.n)
         self.hess = _Assembler(self.n, lower=True)
         for block in self.blocks:
             for rows, cols, pattern in block.jacobian_structure(self):
+                deadline_check(self._deadline, phase)
                 self.jac.add(rows, cols, pattern)
         pieces = []  # (stage, registration index, piece)
         for block in self.blocks:
@@ -250,11 +286,12 @@ class TrajectoryProblem:
             pieces += [(LAST_STAGE, len(pieces) + i, piece) for i, piece in enumerate(structure)]
         pieces.sort(key=lambda item: item[:2])
         for *_, piece in pieces:
+            deadline_check(self._deadline, phase)
             self.hess.add(*piece)
         # hessian() lists the values in registration order; this is their summation order.
         self._hess_order = [index for _, index, _ in pieces]
-        self.jac.finish()
-        self.hess.finish()
+        self.jac.finish(self._deadline, phase)
+        self.hess.finish(self._deadline, phase)
 
     # ------------------------------------------------------------------ parameters
 

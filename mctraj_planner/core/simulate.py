@@ -12,6 +12,7 @@ projection.
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import pose
+from mctraj_planner.core.deadline import CHECK_EVERY
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 
@@ -113,7 +114,7 @@ def _check_step_inputs(h, *arrays):
         raise MctrajError(ErrorCode.INVALID_REQUEST, 'simulation inputs must be finite')
 
 
-def simulate(model, x0, x1, u, h):
+def simulate(model, x0, x1, u, h, check=None):
     """
     Roll the variational integrator forward.
 
@@ -129,6 +130,9 @@ def simulate(model, x0, x1, u, h):
         Torques; u[k] is held on [t_k, t_{k+1}].
     h : float
         Time step, s.
+    check : callable, optional
+        Called every :data:`.deadline.CHECK_EVERY` steps (e.g. a request's
+        deadline check, which raises to stop the simulation).
 
     Returns
     -------
@@ -145,6 +149,8 @@ def simulate(model, x0, x1, u, h):
     x[1] = x1
     guess = None
     for k in range(1, n - 1):
+        if check is not None and k % CHECK_EVERY == 1:
+            check()
         x[k + 1], lam[k - 1] = step(model, x[k - 1], x[k], u[k - 1], u[k], h, guess)
         guess = lam[k - 1]
     return x, lam

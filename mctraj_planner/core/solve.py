@@ -33,7 +33,6 @@ module; ``auto`` takes the robot setting):
     shape; otherwise its joint trajectory resampled to the new knots).
 """
 
-import collections
 import logging
 import threading
 import time
@@ -52,12 +51,17 @@ from mctraj_planner.core import request as requests
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import simulate
 from mctraj_planner.core import validation as checks
+from mctraj_planner.core.deadline import Deadline
+from mctraj_planner.core.lru import LRU
 from mctraj_planner.core.types import PlanRequest, PlanResult, SolveStats
 from mctraj_planner.errors import clip_text, ErrorCode, invalid, MctrajError
 import numpy as np
 
 # Problem structures a Planner keeps (least recently used dropped first).
 MAX_CACHED_PROBLEMS = 4
+# Forward simulations of the paper guess a Planner keeps (one per robot, shape, start, slope;
+# an arm at 2001 knots: 0.5 MB each).
+MAX_CACHED_GUESSES = 16
 LOG = logging.getLogger(__name__)
 # A step row at most this far from its bound counts as active (in a failure message).
 STEP_ACTIVE_TOL = 1e-6
@@ -79,14 +83,19 @@ class Planner:
         Most problem structures (and gravity variants) kept, least recently
         used dropped first, so that a long-running worker serving varied knot
         counts has bounded memory.
+    max_guesses : int
+        Most forward simulations of the paper guess kept (the same way).
 
     """
 
-    def __init__(self, robots=(), max_problems=MAX_CACHED_PROBLEMS):
+    def __init__(self, robots=(), max_problems=MAX_CACHED_PROBLEMS,
+                 max_guesses=MAX_CACHED_GUESSES):
         self._robots = {}
         self.max_problems = int(max_problems)
-        self._problems = collections.OrderedDict()
-        self._guesses = {}
+        self._problems = LRU(self.max_problems)
+        self._guesses = LRU(int(max_guesses))
+        # Seconds of Ipopt's first iteration per structural nonzero, on the latest solve.
+        self._first_iteration_rate = None
         self._lock = threading.Lock()
         for model in robots:
             self.add_robot(model)
@@ -94,9 +103,8 @@ class Planner:
     def add_robot(self, model: mechanism.MechanismModel) -> None:
         """Make ``model`` plannable under ``model.name`` (replacing any robot of that name)."""
         self._robots[model.name] = model
-        self._problems = collections.OrderedDict(
-            (k, v) for k, v in self._problems.items() if k[0] != model.name)
-        self._guesses = {k: v for k, v in self._guesses.items() if k[0][0] != model.name}
+        self._problems.drop(lambda key: key[0] == model.name)
+        self._guesses.drop(lambda key: key[0][0] == model.name)
 
     @property
     def robot_names(self) -> Tuple[str, ...]:
@@ -141,26 +149,28 @@ class Planner:
     # ------------------------------------------------------------------ solving
 
     def problem(self, model: mechanism.MechanismModel, knots: int, h: float,
-                orientation_goal: bool, coordinates: str = 'maximal') -> tuple:
+                orientation_goal: bool, coordinates: str = 'maximal',
+                deadline: Optional[Deadline] = None) -> tuple:
         """
         Return the cached problem of a robot, shape and formulation.
 
         :class:`nlp.TrajectoryProblem` for maximal coordinates,
         :class:`minimal.MinimalProblem` for minimal ones; both offer the same
-        interface to the rest of the solve.
+        interface to the rest of the solve. A new structure is built under
+        ``deadline`` (:mod:`.deadline`): out of time it raises ``TIMEOUT`` and
+        nothing is cached.
         """
         key = (model.name, tuple(model.gravity), knots, round(h, 12), orientation_goal,
                coordinates)
         with self._lock:
-            if key in self._problems:
-                self._problems.move_to_end(key)
-            else:
+            if key not in self._problems:
                 weights = nlp.CostWeights(**dict(model.settings['cost']))
-                kind = minimal.MinimalProblem if coordinates == 'minimal' else (
-                    nlp.TrajectoryProblem)
-                self._problems[key] = kind(model, knots, h, weights, orientation_goal)
-                while len(self._problems) > self.max_problems:
-                    self._problems.popitem(last=False)
+                if coordinates == 'minimal':
+                    built = minimal.MinimalProblem(model, knots, h, weights, orientation_goal)
+                else:
+                    built = nlp.TrajectoryProblem(model, knots, h, weights, orientation_goal,
+                                                  deadline=deadline)
+                self._problems[key] = built
             return self._problems[key], key
 
     def plan(self, request: PlanRequest, on_iteration: Optional[Callable] = None,
@@ -185,18 +195,26 @@ class Planner:
         Raises
         ------
         MctrajError
-            For bad requests, before any solve.
+            For bad requests, before any solve; ``TIMEOUT`` (or
+            ``CANCELLED``) when the request's time runs out (or it is
+            cancelled) before Ipopt starts, naming the phase
+            (:mod:`.deadline`: checking the request, building the problem
+            structure, the initial guess, setting up Ipopt).
 
         """
         t_start = time.perf_counter()
         prep = self._prepare(request)
+        # The timeout bounds the whole request, from its start (the checks above count).
+        deadline = Deadline(prep.timeout, cancel, start=t_start)
+        deadline.check('checking the request')
         model = prep.model
         t_build = time.perf_counter()
         problem, key = self.problem(model, prep.knots, prep.h, prep.orientation is not None,
-                                    request.coordinates)
+                                    request.coordinates, deadline=deadline)
         t_build = time.perf_counter() - t_build
         t_guess = time.perf_counter()
-        x0, u0, lam0, q_ref, warm = guesses.initial_guess(prep, problem, request, self._guesses)
+        x0, u0, lam0, q_ref, warm = guesses.initial_guess(prep, problem, request, self._guesses,
+                                                          deadline)
         t_guess = time.perf_counter() - t_guess
         problem.set_parameters(prep.x_start, prep.goal, prep.tolerance, prep.orientation, q_ref,
                                # A joint turns by at most its parent's plus its child's turn.
@@ -209,10 +227,12 @@ class Planner:
         options = dict(prep.options)
         options['hessian_approximation'] = ('exact' if request.hessian == 'exact'
                                             else 'limited-memory')
-        options.setdefault('max_wall_time', float(prep.timeout))
+        nonzeros = problem.jac.nnz + (problem.hess.nnz if request.hessian == 'exact' else 0)
+        deadline.check('setting up Ipopt', needed=nonzeros * (self._first_iteration_rate or 0.0))
+        options.setdefault('max_wall_time', max(deadline.remaining(), 1e-3))
         options = linsolve.kkt_solver_options(options, problem.n + problem.m)
-        adapter = ipopt_run.IpoptAdapter(problem, on_iteration, cancel,
-                                         t_start + prep.timeout, request.hessian == 'exact')
+        adapter = ipopt_run.IpoptAdapter(problem, on_iteration, cancel, deadline.at,
+                                         request.hessian == 'exact')
         z, info, t_setup, t_solve = ipopt_run.run_ipopt(problem, adapter, options, z0, warm,
                                                         model.effort_limit)
         fallback = linsolve.fallback_options(options, info['status'])
@@ -224,6 +244,8 @@ class Planner:
                 problem, adapter, options, z0, warm, model.effort_limit)
             t_setup += t_setup_again
             t_solve += t_solve_again
+        if adapter.first_iteration is not None:
+            self._first_iteration_rate = adapter.first_iteration / max(nonzeros, 1)
         result = self._result(request, prep, problem, key, z, info, adapter, options)
         stats = result.stats
         stats.time_build = t_build + t_setup

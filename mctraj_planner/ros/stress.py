@@ -572,12 +572,19 @@ class Run:
         return holder, thread, sent
 
     def _first_iteration(self, sent):
-        """Wait for the first iteration of an arm solve seen after ``sent``; its arrival."""
+        """
+        Wait for the first iteration of a new arm solve; return when it arrived.
+
+        New: first seen after ``sent``, and not the solve of an earlier answer
+        (whose last iterations may arrive after it answered).
+        """
         found = []
+        answered = {answer.solve_id for _, answer in self.answers}
 
         def iterating():
-            found[:] = [seen['first'] for seen in self.harness.iterations.values()
-                        if seen['robot'] == 'arm' and seen['first'] > sent]
+            found[:] = [seen['first'] for solve_id, seen in self.harness.iterations.items()
+                        if seen['robot'] == 'arm' and seen['first'] > sent
+                        and solve_id not in answered]
             return bool(found)
 
         return found[0] if self.harness.wait_for(iterating, PLAN_WAIT) else None

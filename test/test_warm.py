@@ -62,6 +62,14 @@ def test_a_named_guess_an_own_warm_start_or_the_same_goal_solve_cold():
     assert warm.WarmStarts(radius=0.0).choose(_request([0.51, 0.0, 0.5])) is None
 
 
+def test_only_successful_results_with_a_solution_are_kept():
+    starts = warm.WarmStarts(radius=0.1)
+    for result in ('done', ('done', 'x'), None, types.SimpleNamespace(success=True),
+                   types.SimpleNamespace(success=True, solution=None)):
+        starts.remember(_request([0.5, 0.0, 0.5]), result)
+    assert starts.choose(_request([0.51, 0.0, 0.5])) is None
+
+
 def test_the_history_is_bounded():
     starts = warm.WarmStarts(radius=1.0, size=2)
     for i in range(3):

@@ -85,7 +85,12 @@ def _line(name, entry):
             f'; of which copies ~{entry["time_cyipopt_copies_s"]:.3f}, linear solver '
             f'{entry["time_linear_solver_s"]:.3f}); {entry["factorizations_per_iteration"]:.2f}'
             f' factorizations/it; build first {entry["first_build_s"]:.3f} s, repeat '
-            f'{entry["repeat_build_s"]:.3f} s; cost {cost:.6g}')
+            f'{entry["repeat_build_s"]:.3f} s; cost {cost:.6g}; CPU '
+            f'{entry["cpu_total_s"]:.3f} s: callbacks '
+            f'{100 * entry["cpu_callbacks_fraction"]:.0f}%, copies '
+            f'{100 * entry["cpu_copies_fraction"]:.0f}%, linear solver '
+            f'{100 * entry["cpu_linear_solver_fraction"]:.0f}%, rest of Ipopt '
+            f'{100 * entry["cpu_ipopt_other_fraction"]:.0f}%')
 
 
 def _warm(args: argparse.Namespace) -> int:

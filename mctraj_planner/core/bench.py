@@ -22,6 +22,8 @@ from mctraj_planner.core.types import PlanResult
 BENCH_PROBLEMS = {'acrobot': ('acrobot', None), 'arm': ('arm', None), 'arm_nograv': ('arm', 0.0)}
 
 _FACTORIZATIONS = re.compile(r'Number of trial factorizations performed:\s+(\d+)')
+_TIMER_CPU = re.compile(
+    r'^\s*(\S[^.:]*?)\.*:\s+([-\d.e+]+)\s+\(sys:\s+([-\d.e+]+)\s+wall:')
 _TIMER = re.compile(
     r'^\s*(\S[^.:]*?)\.*:\s+[-\d.e+]+\s+\(sys:\s+[-\d.e+]+\s+wall:\s+([-\d.e+]+)\)')
 
@@ -79,6 +81,11 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
         m = _TIMER.match(line)
         if m:
             timers[m.group(1).strip()] = float(m.group(2))
+    cpu = {}
+    for line in text.splitlines():
+        m = _TIMER_CPU.match(line)
+        if m:
+            cpu[m.group(1).strip()] = float(m.group(2)) + float(m.group(3))
     factorizations = sum(int(n) for n in _FACTORIZATIONS.findall(text))
     evals = timers.get('Function Evaluations', float('nan'))
     # MUMPS runs inside the augmented-system solves (its factorization timer stays 0).
@@ -90,7 +97,41 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
         'time_cyipopt_copies_s': evals - result.stats.time_callbacks,
         'time_linear_solver_s': linear,
         'time_ipopt_other_s': timers.get('OverallAlgorithm', float('nan')) - evals - linear,
+        **cpu_split(cpu, result.stats.time_callbacks_cpu),
     }
+
+
+def cpu_split(cpu: dict, callbacks: float) -> dict:
+    """
+    Split the solve's CPU time: our callbacks, cyipopt's copies, the linear solver, the rest.
+
+    Parameters
+    ----------
+    cpu : dict
+        Ipopt's timers (user plus system CPU seconds) by name.
+    callbacks : float
+        CPU seconds inside our callbacks (``SolveStats.time_callbacks_cpu``).
+
+    Returns
+    -------
+    dict
+        ``cpu_total_s`` (Ipopt's whole algorithm) and, in seconds and as a
+        fraction of it, ``cpu_callbacks``, ``cpu_copies`` (Ipopt's function
+        evaluations less our callbacks: cyipopt's element-wise value copies and
+        its Python calls), ``cpu_linear_solver`` and ``cpu_ipopt_other``.
+        Unlike wall times these hold on a loaded machine.
+
+    """
+    total = cpu.get('OverallAlgorithm', float('nan'))
+    evals = cpu.get('Function Evaluations', float('nan'))
+    linear = cpu.get('StdAugSystemSolverMultiSolve', float('nan'))
+    parts = {'cpu_callbacks': callbacks, 'cpu_copies': evals - callbacks,
+             'cpu_linear_solver': linear, 'cpu_ipopt_other': total - evals - linear}
+    out = {'cpu_total_s': total}
+    for name, value in parts.items():
+        out[f'{name}_s'] = value
+        out[f'{name}_fraction'] = value / total if total > 0 else float('nan')
+    return out
 
 
 def run_problem(problem: str, repeat: int = 3, hessian: str = 'exact',

@@ -41,6 +41,7 @@ class IpoptAdapter:
         self.cancel = cancel
         self.deadline = deadline
         self.time_callbacks = 0.0
+        self.cpu_callbacks = 0.0
         self.iterations = 0
         self.regularised = 0
         self.stop_reason = None
@@ -52,11 +53,12 @@ class IpoptAdapter:
         self.exact_hessian = bool(exact_hessian)
 
     def _timed(self, fun, *args):
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         try:
             return fun(*args)
         finally:
             self.time_callbacks += time.perf_counter() - t
+            self.cpu_callbacks += time.process_time() - cpu
 
     def objective(self, z):
         f = self._timed(self.problem.objective, z)

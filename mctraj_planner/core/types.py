@@ -158,7 +158,8 @@ class SolveStats:
     and the cyipopt problem, ``time_guess`` the initial guess (inverse
     kinematics, forward simulation), ``time_callbacks`` inside our Ipopt
     callbacks, ``time_ipopt`` the rest of the solve (Ipopt, MUMPS and
-    cyipopt's copies). ``regularised_iterations`` counts the iterations whose
+    cyipopt's copies); ``time_callbacks_cpu`` is the process CPU time of the
+    callbacks (robust to a loaded machine). ``regularised_iterations`` counts the iterations whose
     KKT matrix needed an inertia correction. ``fidelity`` is the RMS gap
     between the planned torques and those pinocchio's RNEA needs for the
     planned joint trajectory, relative to the RMS planned torque
@@ -171,6 +172,7 @@ class SolveStats:
     time_guess: float = 0.0
     time_callbacks: float = 0.0
     time_ipopt: float = 0.0
+    time_callbacks_cpu: float = 0.0
     n_variables: int = 0
     n_constraints: int = 0
     nnz_jac: int = 0

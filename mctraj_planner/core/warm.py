@@ -81,8 +81,10 @@ class WarmStarts:
         self._history = collections.deque(maxlen=int(size))
 
     def remember(self, request: PlanRequest, result: PlanResult) -> None:
-        """Keep a successful maximal-coordinate solve (others are never warm starts)."""
-        if result.success and 'z' in (result.solution or {}):
+        """Keep a successful maximal-coordinate solve (anything else is never a warm start)."""
+        solution = getattr(result, 'solution', None)
+        if getattr(result, 'success', False) is True and isinstance(solution, dict) and (
+                'z' in solution):
             self._history.append((dataclasses.replace(request, warm_start=None), result))
 
     def choose(self, request: PlanRequest) -> Optional[PlanResult]:

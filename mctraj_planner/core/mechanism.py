@@ -269,7 +269,8 @@ def _physics(text, given, start=None):
     ``start`` value (:func:`~.urdf.off_chain_joints`).
     """
     locked = dict(given.get('locked_joints') or {})
-    explicit = _cached(('urdf', text, robot_settings.hashable(robot_settings.freeze(locked))),
+    # Unchecked: a joint that the chain leaves out may be of any kind (cached apart).
+    explicit = _cached(('unchecked', text, robot_settings.hashable(robot_settings.freeze(locked))),
                        lambda: _parse(text, locked, check=False))
     ee_link = given.get('ee_link') or explicit.defaults['ee_link']
     auto = urdf_io.off_chain_joints(explicit.pin_model, ee_link,

@@ -213,8 +213,8 @@ def off_chain_joints(pin_model: pinocchio.Model, ee_link: str,
     pin_model : pinocchio.Model
         The URDF's model (explicitly locked joints already removed).
     ee_link : str
-        The end-effector link; unknown links lock nothing (the model build
-        reports them).
+        The end-effector link; an unknown link or one fixed to the root locks
+        nothing (the model build reports them).
     start : mapping, optional
         The settings' start angles, joint -> value.
 
@@ -227,6 +227,8 @@ def off_chain_joints(pin_model: pinocchio.Model, ee_link: str,
     if not pin_model.existFrame(ee_link, pinocchio.FrameType.BODY):
         return {}
     jid = pin_model.frames[pin_model.getFrameId(ee_link, pinocchio.FrameType.BODY)].parentJoint
+    if jid == 0:
+        return {}  # an end effector on the root does not move: the model build says so
     chain = set()
     while jid > 0:
         chain.add(jid)

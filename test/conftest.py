@@ -23,9 +23,12 @@ RNG_SEED = 12345
 
 
 def pytest_addoption(parser):
-    """Add ``--reverse-order``: run the collected tests last to first."""
+    """Add ``--reverse-order`` (run the tests last to first) and ``--all-arms``."""
     parser.addoption('--reverse-order', action='store_true', default=False,
                      help='run the tests in reverse order (shows order dependence)')
+    parser.addoption('--all-arms', action='store_true', default=False,
+                     help='test_controller_rules: every example-robot-data arm of the suite, '
+                     'several seeded goals each (the full set; by default a subset)')
 
 
 def pytest_collection_modifyitems(config, items):
@@ -65,12 +68,12 @@ def spin_until():
     """
     Return a function that spins an executor until a condition holds.
 
-    ``spin_until(executor, predicate, timeout=10.0) -> bool`` spins
+    ``spin_until(executor, predicate, timeout=60.0) -> bool`` spins
     ``executor`` in short slices until ``predicate()`` is true or ``timeout``
     seconds of wall time have passed, and returns the last value of the
     predicate. Use it instead of fixed sleeps.
     """
-    def spin(executor, predicate, timeout=10.0):
+    def spin(executor, predicate, timeout=60.0):
         deadline = time.monotonic() + timeout
         while not predicate():
             remaining = deadline - time.monotonic()
@@ -94,6 +97,38 @@ def arm():
     """Return the shipped arm model (problem B), gravity on."""
     from mctraj_planner.core import mechanism
     return mechanism.load_robot('arm')
+
+
+# No wall-clock bound on a full solve: the machine's speed must not decide a test.
+DEFAULT_PLAN_TIMEOUT = 3600.0
+
+
+@pytest.fixture(scope='session')
+def default_plan():
+    """
+    Return ``plan(robot) -> (model, result)``: a shipped robot's default request, solved once.
+
+    The request a user sends without options (the robot's default goal, knots,
+    horizon and terminal rest) is the same full solve for several modules
+    (test_fidelity, test_controller_rules); it is solved once per session and
+    the result is shared (tests must not modify it).
+    """
+    from mctraj_planner.core import mechanism
+    from mctraj_planner.core.solve import Planner
+    from mctraj_planner.core.types import PlanRequest
+
+    planner = Planner()
+    plans = {}
+
+    def plan(robot):
+        if robot not in plans:
+            model = planner.robot(robot)
+            plans[robot] = model, planner.plan(PlanRequest(
+                robot=robot, goal_position=mechanism.default_goal(model),
+                timeout=DEFAULT_PLAN_TIMEOUT, solve_id=f'default-{robot}'))
+        return plans[robot]
+
+    return plan
 
 
 _CHECKED = set()

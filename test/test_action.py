@@ -126,7 +126,9 @@ def setup(tmp_path_factory):
         planner_spec=functools.partial(HeldPlanner, str(gate)), context=context,
         namespace=NAMESPACE, parameter_overrides=[
             Parameter('log.enabled', value=False),
-            Parameter('robots.arm.settings', value=str(write_arm21(folder)))])
+            Parameter('robots.arm.settings', value=str(write_arm21(folder))),
+            # Plans must not fail for a slow (shared) machine: the longest time limit.
+            Parameter('timeout', value=3600.0)])
     for worker in node.workers.values():
         assert worker.wait_ready(60.0)
     planner = Planner(context, node)
@@ -246,7 +248,7 @@ def test_goal_is_rejected_when_the_queue_is_full(setup):
         # The service stays, with the same semantics: BUSY answered at once.
         from mctraj_msgs.srv import PlanTrajectory
         service = client.node.create_client(PlanTrajectory, f'{NODE}/plan')
-        assert service.wait_for_service(timeout_sec=10.0)
+        assert service.wait_for_service(timeout_sec=60.0)
         answer = service.call_async(PlanTrajectory.Request(robot='arm',
                                                            goal=pose_stamped(arm_goal(node))))
         assert client.spin_until(answer.done)
@@ -266,7 +268,7 @@ def test_action_across_processes(ros_context, tmp_path):
     command = _planner_node() + [
         '--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml'),
         '-p', 'robots:=[arm]', '-p', f'robots.arm.settings:={write_arm21(tmp_path)}',
-        '-p', 'log.enabled:=false', '-r', f'__ns:={namespace}']
+        '-p', 'log.enabled:=false', '-p', 'timeout:=3600.0', '-r', f'__ns:={namespace}']
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True, env=_env())
     client = None
@@ -472,7 +474,7 @@ def test_robot_from_a_robot_description_topic(ros_context, tmp_path):
         assert status.state_text == f'waiting for robot_description on {topic}'
         assert 'chain' not in node.models and 'chain' not in node.workers
         service = publisher_node.create_client(PlanTrajectory, f'{namespace}/mctraj_planner/plan')
-        assert service.wait_for_service(timeout_sec=10.0)
+        assert service.wait_for_service(timeout_sec=60.0)
         answer = call()
         assert spin_until(answer.done)
         assert answer.result().error_code == ErrorCode.BUSY

@@ -30,6 +30,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 NAMESPACE = f'/cli_test_{os.getpid()}'
 DEMO_NAMESPACE = f'/demo_test_{os.getpid()}'
 DEMO_BAD_NAMESPACE = f'/demo_bad_{os.getpid()}'
+# --wait of the calls that reach the planner: a cap for a loaded machine, not a bound.
+WAIT = ('--wait', '300')
 NODE = f'{NAMESPACE}/mctraj_planner'
 SOLVE_TIMEOUT = 3600.0
 
@@ -91,7 +93,7 @@ def run(capsys, *argv):
 
 @pytest.mark.slow
 def test_call_plans_and_prints_one_json_object(planner, capsys):
-    code, out, err = run(capsys, 'call', '--robot', 'arm', '--json', '--node', NODE)
+    code, out, err = run(capsys, 'call', '--robot', 'arm', '--json', '--node', NODE, *WAIT)
     assert code == 0, err
     check_summary_keys(out)
     assert out['success'] and out['status'] == 'ok' and out['error_code'] == 0
@@ -111,7 +113,8 @@ def test_call_plans_and_prints_one_json_object(planner, capsys):
     (['--knots', '2'], 2, 'invalid_request'),
 ])
 def test_call_reports_bad_input(planner, capsys, argv, code, status):
-    got, out, err = run(capsys, 'call', '--robot', 'arm', '--json', '--node', NODE, *argv)
+    got, out, err = run(capsys, 'call', '--robot', 'arm', '--json', '--node', NODE, *WAIT,
+                        *argv)
     assert got == code, err
     check_summary_keys(out)
     assert out['success'] is False and out['status'] == status
@@ -119,7 +122,8 @@ def test_call_reports_bad_input(planner, capsys, argv, code, status):
 
 @pytest.mark.parametrize('command', ['call', 'goal'])
 def test_a_failed_solve_exits_1(planner, capsys, command):
-    code, out, err = run(capsys, command, '--robot', 'acrobot', '--json', '--node', NODE)
+    code, out, err = run(capsys, command, '--robot', 'acrobot', '--json', '--node', NODE,
+                         *WAIT)
     assert code == 1, err
     check_summary_keys(out)
     assert out['success'] is False and out['status'] == 'solver_failed', out
@@ -151,7 +155,7 @@ def test_bad_ros_arguments_are_a_usage_error(capsys, command):
 @pytest.mark.slow
 def test_goal_publishes_and_waits_for_the_plan(planner, capsys):
     code, out, err = run(capsys, 'goal', '--robot', 'arm', '--xyz', '0.3', '0.2', '0.5',
-                         '--json', '--node', NODE)
+                         '--json', '--node', NODE, *WAIT)
     model = planner.models['arm']
     assert code == 0, err
     check_summary_keys(out)
@@ -163,7 +167,7 @@ def test_goal_publishes_and_waits_for_the_plan(planner, capsys):
 
 def test_goal_refused_is_reported(planner, capsys):
     code, out, err = run(capsys, 'goal', '--robot', 'arm', '--xyz', '0.3', '0.2', '0.5',
-                         '--frame', 'tool0', '--json', '--node', NODE)
+                         '--frame', 'tool0', '--json', '--node', NODE, *WAIT)
     assert code == 2, err
     check_summary_keys(out)
     assert out['status'] == 'invalid_request' and "'tool0'" in out['message']

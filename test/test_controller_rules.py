@@ -17,11 +17,16 @@ and the planned torques within the effort limits, beyond the solver's
 tolerance (``validation.LIMIT_TOL``).
 
 Plans (full solves, marked ``slow``; default settings, goals reached at rest):
-both shipped robots to their default goals, ``test/data/chain5.urdf`` and two
-real arms of ``example-robot-data`` (UR5 and the 7-DOF xArm, whose joints
-range over +-2 pi and [-0.19, 3.93]) planned as a user's URDF to a goal from
-forward kinematics of a seeded random in-limit configuration. The wider sweep
-(more arms and goals) is ``mctraj bench --suite robots``.
+both shipped robots to their default goals (the solves are shared with
+test_fidelity through the session fixture ``default_plan``),
+``test/data/chain5.urdf``, and real arms of ``example-robot-data`` planned as a
+user's URDF (:mod:`mctraj_planner.core.suite`) to goals from forward kinematics
+of seeded random in-limit configurations. CI plans one goal on each of five
+arms (:data:`CI_ARMS`: UR5, the 7-DOF xArm whose joints range over +-2 pi and
+[-0.19, 3.93], Panda, SO-101, UR10); ``pytest test/test_controller_rules.py
+--all-arms -s`` plans :data:`FULL_GOALS` goals on every suite arm (z1 and UR3
+too) and prints each plan's figures. The iteration counts and times of the
+suite are ``mctraj bench --suite robots``.
 """
 
 import math
@@ -42,6 +47,9 @@ FLOAT_EPSILON = float(np.finfo(np.float32).eps)   # std::numeric_limits<float>::
 GOAL_SEED = 17
 # No wall-clock bound on a solve: the machine's speed must not decide a test.
 SOLVE_TIMEOUT = 3600.0
+# The real arms CI plans (one goal each); ``--all-arms`` plans every suite arm, FULL_GOALS each.
+CI_ARMS = ('ur5', 'xarm7', 'panda', 'so101', 'ur10')
+FULL_GOALS = 3
 
 
 def _seconds(duration):
@@ -160,27 +168,24 @@ def planner():
     return Planner()
 
 
+def pytest_generate_tests(metafunc):
+    """Parametrise ``arm_goal``: the CI subset, or every suite arm's goals (``--all-arms``)."""
+    if 'arm_goal' in metafunc.fixturenames:
+        if metafunc.config.getoption('--all-arms'):
+            cases = [(name, k) for name in suite.ARMS for k in range(FULL_GOALS)]
+        else:
+            cases = [(name, 0) for name in CI_ARMS]
+        metafunc.parametrize('arm_goal', cases, ids=[f'{name}-{k}' for name, k in cases])
+
+
 def _chain5():
     settings = robot_settings.default_settings(DATA / 'chain5.urdf')
     settings['ee_link'] = 'tool'
     return mechanism.MechanismModel.from_urdf(DATA / 'chain5.urdf', settings)
 
 
-def _robot_and_goal(planner, name):
-    if name in ('acrobot', 'arm'):
-        model = planner.robot(name)
-        return model, mechanism.default_goal(model)
-    model = _chain5() if name == 'chain5' else suite.load_arm(name)
-    planner.add_robot(model)
-    return model, suite.random_goals(model, 1, seed=GOAL_SEED)[0]
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize('name', ['acrobot', 'arm', 'chain5', 'ur5', 'xarm7'])
-def test_plans_pass_the_controller_and_the_urdf_limits(planner, name):
-    model, goal = _robot_and_goal(planner, name)
-    result = planner.plan(PlanRequest(robot=model.name, goal_position=goal, solve_id=name,
-                                      timeout=SOLVE_TIMEOUT))
+def check_plan(name, model, result):
+    """Every check of this module on one plan: the controller's and the URDF limits."""
     s, v = result.stats, result.validation
     print(f'{name}: {result.code.name}, {s.iterations} iterations, {s.wall_time:.2f} s, '
           f'fidelity {s.fidelity:.4f}, final speed {v.final_speed:.2e} rad/s, excess '
@@ -198,3 +203,30 @@ def test_plans_pass_the_controller_and_the_urdf_limits(planner, name):
     with_effort = convert.result_to_joint_trajectory(result, effort=True)
     assert 'effort' in controller_rejects(with_effort, list(model.joint_names))
     assert controller_rejects(with_effort, list(model.joint_names), effort_interface=True) is None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('robot', ['acrobot', 'arm'])
+def test_default_plans_of_the_shipped_robots_pass(default_plan, robot):
+    """The request a user sends without options (shared with test_fidelity: solved once)."""
+    check_plan(robot, *default_plan(robot))
+
+
+@pytest.mark.slow
+def test_chain5_plan_passes(planner):
+    model = _chain5()
+    planner.add_robot(model)
+    goal = suite.random_goals(model, 1, seed=GOAL_SEED)[0]
+    check_plan('chain5', model, planner.plan(PlanRequest(
+        robot=model.name, goal_position=goal, solve_id='chain5', timeout=SOLVE_TIMEOUT)))
+
+
+@pytest.mark.slow
+def test_real_arm_plans_pass(planner, arm_goal):
+    """A real arm of example-robot-data as a user's URDF, to a seeded in-limit FK goal."""
+    name, k = arm_goal
+    model = suite.load_arm(name)
+    planner.add_robot(model)
+    goal = suite.random_goals(model, FULL_GOALS, seed=GOAL_SEED)[k]
+    check_plan(f'{name} goal {k}', model, planner.plan(PlanRequest(
+        robot=name, goal_position=goal, solve_id=f'{name}-{k}', timeout=SOLVE_TIMEOUT)))

@@ -85,9 +85,9 @@ def _plan(planner, robot, knots=0, terminal=''):
 
 @pytest.mark.slow
 @pytest.mark.parametrize('robot', ['acrobot', 'arm'])
-def test_whole_plans_obey_continuous_dynamics(planner, robot):
-    result = _plan(planner, robot)
-    model = planner.robot(robot)
+def test_whole_plans_obey_continuous_dynamics(default_plan, robot):
+    model, result = default_plan(robot)
+    assert result.success, f'{robot}: {result.message}'
     fig = fidelity.plan_fidelity(model, result.joint_positions, result.times[1], result.torques,
                                  np.zeros(model.nj), result.terminal)
     print(f'{robot} ({result.terminal}, N={result.times.size}): figure {fig.figure:.4f}, RMS '

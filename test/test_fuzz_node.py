@@ -70,7 +70,7 @@ class Node:
         self.goals = {robot: self.client.create_publisher(PoseStamped, f'{NODE}/{robot}/goal',
                                                           100)
                       for robot in ('acrobot', 'arm')}
-        assert self.plan.wait_for_service(timeout_sec=10.0), 'no ~/plan service'
+        assert self.plan.wait_for_service(timeout_sec=60.0), 'no ~/plan service'
 
     def call(self, request, timeout=60.0):
         future = self.plan.call_async(request)

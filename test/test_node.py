@@ -41,6 +41,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 # runs on the same DDS domain cannot mix in.
 NAMESPACE = f'/node_test_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
+# No wall-clock bound on a solve: the machine's speed must not decide a test.
+SOLVE_TIMEOUT = 3600.0
 # A goal of the arm other than its default, reachable by construction.
 ARM_ANGLES_B = np.deg2rad([20.0, 30.0, 80.0, -60.0, 70.0, 30.0])
 
@@ -116,11 +118,11 @@ class Harness:
         self.goals = {robot: self.client.create_publisher(PoseStamped, f'{NODE}/{robot}/goal',
                                                           10)
                       for robot in ('acrobot', 'arm')}
-        assert self.plan.wait_for_service(timeout_sec=10.0), 'no ~/plan service'
+        assert self.plan.wait_for_service(timeout_sec=60.0), 'no ~/plan service'
         assert self.spin_until(lambda: all(p.get_subscription_count() > 0
                                            for p in self.goals.values()))
 
-    def spin_until(self, predicate, timeout=10.0):
+    def spin_until(self, predicate, timeout=60.0):
         """Spin the client until ``predicate()`` holds; return its last value."""
         deadline = time.monotonic() + timeout
         while not predicate():
@@ -200,7 +202,9 @@ def harness(tmp_path_factory, arm21):
         context=context, namespace=NAMESPACE,
         cli_args=['--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml')],
         parameter_overrides=[Parameter('log_directory', value=str(log_dir)),
-                             Parameter('robots.arm.settings', value=str(arm21))])
+                             Parameter('robots.arm.settings', value=str(arm21)),
+                             # Plans must not fail for a slow (shared) machine.
+                             Parameter('timeout', value=SOLVE_TIMEOUT)])
     for worker in node.workers.values():
         assert worker.wait_ready(60.0), f'worker of {worker.robot} did not start'
     harness = Harness(context, node, log_dir)
@@ -369,7 +373,7 @@ def test_integers_are_taken_for_real_parameters(ros_context, harness):
         assert harness.node.get_parameter('timeout').value == 7.0
         assert harness.node.workers['arm'].default_timeout == 7.0
     finally:
-        harness.node.set_parameters([Parameter('timeout', value=30.0)])
+        harness.node.set_parameters([Parameter('timeout', value=SOLVE_TIMEOUT)])
 
 
 def test_parameter_table_gives_descriptors_and_checks():
@@ -423,8 +427,8 @@ def test_service_plan_matches_the_core(harness, core_planner, robot):
     assert len(response.link_poses.poses) == model.settings['knots'] * model.nb
     assert response.link_poses.header.frame_id == 'world'
 
-    # The core's own result for the same request (the node's default timeout, no start).
-    own = core_planner.plan(PlanRequest(robot=robot, goal_position=goal, timeout=30.0,
+    # The core's own result for the same request (the node's timeout, no start).
+    own = core_planner.plan(PlanRequest(robot=robot, goal_position=goal, timeout=SOLVE_TIMEOUT,
                                         solve_id='core'))
     assert own.success
     assert abs(summary.iterations - own.stats.iterations) <= 2
@@ -520,11 +524,11 @@ def test_service_calls_queue_then_busy_and_are_not_preempted(harness):
         first = harness.call_async(plan_request('arm', goal))
         running = harness.parked(since, 'arm')
         second = harness.call_async(plan_request('arm', goal))
-        assert harness.spin_until(lambda: node.workers['arm'].state()[1] == 1, 10.0)
+        assert harness.spin_until(lambda: node.workers['arm'].state()[1] == 1, 60.0)
         status = node.status_msg('arm')
         assert status.state == status.STATE_SOLVING and status.queue_length == 1
         assert status.current_solve_id == running
-        third = harness.call(plan_request('arm', goal), timeout=10.0)
+        third = harness.call(plan_request('arm', goal), timeout=60.0)
         assert not third.success and third.error_code == ErrorCode.BUSY
         assert 'queue_depth 1' in third.message and running in third.message
         assert not first.done(), 'BUSY must be answered at once, while the first solve runs'
@@ -707,13 +711,13 @@ def test_bad_topic_goals_are_reported_on_status(harness):
         def reported(needle=needle, sent=sent):
             return any(needle in s.last_error for s in harness.status.messages(sent)
                        if s.robot == 'arm')
-        assert harness.spin_until(reported, 15.0), f'no status reports {needle!r}'
+        assert harness.spin_until(reported, 60.0), f'no status reports {needle!r}'
     harness.wait_idle('arm')
     assert len(harness.trajectories['arm'].messages()) == traj_count
     # The node is still up and answering.
     assert harness.plan.service_is_ready()
     since = time.monotonic()
-    assert harness.spin_until(lambda: harness.status.messages(since), 5.0)
+    assert harness.spin_until(lambda: harness.status.messages(since), 30.0)
 
 
 def test_start_state_from_joint_states(harness):

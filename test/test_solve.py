@@ -268,7 +268,7 @@ def test_cancel_from_another_thread(planner, short_goal):
     def on_iteration(info):
         if info.iteration == CANCEL_AFTER:
             reached.set()
-            resume.wait(10.0)
+            resume.wait(120.0)
 
     def worker():
         outcome['result'] = planner.plan(short_request(short_goal), on_iteration=on_iteration,

@@ -29,6 +29,7 @@ import pytest
 from test_node import _env
 from test_node import _planner_node
 from test_node import pose_stamped
+from test_node import SOLVE_WAIT
 from test_node import write_arm21
 
 pytestmark = pytest.mark.ros
@@ -73,13 +74,13 @@ class Client:
         assert self.spin_until(future.done), 'the goal was neither accepted nor rejected'
         return future.result(), feedback
 
-    def result(self, goal_handle, timeout=90.0):
+    def result(self, goal_handle, timeout=SOLVE_WAIT):
         """Return (status, result, time it arrived) of an accepted goal."""
         future = goal_handle.get_result_async()
         assert self.spin_until(future.done, timeout), 'no result'
         return future.result().status, future.result().result, time.monotonic()
 
-    def parked(self, feedback, timeout=60.0):
+    def parked(self, feedback, timeout=SOLVE_WAIT):
         """Wait until a goal's feedback shows its solve parked at HOLD_AT."""
         assert self.spin_until(lambda: any(m.iteration == HOLD_AT for _, m in feedback),
                                timeout), f'the solve never reached iteration {HOLD_AT}'
@@ -499,7 +500,7 @@ def test_robot_from_a_robot_description_topic(ros_context, tmp_path):
         assert spin_until(lambda: node.models['chain'].nj == 4)
         assert worker.pid == first_pid and worker.model.nj == 5
         release(gate)
-        assert spin_until(running.done, 120.0)
+        assert spin_until(running.done, SOLVE_WAIT)
         assert running.result().error_code != ErrorCode.INTERNAL, running.result().message
         assert len(running.result().summary.solve_id) and worker.restarts == 0
         assert spin_until(lambda: worker.pid not in (None, first_pid) and worker.model.nj == 4)

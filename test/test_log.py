@@ -430,6 +430,42 @@ def test_disk_full_is_recorded_not_raised(tmp_path, monkeypatch, model, samples)
     assert last.closed and last.complete_solves == 1 and 'arm' in last.robots
 
 
+def test_fsync_at_solve_start_and_end_and_iterations_reach_the_os(tmp_path, monkeypatch,
+                                                                  model, samples):
+    """
+    README crash safety: each record reaches the OS as written; fsync at a solve's start and end.
+
+    Every ``os.fsync`` is recorded with the file it syncs; the file's size on
+    disk (what another process can read) grows with each iteration record.
+    """
+    synced = []
+    real_fsync = os.fsync
+
+    def recording_fsync(fd):
+        synced.append(os.readlink(f'/proc/self/fd/{fd}'))
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, 'fsync', recording_fsync)
+    sample = samples[0]
+    log = SolveLog(tmp_path, max_solves=0)
+    log.add_robot(model.name, model.urdf, model.settings)
+    assert log.begin_solve(sample['request']), log.last_error
+    path = str(log.paths[-1])
+    # The new file is synced with its folder when it is made, then with the request.
+    assert synced[-1] == path and synced.count(path) == 2, synced
+    sizes = [os.path.getsize(path)]
+    for msg in sample['iterations']:
+        assert log.iteration(msg), log.last_error
+        sizes.append(os.path.getsize(path))
+    assert all(b > a for a, b in zip(sizes, sizes[1:])), sizes
+    assert synced.count(path) == 2, 'an iteration record was fsynced'
+    assert log.end_solve(sample['joint_trajectory'], sample['link_poses'], sample['markers'],
+                         sample['summary']), log.last_error
+    assert synced[-1] == path and synced.count(path) == 3, synced
+    assert log.close(), log.last_error
+    assert synced.count(path) == 4, 'closing the file syncs it once more'
+
+
 def test_closed_log_refuses_quietly(model, samples):
     log = SolveLog.to_file(io.BytesIO())
     log.close()

@@ -43,6 +43,9 @@ NAMESPACE = f'/node_test_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
 # No wall-clock bound on a solve: the machine's speed must not decide a test.
 SOLVE_TIMEOUT = 3600.0
+# The longest wait for a full solve's answer: only a cap (a 2-core machine at load 20
+# takes 90 s and more for the acrobot's default solve); a passing test never waits it out.
+SOLVE_WAIT = 600.0
 # A goal of the arm other than its default, reachable by construction.
 ARM_ANGLES_B = np.deg2rad([20.0, 30.0, 80.0, -60.0, 70.0, 30.0])
 
@@ -134,7 +137,7 @@ class Harness:
     def call_async(self, request):
         return self.plan.call_async(request)
 
-    def call(self, request, timeout=90.0):
+    def call(self, request, timeout=SOLVE_WAIT):
         future = self.call_async(request)
         assert self.spin_until(future.done, timeout), 'no answer from ~/plan'
         return future.result()
@@ -143,7 +146,7 @@ class Harness:
         self.goals[robot].publish(pose_stamped(xyz, frame, q_xyzw))
         return time.monotonic()
 
-    def parked(self, since, robot, timeout=60.0):
+    def parked(self, since, robot, timeout=SOLVE_WAIT):
         """Return the solve id of a solve of robot parked at HOLD_AT (after ``since``)."""
         def found():
             return [m.solve_id for m in self.iterations.messages(since)
@@ -151,7 +154,7 @@ class Harness:
         assert self.spin_until(found, timeout), f'no solve of {robot} reached {HOLD_AT}'
         return found()[0]
 
-    def wait_idle(self, robot, timeout=90.0):
+    def wait_idle(self, robot, timeout=SOLVE_WAIT):
         def idle():
             current, queued = self.node.workers[robot].state()
             return not current and not queued
@@ -462,7 +465,7 @@ def test_topic_goal_reaches_the_goal(harness):
     model = harness.node.models['arm']
     goal = default_goal(harness, 'arm')
     sent = harness.publish_goal('arm', goal)
-    assert harness.spin_until(lambda: harness.trajectories['arm'].messages(sent), 90.0)
+    assert harness.spin_until(lambda: harness.trajectories['arm'].messages(sent), SOLVE_WAIT)
     trajectory = harness.trajectories['arm'].messages(sent)[-1]
     assert trajectory.joint_names == list(model.joint_names)
     assert len(trajectory.points) == 21
@@ -506,7 +509,7 @@ def test_new_goal_preempts_the_running_goal(harness):
     assert summary_a.error_code == ErrorCode.CANCELLED
     assert 'preempted by goal' in summary_a.message
     assert summary_a.iterations <= HOLD_AT + 1
-    assert harness.spin_until(lambda: harness.trajectories['arm'].messages(sent_b), 90.0)
+    assert harness.spin_until(lambda: harness.trajectories['arm'].messages(sent_b), SOLVE_WAIT)
     trajectory = harness.trajectories['arm'].messages(sent_b)[-1]
     assert np.linalg.norm(ee_of_last_point(model, trajectory) - goal_b) <= 1e-4
     harness.wait_idle('arm')
@@ -536,11 +539,11 @@ def test_service_calls_queue_then_busy_and_are_not_preempted(harness):
         sent = harness.publish_goal('arm', goal)
         assert harness.spin_until(lambda: node.workers['arm'].state()[1] == 2, 10.0)
         release(harness.gate)
-        assert harness.spin_until(lambda: first.done() and second.done(), 90.0)
+        assert harness.spin_until(lambda: first.done() and second.done(), SOLVE_WAIT)
         assert first.result().success, first.result().message
         assert second.result().success, second.result().message
         assert first.result().summary.solve_id == running
-        assert harness.spin_until(lambda: harness.trajectories['arm'].messages(sent), 90.0)
+        assert harness.spin_until(lambda: harness.trajectories['arm'].messages(sent), SOLVE_WAIT)
         harness.wait_idle('arm')
     finally:
         release(harness.gate)
@@ -570,7 +573,7 @@ def test_timeout_is_reported(harness):
         assert harness.spin_until(lambda: time.monotonic() > parked + timeout, 2 * timeout)
     finally:
         release(harness.gate)
-    assert harness.spin_until(future.done, 60.0), 'no answer from ~/plan'
+    assert harness.spin_until(future.done, SOLVE_WAIT), 'no answer from ~/plan'
     response = future.result()
     assert not response.success
     assert response.error_code == ErrorCode.TIMEOUT, response.message
@@ -688,7 +691,7 @@ def test_bad_service_input_gets_a_clear_answer(harness, case, robot, change, cod
             setattr(request, field, change[field])
     if 'start' in change:
         request.start = _start(*change['start'])
-    response = harness.call(request, timeout=30.0)
+    response = harness.call(request, timeout=120.0)
     assert not response.success
     assert response.error_code == code, response.message
     assert needle in response.message
@@ -711,7 +714,7 @@ def test_bad_topic_goals_are_reported_on_status(harness):
         def reported(needle=needle, sent=sent):
             return any(needle in s.last_error for s in harness.status.messages(sent)
                        if s.robot == 'arm')
-        assert harness.spin_until(reported, 60.0), f'no status reports {needle!r}'
+        assert harness.spin_until(reported, SOLVE_WAIT), f'no status reports {needle!r}'
     harness.wait_idle('arm')
     assert len(harness.trajectories['arm'].messages()) == traj_count
     # The node is still up and answering.
@@ -809,7 +812,7 @@ def test_a_solve_is_on_disk_as_it_happens(harness):
         parked_for = time.monotonic() - parked_at  # iteration HOLD_AT + 1 comes after this
     finally:
         release(harness.gate)
-    assert harness.spin_until(future.done, 90.0), 'no answer from ~/plan'
+    assert harness.spin_until(future.done, SOLVE_WAIT), 'no answer from ~/plan'
     assert future.result().success, future.result().message
     harness.wait_idle('arm')
     solve = logged(solve_id)
@@ -869,7 +872,8 @@ def test_node_in_a_separate_process(ros_context, tmp_path, spin_until):
     command = _planner_node() + [
         '--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml'),
         '-p', 'robots:=[arm]', '-p', f'robots.arm.settings:={arm}',
-        '-p', f'log_directory:={tmp_path / "logs"}', '-r', f'__ns:={NAMESPACE}_remote']
+        '-p', f'log_directory:={tmp_path / "logs"}', '-p', f'timeout:={SOLVE_TIMEOUT}',
+        '-r', f'__ns:={NAMESPACE}_remote']
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True, env=_env())
     client_node = rclpy.create_node('test_remote_client', context=ros_context)
@@ -881,7 +885,7 @@ def test_node_in_a_separate_process(ros_context, tmp_path, spin_until):
         assert client.wait_for_service(timeout_sec=30.0), 'the node process offers no ~/plan'
         model = mechanism.load_robot(arm)
         future = client.call_async(plan_request('arm', mechanism.default_goal(model)))
-        assert spin_until(executor, future.done, 90.0)
+        assert spin_until(executor, future.done, SOLVE_WAIT)
         response = future.result()
         assert response.success, response.message
         assert len(response.trajectory.points) == 21

@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 from test_node import pose_stamped
 from test_node import Recorder
+from test_node import SOLVE_WAIT
 from test_node import write_arm21
 
 pytestmark = pytest.mark.ros
@@ -162,7 +163,7 @@ def test_status_comes_at_status_rate_while_idle(promises):
     """Idle statuses of the robot, by their stamps: the median spacing is 1 / status_rate."""
     from mctraj_msgs.msg import PlannerStatus
 
-    assert promises.spin_until(promises.idle, 60.0)
+    assert promises.spin_until(promises.idle, SOLVE_WAIT)
     since = time.monotonic()
 
     def idle_statuses():
@@ -185,7 +186,7 @@ def test_topic_goal_orientation_is_imposed_and_nothing_is_logged(promises):
     attitude = poses[model.ee_body, 3:]  # w, x, y, z
     since = time.monotonic()
     promises.goal.publish(pose_stamped(goal, 'world', (*attitude[1:], attitude[0])))
-    assert promises.spin_until(lambda: promises.trajectories.messages(since), 90.0)
+    assert promises.spin_until(lambda: promises.trajectories.messages(since), SOLVE_WAIT)
     final = np.array(promises.trajectories.messages(since)[-1].points[-1].positions)
     data = model.pin_model.createData()
     pinocchio.forwardKinematics(model.pin_model, data, urdf.to_pinocchio_q(model, final))
@@ -208,7 +209,7 @@ def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
     wall clock at publishing) and its plan reaches the last goal.
     """
     model = promises.node.models['arm']
-    assert promises.spin_until(promises.idle, 60.0)
+    assert promises.spin_until(promises.idle, SOLVE_WAIT)
     # A goal that started a solve less than 1 / max_goal_rate ago (another test's) would
     # hold back the first goal too: wait until the last start is older.
     last = max(solve_starts(promises.status.messages()).values(), default=0.0)
@@ -231,7 +232,7 @@ def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
                 return True
         return False
 
-    assert promises.spin_until(reached_last, 120.0), 'no plan to the last goal'
+    assert promises.spin_until(reached_last, SOLVE_WAIT), 'no plan to the last goal'
     assert promises.spin_until(promises.idle, 30.0)
     started = solve_starts(promises.status.messages(since))
     print(f'goal burst: solves started at {[t - sent for t in started.values()]} s')
@@ -303,3 +304,62 @@ def test_restarts_wait_the_schedule_after_children_that_die_at_start(monkeypatch
     for failures, (t, restart_at, last) in zip(asked, spawns[1:DYING_RESTARTS + 1]):
         assert restart_at - last == pytest.approx(real_delay(failures), abs=1e-9)
         assert t >= restart_at, (failures, t - last)
+
+
+def test_a_log_write_error_is_appended_to_last_error(ros_context, spin_until, tmp_path,
+                                                     monkeypatch):
+    """
+    README: ``last_error`` is ``<solve id>: <CODE>: <message>``, an MCAP write error after ' | '.
+
+    The node's workers check requests and run no solve (``CheckingPlanner``:
+    a valid request ends ``SOLVER_FAILED`` once its solve started); every
+    record the node writes for that solve fails as a full disk would.
+    """
+    from mctraj_msgs.srv import PlanTrajectory
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from mctraj_planner.errors import ErrorCode
+    from mctraj_planner.ros.node import PlannerNode
+    from planner_doubles import CheckingPlanner
+    from planner_doubles import NOT_SOLVED
+
+    disk_full = 'No space left on device (test)'
+    namespace = f'{NAMESPACE}_log_error'
+    node = PlannerNode(planner_spec=CheckingPlanner, context=ros_context, namespace=namespace,
+                       parameter_overrides=[Parameter('robots', value=['acrobot']),
+                                            Parameter('log_directory', value=str(tmp_path))])
+    client = rclpy.create_node('log_error_client', context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    executor.add_node(client)
+    written = []
+
+    def failing(method):
+        def write(*args, **kwargs):
+            written.append(method)
+            node._log.last_error = disk_full
+            return False
+        return write
+
+    try:
+        for method in ('begin_solve', 'iteration', 'end_solve'):
+            monkeypatch.setattr(node._log, method, failing(method))
+        assert node.workers['acrobot'].wait_ready(60.0)
+        service = client.create_client(PlanTrajectory, f'{namespace}/mctraj_planner/plan')
+        assert service.wait_for_service(timeout_sec=60.0)
+        future = service.call_async(PlanTrajectory.Request(
+            robot='acrobot', goal=pose_stamped((0.0, 0.0, 1.0))))
+        assert spin_until(executor, future.done, SOLVE_WAIT), 'no answer'
+        response = future.result()
+        assert response.error_code == ErrorCode.SOLVER_FAILED, response.message
+        solve_id = response.summary.solve_id
+        assert 'begin_solve' in written and 'end_solve' in written
+        parts = node.status_msg('acrobot').last_error.split(' | ')
+        assert parts == [f'{solve_id}: SOLVER_FAILED: {NOT_SOLVED}',
+                         f'MCAP log of {solve_id}: {disk_full}'], parts
+    finally:
+        executor.shutdown()
+        client.destroy_node()
+        node.destroy_node()

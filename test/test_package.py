@@ -175,3 +175,18 @@ def test_second_make_setup_does_nothing():
     assert again.returncode == 0, again.stderr
     assert "Nothing to be done for 'setup'" in again.stdout, again.stdout
     assert _venv_mtimes(venv) == before
+
+
+def test_make_test_fails_when_pytest_collects_nothing():
+    """README: pytest exiting with "no tests collected" (its exit 5) makes ``make test`` fail."""
+    venv = ROOT / '.venv'
+    if Path(sys.prefix).resolve() != venv.resolve():
+        pytest.skip('not the venv made by `make setup` (e.g. a colcon workspace)')
+    env = {key: value for key, value in os.environ.items()
+           if key not in ('MAKEFLAGS', 'MFLAGS', 'MAKELEVEL', 'MAKEOVERRIDES')}
+    env.update(PIP_NO_INDEX='1', PIP_CONFIG_FILE=os.devnull)
+    run = subprocess.run([shutil.which('make'), 'test',
+                          'PYTEST_ARGS=test/test_copyright.py -q -k no_test_has_this_name'],
+                         cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode != 0, run.stdout
+    assert 'error: pytest collected no tests' in run.stderr, run.stderr

@@ -49,7 +49,7 @@ listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
     default 0.5.
 ``cost`` (mapping)
     Weights ``ee``, ``velocity_linear``, ``velocity_angular``, ``control``,
-    ``attitude`` (each >= 0); defaults 1.0, 0, 0, 0.1, 0 (docs/method.md §16-§17).
+    ``attitude`` (each >= 0); defaults 1.0, 0.1, 0.1, 0.1, 0 (docs/method.md §16-§17).
 ``solver`` (str)
     Name of an Ipopt option set (``config/solver/``); default ``'default'``.
 ``initial_guess`` (mapping)
@@ -83,7 +83,10 @@ import yaml
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 DEFAULT_GOAL_TOLERANCE = 1e-4
 DEFAULT_MAX_JOINT_STEP = 0.5
-DEFAULT_COST = {'ee': 1.0, 'velocity_linear': 0.0, 'velocity_angular': 0.0,
+# The velocity terms damp every link's motion (measured on the robot suite, issue 9: a subset of
+# UR5, Panda and SO-101 goals took 185 instead of 356 iterations, each goal fewer; README "Robot
+# suite"). The shipped robots' settings files give every weight themselves.
+DEFAULT_COST = {'ee': 1.0, 'velocity_linear': 0.1, 'velocity_angular': 0.1,
                 'control': 0.1, 'attitude': 0.0}
 DEFAULT_SOLVER = 'default'
 DEFAULT_INITIAL_GUESS = {'method': 'gravity_compensation', 'torque_slope': 5.0}

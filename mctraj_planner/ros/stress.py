@@ -73,6 +73,10 @@ NO_FRAME = 'stress_no_such_frame'
 # Knots of the node's topic goals (its default_knots parameter) and of the fault solves.
 STORM_KNOTS = 21
 LONG_KNOTS = 51
+# The node's timeout parameter (requests that give none), s: the cheap solves take a second
+# on an idle machine and must not run out of time on a loaded one (30 s did, once in 300 at
+# load 30); the timeout rows give their own.
+NODE_TIMEOUT = 300.0
 
 
 @dataclasses.dataclass
@@ -286,7 +290,7 @@ class Run:
         namespace = f'/mctraj_stress_{os.getpid()}'
         self.node = NodeProcess(namespace, options.domain_id, [
             'robots:=[acrobot, arm]', f'default_knots:={STORM_KNOTS}',
-            f'log_directory:={logs}'], options.workdir / 'node.log')
+            f'timeout:={NODE_TIMEOUT}', f'log_directory:={logs}'], options.workdir / 'node.log')
         self.sampler = UsageSampler(self.node.pid)
         self.sampler.start()
         self.harness = Harness(self.node.fqn, options.domain_id, ['arm'], options.clients)

@@ -14,6 +14,9 @@ no test depends on how fast the machine solves.
 
 The worker builds the planner in its child process, so the node gets
 ``planner_spec=functools.partial(HeldPlanner, gate)`` (picklable).
+
+:data:`SOLVE_TIMEOUT` and :data:`SOLVE_WAIT` are the time limits of every test
+that runs a real solve to its end.
 """
 
 import os
@@ -25,6 +28,12 @@ from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 
 HOLD_AT = 2
+# The time limit of a real solve in a test: no wall-clock bound, so that the machine's speed
+# (or load) never decides a test.
+SOLVE_TIMEOUT = 3600.0
+# The longest wait for a full solve's answer: only a cap (a 2-core machine at load 20 takes
+# 90 s and more for the acrobot's default solve); a passing test never waits it out.
+SOLVE_WAIT = 600.0
 # How often a parked solve looks at its gate and its cancel event, s.
 _POLL = 0.005
 

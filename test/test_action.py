@@ -25,11 +25,11 @@ from planner_doubles import HeldPlanner
 from planner_doubles import hold
 from planner_doubles import HOLD_AT
 from planner_doubles import release
+from planner_doubles import SOLVE_WAIT
 import pytest
 from test_node import _env
 from test_node import _planner_node
 from test_node import pose_stamped
-from test_node import SOLVE_WAIT
 from test_node import write_arm21
 
 pytestmark = pytest.mark.ros

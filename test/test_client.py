@@ -19,6 +19,7 @@ from mctraj_planner import cli
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 import numpy as np
+from planner_doubles import SOLVE_TIMEOUT
 import pytest
 from test_cli import check_summary_keys
 from test_node import write_arm21
@@ -33,7 +34,6 @@ DEMO_BAD_NAMESPACE = f'/demo_bad_{os.getpid()}'
 # --wait of the calls that reach the planner: a cap for a loaded machine, not a bound.
 WAIT = ('--wait', '300')
 NODE = f'{NAMESPACE}/mctraj_planner'
-SOLVE_TIMEOUT = 3600.0
 
 
 def write_short_acrobot(folder):

@@ -20,12 +20,12 @@ from mctraj_planner.core import comparison
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 import numpy as np
+from planner_doubles import SOLVE_TIMEOUT
 import pytest
 
 TINY_LINKS = (2, 3)
 TINY_KNOTS = (21, 31)
 # Solves that must succeed get the longest limit, so that a loaded machine cannot fail them.
-SOLVE_TIMEOUT = 3600.0
 
 
 def test_chain_urdf_builds_an_n_link_chain():

@@ -40,13 +40,13 @@ from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.validation import LIMIT_TOL
 from mctraj_planner.ros import convert
 import numpy as np
+from planner_doubles import SOLVE_TIMEOUT
 import pytest
 
 DATA = pathlib.Path(__file__).parent / 'data'
 FLOAT_EPSILON = float(np.finfo(np.float32).eps)   # std::numeric_limits<float>::epsilon()
 GOAL_SEED = 17
 # No wall-clock bound on a solve: the machine's speed must not decide a test.
-SOLVE_TIMEOUT = 3600.0
 # The real arms CI plans (one goal each); ``--all-arms`` plans every suite arm, FULL_GOALS each.
 CI_ARMS = ('ur5', 'xarm7', 'panda', 'so101', 'ur10')
 FULL_GOALS = 3

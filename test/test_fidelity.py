@@ -27,11 +27,11 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
 import numpy as np
+from planner_doubles import SOLVE_TIMEOUT
 import pytest
 
 FIDELITY_TOL = 0.1
 MAX_HALVING_RATIO = 0.4
-SOLVE_TIMEOUT = 3600.0   # no wall-clock bound on a solve
 TAMPER = 0.3   # relative error put on every planned torque
 
 

@@ -26,6 +26,7 @@ from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
+from planner_doubles import SOLVE_TIMEOUT
 import pytest
 
 DATA = pathlib.Path(__file__).parent / 'data'
@@ -40,7 +41,6 @@ MAX_STEP = 0.4
 COST_RTOL = 1e-12
 SIM_ORDER_MIN = 1.8
 # Solves that must succeed get the longest limit, so that a loaded machine cannot fail them.
-SOLVE_TIMEOUT = 3600.0
 
 
 def unit(v):

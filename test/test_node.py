@@ -31,6 +31,8 @@ from planner_doubles import HeldPlanner
 from planner_doubles import hold
 from planner_doubles import HOLD_AT
 from planner_doubles import release
+from planner_doubles import SOLVE_TIMEOUT
+from planner_doubles import SOLVE_WAIT
 import pytest
 import yaml
 
@@ -41,11 +43,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 # runs on the same DDS domain cannot mix in.
 NAMESPACE = f'/node_test_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
-# No wall-clock bound on a solve: the machine's speed must not decide a test.
-SOLVE_TIMEOUT = 3600.0
-# The longest wait for a full solve's answer: only a cap (a 2-core machine at load 20
-# takes 90 s and more for the acrobot's default solve); a passing test never waits it out.
-SOLVE_WAIT = 600.0
 # A goal of the arm other than its default, reachable by construction.
 ARM_ANGLES_B = np.deg2rad([20.0, 30.0, 80.0, -60.0, 70.0, 30.0])
 

@@ -20,6 +20,7 @@ import threading
 
 from mctraj_planner.core import mechanism
 import numpy as np
+from planner_doubles import SOLVE_TIMEOUT
 import pytest
 
 from test_node import write_arm21
@@ -30,7 +31,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 NAMESPACE = f'/node_output_test_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
 SIM_TIME = (1234, 500000000)     # sec, nanosec of the simulated clock
-SOLVE_TIMEOUT = 3600.0   # no wall-clock bound on a solve: machine speed decides nothing
 
 
 def _stamp(msg_stamp):

@@ -21,10 +21,10 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import urdf
 import numpy as np
+from planner_doubles import SOLVE_WAIT
 import pytest
 from test_node import pose_stamped
 from test_node import Recorder
-from test_node import SOLVE_WAIT
 from test_node import write_arm21
 
 pytestmark = pytest.mark.ros

@@ -20,6 +20,7 @@ from mctraj_planner.cli import main
 from mctraj_planner.log.reader import read_log
 from mctraj_planner.log.schema import topic_name
 from mctraj_planner.log.writer import SolveLog
+import numpy as np
 import pytest
 import strict_mcap
 from test_cli import check_summary_keys
@@ -243,11 +244,11 @@ def test_publish_is_observed_by_a_subscriber(ros_context, spin_until, log_dir, s
     assert received['joint_trajectory'] == [sample['joint_trajectory'] for sample in samples]
     iterations = [msg for _, msg in received['iterations']]
     assert iterations == [msg for sample in samples for msg in sample['iterations']]
-    # Logged 10 ms apart, replayed at --rate 2: about 5 ms apart (never faster). The
-    # publisher's own write times (DDS source timestamps), not when this test's
-    # executor got round to the callbacks.
-    stamps = [t for t, _ in received['iterations'][:8]]
-    assert stamps[-1] - stamps[0] >= 7 * TICK_NS * 1e-9 / 2 * 0.8
+    # Logged 10 ms apart, replayed at --rate 2: each at least 5 ms after the one before,
+    # however loaded the machine. The publisher's own write times (DDS source
+    # timestamps), not when this test's executor got round to the callbacks.
+    stamps = np.array([t for t, _ in received['iterations'][:8]])
+    assert np.all(np.diff(stamps) >= TICK_NS * 1e-9 / 2 * 0.99), np.diff(stamps)
     assert report['published']['duration'] >= (n_messages - 3) * TICK_NS * 1e-9 / 2 * 0.8
 
 

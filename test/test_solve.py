@@ -24,6 +24,7 @@ from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import IterationInfo, JointStart, PlanRequest, PlanResult
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
+from planner_doubles import SOLVE_TIMEOUT
 import pytest
 
 # Issue 4 item 8: the accuracy targets, never loosened.
@@ -39,7 +40,6 @@ SHORT_DURATION = 1.0
 SHORT_MOTION = (0.6, -0.4)
 CANCEL_AFTER = 3
 # Solves that must succeed get the longest time limit: a slow machine must not fail them.
-SOLVE_TIMEOUT = 3600.0
 # The timeout test holds its solve at this iteration until the time limit has passed.
 TIMEOUT = 0.2
 HOLD_AT = 2

@@ -6,9 +6,10 @@ Republish logged solves onto ROS at the logged pace (``mctraj replay --publish``
 Every logged message, its CDR bytes as logged, goes out on its logged topic
 (the node's own names) and type, with the QoS the node offers
 (:mod:`mctraj_planner.ros.qos`). Messages keep their logged spacing divided
-by the rate, except that a pause between two solves longer than
-:data:`MAX_SOLVE_GAP` seconds (e.g. hours between solves of a node run) is
-shortened to it. Header stamps are the logged ones.
+by the rate (each goes out at least that long after the previous one), except
+that a pause between two solves longer than :data:`MAX_SOLVE_GAP` seconds
+(e.g. hours between solves of a node run) is shortened to it. Header stamps
+are the logged ones.
 """
 
 import time
@@ -114,12 +115,16 @@ def publish(solves, rate, ros_args=(), discovery_wait=DISCOVERY_WAIT):
         while (time.monotonic() < deadline
                and not all(pub.get_subscription_count() for pub in publishers.values())):
             time.sleep(0.05)
-        started = time.monotonic()
+        started = sent = time.monotonic()
+        previous = 0.0
         for offset, message in plan:
-            delay = started + offset - time.monotonic()
+            # Each message waits its step after the previous one went out, rather than a
+            # timetable: a late message (a loaded machine) delays the rest, never bursts them.
+            delay = sent + (offset - previous) - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
             publishers[message.topic].publish(message.data)
+            sent, previous = time.monotonic(), offset
             published += 1
         for topic, pub in publishers.items():
             if TOPIC_QOS.get(kinds[topic], {}).get('reliability') == 'reliable':

@@ -594,12 +594,14 @@ class Run:
         return found[0] if self.harness.wait_for(iterating, PLAN_WAIT) else None
 
     def _kill_worker_mid_solve(self, goal):
+        # The pid first (/diagnostics comes at 1 Hz), so the kill follows the first
+        # iteration at once; the worker is idle until then, so it cannot change.
+        pid = self._worker_pid('arm', time.monotonic())
         holder, thread, sent = self._long_call('worker SIGKILL', goal)
         iterating = self._first_iteration(sent)
-        pid = None if iterating is None else self._worker_pid('arm', iterating)
         killed_at = None
         # Only a process of the node this run started is ever signalled.
-        if pid is not None and pid in self.node.usage()['pids'][1:]:
+        if iterating is not None and pid is not None and pid in self.node.usage()['pids'][1:]:
             os.kill(pid, signal.SIGKILL)
             killed_at = time.monotonic()
         thread.join()

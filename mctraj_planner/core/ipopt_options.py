@@ -84,6 +84,13 @@ class OptionSpec:
         return f'{left}{self.name}{right}' if left or right else ''
 
 
+# Options of a solve started from a previous solution and its multipliers (docs/method.md §22;
+# a request's own options win). Ipopt's own barrier settings are kept: measured on the arm
+# (rest at the goal), a small monotone barrier (mu_init 1e-6, bound pushes 1e-6) takes 7-9
+# instead of 9-11 iterations for a 2 cm goal change, but 34 instead of 15 for 10 cm and 83
+# instead of 20 for 20 cm; adaptive with mu_init 1e-6 and pushes 1e-8: 8-9, 26 and 43.
+WARM_START = {'warm_start_init_point': 'yes'}
+
 # Registered by Ipopt but left out of the documentation it prints.
 UNDOCUMENTED = {'sb': OptionSpec('sb', 'string', choices=('yes', 'no'))}
 

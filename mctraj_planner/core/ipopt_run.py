@@ -120,8 +120,9 @@ def run_ipopt(problem, adapter, options, z0, warm, effort_limit):
     """
     Run Ipopt on ``problem`` through ``adapter``; return ``(z, info, t_setup, t_solve)``.
 
-    ``options`` are checked (:func:`ipopt_options.check`); ``warm`` holds the
-    duals of a warm start (or None). Times are wall seconds of setting the
+    ``options`` are checked (:func:`ipopt_options.check`; a warm start's
+    include :data:`ipopt_options.WARM_START`); ``warm`` holds the duals of a
+    warm start (or None). Times are wall seconds of setting the
     problem up and of the solve itself.
     """
     t_setup = time.perf_counter()
@@ -133,7 +134,6 @@ def run_ipopt(problem, adapter, options, z0, warm, effort_limit):
     ipopt.set_problem_scaling(1.0, problem.variable_scaling(), None)
     solve_kwargs = {}
     if warm is not None:
-        ipopt.add_option('warm_start_init_point', 'yes')
         solve_kwargs = {'lagrange': warm['mult_g'], 'zl': warm['mult_x_l'],
                         'zu': warm['mult_x_u']}
     t_setup = time.perf_counter() - t_setup

@@ -40,6 +40,7 @@ from typing import Any, Callable, Optional, Tuple
 
 from mctraj_planner.core import fidelity
 from mctraj_planner.core import guess as guesses
+from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import ipopt_run
 from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
@@ -225,6 +226,10 @@ class Planner:
                                terminal=prep.terminal, velocity_scaling=prep.velocity_scaling)
         z0 = problem.pack(x0, u0, lam0, _guess_angles(problem, x0, prep))
         options = dict(prep.options)
+        if warm is not None:
+            # From a previous optimum and its multipliers (docs/method.md §22).
+            options.update({name: value for name, value in ipopt_options.WARM_START.items()
+                            if name not in request.options})
         options['hessian_approximation'] = ('exact' if request.hessian == 'exact'
                                             else 'limited-memory')
         nonzeros = problem.jac.nnz + (problem.hess.nnz if request.hessian == 'exact' else 0)

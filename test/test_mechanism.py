@@ -270,7 +270,7 @@ def test_default_settings_for_an_arbitrary_urdf():
     path = DATA / 'chain5.urdf'
     settings = robot_settings.default_settings(path)
     assert settings['ee_link'] == 'link5', f'default ee link {settings["ee_link"]!r}'
-    assert settings['knots'] == 51 and settings['duration'] == 2.0, 'default horizon'
+    assert settings['knots'] == 0 and settings['duration'] == 0.0, 'horizon from the motion'
     assert settings['gravity'] == [0.0, 0.0, -9.81], 'default gravity'
     model = mechanism.MechanismModel.from_urdf(path)
     assert model.nu == 5 and model.name == 'chain5', f'default model {model}'

@@ -21,6 +21,8 @@ from mctraj_planner import cli
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import settings as robot_settings
+from mctraj_planner.core.solve import Planner
+from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.log.reader import read_log
 import numpy as np
 import pytest
@@ -182,8 +184,15 @@ def test_plan_any_urdf_with_default_settings(capsys, chain5_goal):
     assert code == 0, f'exit {code}; stderr: {err}'
     obj = one_json_object(out)
     check_success(obj, 'chain5')
-    # Default settings: horizon 2 s with 51 knots.
-    assert obj['knots'] == 51 and obj['duration_s'] == pytest.approx(2.0), obj
+    # Default settings: the horizon and knots from the motion and the limits, as the
+    # service and the topic goal get them (the same Planner._prepare).
+    settings = robot_settings.default_settings(CHAIN5)
+    settings['ee_link'] = CHAIN5_EE_LINK
+    model = mechanism.MechanismModel.from_urdf(CHAIN5, settings)
+    goal = np.array([float(v) for v in chain5_goal[1:]])
+    prep = Planner([model])._prepare(PlanRequest(robot=model.name, goal_position=goal))
+    assert obj['knots'] == prep.knots and obj['duration_s'] == pytest.approx(
+        prep.h * (prep.knots - 1)), obj
 
 
 def test_plan_writes_a_readable_mcap(capsys, tmp_path, acrobot_goal):

@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--coordinates', choices=('maximal', 'minimal'), default='maximal',
                         help='formulation: link poses (default) or joint angles (the baseline)')
     parser.add_argument('--initial-guess', default='auto',
-                        help='auto, paper, gravity_compensation or interpolation')
+                        help='auto, paper, gravity_compensation, interpolation or rest_to_rest')
     parser.add_argument('--option', action='append', default=[], metavar='NAME=VALUE',
                         help='Ipopt option override (repeatable)')
     parser.add_argument('--mcap', metavar='FILE',

@@ -23,10 +23,12 @@ from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 
-INITIAL_GUESSES = ('paper', 'gravity_compensation', 'interpolation', 'warm')
+INITIAL_GUESSES = ('paper', 'gravity_compensation', 'interpolation', 'rest_to_rest', 'warm')
 IK_REACH_TOL = 1e-4
 IK_RESTARTS = 8
 IK_SEED = 7
+# Inverse-kinematics solutions compared for the one closest to the start.
+IK_SOLUTIONS = 3
 GUESS_PHASE = 'computing the initial guess'
 
 
@@ -47,46 +49,135 @@ def reach_bound(model) -> Tuple[float, np.ndarray]:
 
 
 def check_reach(model, goal: np.ndarray, orientation: Optional[np.ndarray],
-                theta0: np.ndarray) -> None:
-    """Raise ``UNREACHABLE`` for a goal outside the workspace (bound, then IK)."""
+                theta0: np.ndarray) -> np.ndarray:
+    """
+    Raise ``UNREACHABLE`` for a goal outside the workspace (bound, then IK); return the IK angles.
+
+    The reach bound is checked first; then inverse kinematics within the
+    joint position limits (:func:`goal_configuration`): a goal that no seed
+    reaches within the limits is refused before any solve, with the miss.
+
+    Returns
+    -------
+    ndarray, shape (nj,)
+        The goal configuration (within the limits, closest to ``theta0``).
+
+    """
     bound, base = reach_bound(model)
     distance = float(np.linalg.norm(goal - base))
     if distance > bound * (1.0 + 1e-9):
         raise MctrajError(ErrorCode.UNREACHABLE,
                           f'goal {goal.tolist()} is {distance:.4g} m from the base, beyond the '
                           f'reach of {bound:.4g} m', goal=goal.tolist())
-    _, residual = goal_configuration(model, goal, orientation, theta0)
+    theta, residual = goal_configuration(model, goal, orientation, theta0)
     if residual > IK_REACH_TOL:
+        what = 'goal' if orientation is None else 'goal pose'
         raise MctrajError(ErrorCode.UNREACHABLE,
-                          f'goal {goal.tolist()} is outside the workspace: the closest '
-                          f'configuration found misses it by {residual:.3g}', goal=goal.tolist())
+                          f'{what} {goal.tolist()} is outside the workspace within the joint '
+                          f'position limits: the closest configuration found misses it by '
+                          f'{residual:.3g} (tolerance {IK_REACH_TOL:g})', goal=goal.tolist())
+    return theta
+
+
+def nearest_winding(model, theta: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """
+    Shift each angle by whole turns towards ``reference`` while it stays within its limits.
+
+    The same end-effector pose, closer to the start: a joint with a range
+    wider than 2 pi (UR joints: +-2 pi) or a continuous joint has several
+    angles for one pose.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot (``lower``, ``upper``).
+    theta, reference : ndarray, shape (nj,)
+        Angles to shift, and the angles to approach.
+
+    Returns
+    -------
+    ndarray, shape (nj,)
+
+    """
+    turn = 2.0 * np.pi
+    shifted = theta + turn * np.round((reference - theta) / turn)
+    shifted = np.where(shifted > model.upper, shifted - turn, shifted)
+    shifted = np.where(shifted < model.lower, shifted + turn, shifted)
+    inside = (shifted >= model.lower) & (shifted <= model.upper)
+    return np.where(inside, shifted, theta)
 
 
 def goal_configuration(model, goal: np.ndarray, orientation: Optional[np.ndarray],
                        theta0: np.ndarray) -> Tuple[np.ndarray, float]:
     """
-    Solve inverse kinematics for the goal; returns ``(theta, residual)``.
+    Solve inverse kinematics for the goal within the limits; returns ``(theta, residual)``.
 
     Starts from the request's start, then the configured start and the zero
     configuration, then seeded random restarts (damped least squares stalls
-    in local minima, more often with an orientation goal); the first seed
-    that reaches the goal wins, else the closest.
+    in local minima, more often with an orientation goal). Of the first
+    :data:`IK_SOLUTIONS` seeds that reach the goal (each moved by whole turns
+    towards the start, :func:`nearest_winding`), the one closest to the start
+    wins, the distance of each joint measured in time at its velocity limit
+    (so the motion, and the horizon chosen from it, is shortest); if none
+    reaches it, the closest miss.
     """
+    theta0 = np.asarray(theta0, dtype=float)
     lo = np.where(np.isfinite(model.lower), model.lower, -np.pi)
     hi = np.where(np.isfinite(model.upper), model.upper, np.pi)
     rng = np.random.default_rng(IK_SEED)
     restarts = IK_RESTARTS * (2 if orientation is not None else 1)
-    seeds = [np.asarray(theta0, dtype=float), np.asarray(model.start_positions, dtype=float),
+    seeds = [theta0, np.asarray(model.start_positions, dtype=float),
              np.clip(np.zeros(model.nj), lo, hi)]
     seeds += [rng.uniform(lo, hi) for _ in range(restarts)]
-    best = None
+    speed = np.where(np.isfinite(model.velocity_limit) & (model.velocity_limit > 0),
+                     model.velocity_limit, 1.0)
+    best, reached = None, []
     for seed in seeds:
         cand = inverse_kinematics(model, goal, seed, orientation)
         if best is None or cand[1] < best[1]:
             best = cand
-        if best[1] <= IK_REACH_TOL:
-            break
+        if cand[1] <= IK_REACH_TOL:
+            theta = nearest_winding(model, cand[0], theta0)
+            reached.append((float(np.linalg.norm((theta - theta0) / speed)), theta, cand[1]))
+            if len(reached) >= IK_SOLUTIONS:
+                break
+    if reached:
+        _, theta, residual = min(reached, key=lambda r: r[0])
+        return theta, residual
     return best
+
+
+def rest_to_rest_profile(knots: int) -> np.ndarray:
+    """
+    Path parameter of a rest-to-rest motion over the knots; (N,) from 0 to 1.
+
+    0 at knots 0 and 1 (the fixed start, at rest), 1 at knots N-2 and N-1
+    (the terminal rest of issue 17: equal poses at the last two knots), and
+    the minimum-jerk quintic ``10 tau^3 - 15 tau^4 + 6 tau^5`` between, whose
+    rate and acceleration are zero at both ends: the guess moves smoothly and
+    already satisfies the terminal rest rows.
+    """
+    tau = np.clip((np.arange(knots) - 1.0) / max(knots - 3, 1), 0.0, 1.0)
+    return tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau ** 2)
+
+
+def interpolated_angles(prep, method: str = 'rest_to_rest') -> np.ndarray:
+    """
+    Joint angles of the interpolation guesses; (N, nj).
+
+    ``rest_to_rest``: from the start knots (``theta0``, then ``theta0 + h
+    dtheta0``) to the inverse-kinematics goal configuration ``prep.theta_goal``
+    along :func:`rest_to_rest_profile`. ``interpolation``: the straight line
+    at constant rate from ``theta0`` to it over the whole horizon.
+    """
+    if method == 'interpolation':
+        s = np.linspace(0.0, 1.0, prep.knots)[:, None]
+        return prep.theta0 + s * (prep.theta_goal - prep.theta0)
+    theta1 = prep.theta0 + prep.h * prep.dtheta0
+    s = rest_to_rest_profile(prep.knots)[:, None]
+    theta = theta1 + s * (prep.theta_goal - theta1)
+    theta[0] = prep.theta0
+    return theta
 
 
 def static_guess(model, x: np.ndarray,
@@ -133,14 +224,16 @@ def initial_guess(prep, problem, request: PlanRequest, sim_cache,
             x = kinematics.forward_kinematics(model, theta)
             u, lam = static_guess(model, x[1:-1], deadline)
             u = np.concatenate([u, u[-1:]])
-    elif prep.guess == 'interpolation':
-        theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
-        s = np.linspace(0.0, 1.0, n)[:, None]
-        ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
+    elif prep.guess in ('interpolation', 'rest_to_rest'):
+        ref_theta = interpolated_angles(prep, prep.guess)
         x = kinematics.forward_kinematics(model, ref_theta)
         x[:2] = prep.x_start
-        u, lam = static_guess(model, x[1:-1], deadline)
-        u = np.concatenate([u, u[-1:]])
+        if prep.guess == 'rest_to_rest':
+            deadline_check(deadline, GUESS_PHASE)
+            u, lam = simulate.inverse_dynamics(model, x, h)
+        else:
+            u, lam = static_guess(model, x[1:-1], deadline)
+            u = np.concatenate([u, u[-1:]])
     else:
         x = np.broadcast_to(prep.x_start[0], (n, model.nb, 7)).copy()
         x[1] = prep.x_start[1]
@@ -172,15 +265,14 @@ def _reference_attitudes(prep, x, ref_theta=None):
     """
     Return the attitude cost's reference ``q_ref``; (N, nb, 4).
 
-    The attitudes along ``ref_theta`` (default: the joint-space line from the
-    start to an inverse-kinematics goal configuration), each sign-aligned to
+    The attitudes along ``ref_theta`` (default: the joint-space line of
+    :func:`interpolated_angles` from the start to the inverse-kinematics goal
+    configuration), each sign-aligned to
     the guess ``x`` so that ``1 - q . q_ref`` is smooth (docs/method.md §17).
     """
     model = prep.model
     if ref_theta is None:
-        theta_goal, _ = goal_configuration(model, prep.goal, prep.orientation, prep.theta0)
-        s = np.linspace(0.0, 1.0, prep.knots)[:, None]
-        ref_theta = prep.theta0 + s * (theta_goal - prep.theta0)
+        ref_theta = interpolated_angles(prep, 'interpolation')
     q_ref = kinematics.forward_kinematics(model, ref_theta)[..., 3:]
     q_ref *= np.where(np.sum(q_ref * x[..., 3:], axis=-1, keepdims=True) < 0, -1.0, 1.0)
     return q_ref

@@ -14,6 +14,7 @@ import dataclasses
 from typing import Optional, Tuple
 
 from mctraj_planner.core import guess as guesses
+from mctraj_planner.core import horizon
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
@@ -61,6 +62,7 @@ class Prepared:
     guess: str
     terminal: str = joint_limits.DEFAULT_TERMINAL
     velocity_scaling: float = 1.0
+    theta_goal: Optional[np.ndarray] = None
 
 
 def prepare(model: mechanism.MechanismModel, request: PlanRequest) -> Prepared:
@@ -105,14 +107,17 @@ def prepare(model: mechanism.MechanismModel, request: PlanRequest) -> Prepared:
         raise invalid('the minimal-coordinate formulation has no exact Hessian (pinocchio '
                       'binds no second-order dynamics derivatives): use hessian lbfgs',
                       field='hessian')
-    guesses.check_reach(model, goal, orientation, theta0)
+    theta_goal = guesses.check_reach(model, goal, orientation, theta0)
+    if not (duration and knots):
+        duration, knots = horizon.choose_horizon(model, theta0, theta_goal, scaling, duration,
+                                                 knots)
     h = duration / (knots - 1)
     x_start = kinematics.forward_kinematics(model, np.stack([theta0, theta0 + h * dtheta0]))
     options = load_solver_options(settings['solver'])
     options.update(ipopt_options.check(request.options))
     return Prepared(model, knots, h, theta0, dtheta0, x_start, goal, orientation,
                     float(settings['goal_tolerance']), timeout, options, guess, terminal,
-                    scaling)
+                    scaling, theta_goal)
 
 
 def start_state(model: mechanism.MechanismModel,

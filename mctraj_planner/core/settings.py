@@ -37,8 +37,10 @@ listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
     whose limits exclude 0 at the middle of its range).
 ``gravity`` (3 floats, m/s^2)
     Gravity in the planning frame; default ``[0, 0, -9.81]``.
-``duration`` (float > 0, s), ``knots`` (int >= 3)
-    Default horizon and number of knots; defaults 2.0 and 51.
+``duration`` (float >= 0, s), ``knots`` (int: 0 or >= 3)
+    Default horizon and number of knots of a request that gives none; 0 (the
+    default) chooses them per request from the joint-space distance to the
+    goal and the velocity and effort limits (:mod:`mctraj_planner.core.horizon`).
 ``goal`` (3 floats, m) or ``goal_angles_deg`` (nj floats, degrees)
     Default end-effector goal, given directly or as the end-effector position
     at those joint angles (see :func:`default_goal`); default none.
@@ -53,7 +55,7 @@ listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
 ``solver`` (str)
     Name of an Ipopt option set (``config/solver/``); default ``'default'``.
 ``initial_guess`` (mapping)
-    ``method`` (str; default ``'gravity_compensation'``) and ``torque_slope``
+    ``method`` (str; default ``'rest_to_rest'``) and ``torque_slope``
     (float, N m/s, for ``method: paper``; default 5.0).
 ``terminal`` (str)
     ``'rest'`` (default): the goal is reached at rest, every link's pose equal
@@ -73,7 +75,7 @@ import types
 from typing import Any, Mapping, Optional, Sequence, Union
 
 from mctraj_planner.core import urdf as urdf_io
-from mctraj_planner.core.types import DEFAULT_DURATION, DEFAULT_KNOTS, MAX_DURATION
+from mctraj_planner.core.types import MAX_DURATION
 from mctraj_planner.core.types import MAX_KNOTS, MIN_KNOTS
 from mctraj_planner.errors import clip_text, invalid
 import numpy as np
@@ -89,7 +91,7 @@ DEFAULT_MAX_JOINT_STEP = 0.5
 DEFAULT_COST = {'ee': 1.0, 'velocity_linear': 0.1, 'velocity_angular': 0.1,
                 'control': 0.1, 'attitude': 0.0}
 DEFAULT_SOLVER = 'default'
-DEFAULT_INITIAL_GUESS = {'method': 'gravity_compensation', 'torque_slope': 5.0}
+DEFAULT_INITIAL_GUESS = {'method': 'rest_to_rest', 'torque_slope': 5.0}
 
 SETTINGS_KEYS = ('name', 'urdf', 'ee_link', 'ee_offset', 'actuated_joints', 'start', 'gravity',
                  'duration', 'knots', 'goal', 'goal_angles_deg', 'goal_tolerance',
@@ -194,7 +196,8 @@ def default_settings(urdf_model: Any) -> dict:
     Gravity 9.81 m/s^2 along -z; every joint actuated within its URDF effort
     limit (a joint whose limit is an explicit 0 counts as passive); start at
     rest at the zero configuration (a joint whose limits exclude 0 at the
-    middle of its range); horizon 2 s with 51 knots; end effector at the
+    middle of its range); horizon and knots chosen per request (duration and
+    knots 0, :mod:`mctraj_planner.core.horizon`); end effector at the
     origin of the child link of the deepest revolute joint that is not a
     gripper's (:func:`~.urdf.default_ee_link`: the last joint of a serial
     chain); see the module docstring.
@@ -222,8 +225,8 @@ def default_settings(urdf_model: Any) -> dict:
         'actuated_joints': [n for n, e in zip(names, efforts) if e != 0.0],
         'start': urdf_io.default_start(pin_model),
         'gravity': list(DEFAULT_GRAVITY),
-        'duration': DEFAULT_DURATION,
-        'knots': DEFAULT_KNOTS,
+        'duration': 0.0,
+        'knots': 0,
         'goal': None,
         'goal_angles_deg': None,
         'goal_tolerance': DEFAULT_GOAL_TOLERANCE,
@@ -318,16 +321,19 @@ def check_planning(full: dict, joint_names: Sequence[str], lower: np.ndarray,
         if not lower[index[name]] <= start[index[name]] <= upper[index[name]]:
             raise invalid(f'start angle {value} of joint {name!r} is outside its limits '
                           f'[{lower[index[name]]}, {upper[index[name]]}]', joint=name)
-    for key in ('duration', 'goal_tolerance', 'max_joint_step'):
+    for key in ('goal_tolerance', 'max_joint_step'):
         full[key] = positive(full, key)
-    if full['duration'] > MAX_DURATION:
-        raise invalid(f'settings duration must be > 0 and <= {MAX_DURATION:g} s, got '
-                      f'{full["duration"]!r}', field='duration', value=full['duration'])
+    duration = full['duration']
+    if (isinstance(duration, bool) or not isinstance(duration, (int, float))
+            or not 0.0 <= duration <= MAX_DURATION):
+        raise invalid(f'settings duration must be 0 (from the motion) or > 0 and <= '
+                      f'{MAX_DURATION:g} s, got {duration!r}', field='duration', value=duration)
+    full['duration'] = float(duration)
     knots = full['knots']
     if (isinstance(knots, bool) or not isinstance(knots, int)
-            or not MIN_KNOTS <= knots <= MAX_KNOTS):
-        raise invalid(f'settings knots must be an integer >= {MIN_KNOTS} and <= {MAX_KNOTS}, '
-                      f'got {knots!r}', field='knots', value=knots)
+            or not (knots == 0 or MIN_KNOTS <= knots <= MAX_KNOTS)):
+        raise invalid(f'settings knots must be 0 (from the motion) or an integer >= {MIN_KNOTS} '
+                      f'and <= {MAX_KNOTS}, got {knots!r}', field='knots', value=knots)
     if full.get('goal') is not None:
         full['goal'] = vector(full, 'goal', 3).tolist()
     if full.get('goal_angles_deg') is not None:

@@ -156,6 +156,26 @@ def simulate(model, x0, x1, u, h, check=None):
     return x, lam
 
 
+def _reaction_matrix(model, x):
+    """
+    Columns of the DEL residual per unit of ``(u, lambda)`` at poses x; (..., 6 nb, nu + 5 nj).
+
+    The actuation ``B`` (constant) beside the joint-force block ``G^T Dc^T``
+    (eq. 25; the wrench is linear in lambda), so that ``A [u; lambda]`` is
+    the wrench sum ``B u + W(x, lambda)`` of every body.
+    """
+    x = np.asarray(x, dtype=float)
+    batch = x.shape[:-2]
+    xp, xc = dynamics.parent_child_poses(model, x)
+    jac_w = dynamics.joint_wrench_jacobians(model, xp, xc, np.zeros(batch + (model.nj, 5)))
+    sp, sc = dynamics.incidence(model)
+    w = (np.einsum('bj,...jrc->...brjc', sp, jac_w[4])
+         + np.einsum('bj,...jrc->...brjc', sc, jac_w[5]))
+    b = np.broadcast_to(dynamics.actuation_matrix(model).reshape(6 * model.nb, model.nu),
+                        batch + (6 * model.nb, model.nu))
+    return np.concatenate([b, w.reshape(batch + (6 * model.nb, 5 * model.nj))], axis=-1)
+
+
 def gravity_compensation(model, x):
     """
     Torques and joint forces that hold the poses x at rest; least squares.
@@ -178,11 +198,61 @@ def gravity_compensation(model, x):
     lam : ndarray, shape (nj, 5)
 
     """
-    xp, xc = dynamics.parent_child_poses(model, x)
-    jac_w = dynamics.joint_wrench_jacobians(model, xp, xc, np.zeros((model.nj, 5)))
-    a = np.hstack([dynamics.actuation_matrix(model).reshape(6 * model.nb, model.nu),
-                   _scatter_rows(model, jac_w[4], jac_w[5])])
     b = np.zeros((model.nb, 6))
     b[:, :3] = -model.mass[:, None] * model.gravity
-    sol = np.linalg.lstsq(a, b.ravel(), rcond=None)[0]
+    sol = np.linalg.lstsq(_reaction_matrix(model, x), b.ravel(), rcond=None)[0]
     return sol[:model.nu], sol[model.nu:].reshape(model.nj, 5)
+
+
+def inverse_dynamics(model, x, h):
+    """
+    Torques and joint forces under which the poses x satisfy the DEL; least squares.
+
+    The discrete counterpart of inverse dynamics (RNEA) for a whole path, so
+    that an initial guess starts with a small DEL residual (eq. 25/41,
+    docs/method.md §12-§13). The residual at interior knot k is linear in the
+    knot torque ``v_k = (u_{k-1} + u_k) / 2`` and ``lambda_k``: ``v_k`` comes
+    from the least-squares solution of ``h A(x_k) [v_k; lambda_k] =
+    -(DLT2 + DLT1)`` at every knot at once; the interval torques average the
+    neighbouring knot torques (``u_0 = v_1``, ``u_{N-2} = v_{N-2}``, which
+    leaves an O(h^2) difference), and ``lambda_k`` is solved again with those
+    torques fixed, so the joint forces take up what they can of it.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    x : ndarray, shape (N, nb, 7)
+        Poses at every knot (N >= 3).
+    h : float
+        Time step, s.
+
+    Returns
+    -------
+    u : ndarray, shape (N-1, nu)
+        Torques held on each interval.
+    lam : ndarray, shape (N-2, nj, 5)
+        Joint forces at the interior knots.
+
+    """
+    x = np.asarray(x, dtype=float)
+    nu = model.nu
+    momentum = (dynamics.dlt2(model, x[:-2], x[1:-1], h)
+                + dynamics.dlt1(model, x[1:-1], x[2:], h)).reshape(x.shape[0] - 2, -1)
+    a = h * _reaction_matrix(model, x[1:-1])
+    v = _least_squares(a, -momentum)[:, :nu]
+    u = np.concatenate([v[:1], 0.5 * (v[:-1] + v[1:]), v[-1:]])
+    rhs = -momentum - np.einsum('kij,kj->ki', a[..., :nu], 0.5 * (u[:-1] + u[1:]))
+    lam = _least_squares(a[..., nu:], rhs)
+    return u, lam.reshape(x.shape[0] - 2, model.nj, 5)
+
+
+def _least_squares(a, b):
+    """
+    Batched least squares ``argmin |a x - b|`` by the normal equations; (K, n).
+
+    ``a`` (K, m, n) has full column rank here (the actuation and joint-force
+    columns of a revolute chain span each body's six directions once).
+    """
+    at = np.swapaxes(a, -1, -2)
+    return np.linalg.solve(at @ a, np.einsum('kij,kj->ki', at, b)[..., None])[..., 0]

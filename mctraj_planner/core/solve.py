@@ -22,12 +22,20 @@ module; ``auto`` takes the robot setting):
 ``gravity_compensation``
     The start pose at every knot with the torques and multipliers that hold it
     at rest (docs/method.md §19: from zero multipliers the arm under gravity fails).
-    Default for any URDF without settings of its own.
 ``interpolation``
     Joint angles on a straight line from the start to an inverse-kinematics
     goal configuration, with the static torques and multipliers of each knot.
     Default for the arm: measured here 17-26 iterations against 44-167 from
     gravity compensation (with and without gravity).
+``rest_to_rest``
+    Default for any URDF without settings of its own (issue 9): the joint
+    angles go from the start to the inverse-kinematics goal configuration
+    (within the limits, closest to the start) along a rest-to-rest quintic,
+    so the guess meets the terminal rest rows; the link poses by forward
+    kinematics; the torques and joint forces under which those poses satisfy
+    the DEL (:func:`~mctraj_planner.core.simulate.inverse_dynamics`, close to
+    RNEA on the same motion). Measured on the robot suite against
+    ``gravity_compensation`` in the README ("Initial guess and horizon").
 ``warm``
     The primal and dual solution of ``request.warm_start`` (same robot and
     shape; otherwise its joint trajectory resampled to the new knots).

@@ -24,9 +24,15 @@ import numpy as np
 MIN_KNOTS = 3
 MAX_KNOTS = 2001
 MAX_DURATION = 60.0
-# Horizon of a robot whose settings give none (a bare URDF).
-DEFAULT_KNOTS = 51
-DEFAULT_DURATION = 2.0
+# Horizon of a robot whose settings give none (a bare URDF: duration and knots 0), chosen
+# per request from the motion and the limits by core/horizon.py: the guess peaks at
+# AUTO_LIMIT_FRACTION of a velocity or effort limit, moves for at least AUTO_MIN_DURATION s,
+# with knot intervals of about AUTO_KNOT_INTERVAL s and AUTO_MIN_KNOTS..AUTO_MAX_KNOTS knots.
+AUTO_LIMIT_FRACTION = 0.8
+AUTO_MIN_DURATION = 1.0
+AUTO_KNOT_INTERVAL = 0.04
+AUTO_MIN_KNOTS = 21
+AUTO_MAX_KNOTS = 101
 # Wall-time limit of a solve (0 in a request: DEFAULT_TIMEOUT), s. 30 s is 15x the slowest
 # shipped solve, and below `mctraj call --wait` (60 s) minus the node's watchdog margin, so
 # that a client hears about a timeout instead of giving up first.

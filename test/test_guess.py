@@ -1,0 +1,222 @@
+# Copyright 2026 The mctraj_planner authors.
+# SPDX-License-Identifier: Apache-2.0
+"""
+The initial guess from the robot itself and the horizon from the motion (issue 9, issue 17 item 2).
+
+Inverse kinematics at the goal within the joint limits (checked by forward
+kinematics), the rest-to-rest joint-space interpolation, the torques and
+joint forces of :func:`simulate.inverse_dynamics` against pinocchio's RNEA
+and the DEL residual, the horizon rule of :mod:`mctraj_planner.core.horizon`,
+and ``UNREACHABLE`` for a goal that only a configuration outside the limits
+reaches. No solve runs here (the suite of ``mctraj bench --suite robots``
+measures the solves).
+"""
+
+import pathlib
+
+from mctraj_planner.core import dynamics
+from mctraj_planner.core import fidelity
+from mctraj_planner.core import guess
+from mctraj_planner.core import horizon
+from mctraj_planner.core import kinematics
+from mctraj_planner.core import mechanism
+from mctraj_planner.core import simulate
+from mctraj_planner.core import suite
+from mctraj_planner.core.solve import Planner
+from mctraj_planner.core.types import AUTO_LIMIT_FRACTION, AUTO_MIN_DURATION, PlanRequest
+from mctraj_planner.errors import ErrorCode, MctrajError
+import numpy as np
+import pytest
+
+DATA = pathlib.Path(__file__).parent / 'data'
+ARMS = ('ur5', 'panda', 'xarm7')
+
+# A planar two-link arm whose joints only bend one way: [0, 1.2] rad each.
+ONE_WAY_ARM = """<?xml version="1.0"?>
+<robot name="one_way">
+  <link name="base"/>
+  <link name="link1">
+    <inertial><origin xyz="0 0 0.25"/><mass value="1.0"/>
+      <inertia ixx="0.02" iyy="0.02" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <link name="link2">
+    <inertial><origin xyz="0 0 0.25"/><mass value="1.0"/>
+      <inertia ixx="0.02" iyy="0.02" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <link name="tip"/>
+  <joint name="joint1" type="revolute">
+    <parent link="base"/><child link="link1"/><axis xyz="1 0 0"/>
+    <limit lower="0.0" upper="1.2" effort="50" velocity="2"/>
+  </joint>
+  <joint name="joint2" type="revolute">
+    <parent link="link1"/><child link="link2"/><origin xyz="0 0 0.5"/><axis xyz="1 0 0"/>
+    <limit lower="0.0" upper="1.2" effort="50" velocity="2"/>
+  </joint>
+  <joint name="tip_joint" type="fixed">
+    <parent link="link2"/><child link="tip"/><origin xyz="0 0 0.5"/>
+  </joint>
+</robot>
+"""
+
+
+@pytest.fixture(scope='module')
+def arms():
+    return {name: suite.load_arm(name) for name in ARMS}
+
+
+@pytest.fixture(scope='module')
+def chain5():
+    return mechanism.MechanismModel.from_urdf(DATA / 'chain5.urdf')
+
+
+def _prepared(planner, name, goal):
+    """Return the resolved request: default guess and horizon (no solve)."""
+    return planner._prepare(PlanRequest(robot=name, goal_position=goal))
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_goal_configuration_is_within_the_limits_and_reaches_the_goal(arms, name):
+    model = arms[name]
+    goals = suite.random_goals(model, 3)
+    start = np.asarray(model.start_positions, dtype=float)
+    for goal in goals:
+        theta, residual = guess.goal_configuration(model, goal, None, start)
+        assert np.all(theta >= model.lower) and np.all(theta <= model.upper), (
+            f'{name}: IK angles {theta} outside [{model.lower}, {model.upper}]')
+        reached = kinematics.end_effector_position(
+            model, kinematics.forward_kinematics(model, theta[None]))[0]
+        assert np.linalg.norm(reached - goal) <= guess.IK_REACH_TOL, (
+            f'{name}: FK of the IK angles {reached} misses the goal {goal}')
+        assert residual <= guess.IK_REACH_TOL
+        # No whole turn of any joint, within its limits, brings it closer to the start.
+        for j in range(model.nj):
+            for turn in (-2.0 * np.pi, 2.0 * np.pi):
+                other = theta[j] + turn
+                if model.lower[j] <= other <= model.upper[j]:
+                    assert abs(other - start[j]) >= abs(theta[j] - start[j]), (
+                        f'{name} joint {j}: {theta[j]} is a turn further from the start '
+                        f'{start[j]} than {other}')
+
+
+def test_nearest_winding_moves_by_whole_turns_within_the_limits(arms):
+    model = arms['ur5']   # +-2 pi joints
+    theta = np.array([3.0, -3.0, 1.0, 6.0, -6.0, 0.5])
+    start = np.zeros(6)
+    shifted = guess.nearest_winding(model, theta, start)
+    np.testing.assert_allclose(np.round((shifted - theta) / (2 * np.pi)) * 2 * np.pi,
+                               shifted - theta, atol=1e-12)
+    np.testing.assert_allclose(shifted, [3.0, -3.0, 1.0, 6.0 - 2 * np.pi, 2 * np.pi - 6.0, 0.5])
+
+
+def test_rest_to_rest_profile_starts_and_ends_at_rest():
+    for knots in (3, 4, 5, 21, 51):
+        s = guess.rest_to_rest_profile(knots)
+        assert s.shape == (knots,)
+        assert s[0] == 0.0 and s[1] == 0.0, 'the start knots are fixed at rest'
+        if knots >= 4:
+            assert s[-1] == 1.0 and s[-2] == 1.0, 'equal last two knots: terminal rest'
+        assert np.all(np.diff(s) >= 0.0), 'monotone'
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_interpolation_guess_reaches_the_goal_at_rest(arms, name):
+    model = arms[name]
+    planner = Planner([model])
+    goal = suite.random_goals(model, 1, seed=11)[0]
+    prep = _prepared(planner, name, goal)
+    theta = guess.interpolated_angles(prep)
+    x = kinematics.forward_kinematics(model, theta)
+    np.testing.assert_allclose(theta[0], prep.theta0)
+    np.testing.assert_allclose(theta[-1], prep.theta_goal)
+    np.testing.assert_array_equal(x[-1], x[-2])
+    assert np.linalg.norm(kinematics.end_effector_position(model, x[-1:])[0] - goal) <= 1e-4
+    assert np.all(theta >= model.lower - 1e-12) and np.all(theta <= model.upper + 1e-12)
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_guess_torques_match_rnea_and_the_del_residual_is_small(arms, name):
+    model = arms[name]
+    planner = Planner([model])
+    goal = suite.random_goals(model, 1, seed=12)[0]
+    prep = _prepared(planner, name, goal)
+    theta = guess.interpolated_angles(prep)
+    x = kinematics.forward_kinematics(model, theta)
+    u, lam = simulate.inverse_dynamics(model, x, prep.h)
+    assert u.shape == (prep.knots - 1, model.nu) and lam.shape == (prep.knots - 2, model.nj, 5)
+    # Continuous-time RNEA on the same joint path (central-difference rates, as the
+    # fidelity figure): the discrete inverse dynamics agree to the discretisation, O(h^2).
+    fid = fidelity.plan_fidelity(model, theta, prep.h, u, prep.dtheta0, 'rest')
+    assert fid.figure < 0.02, f'{name}: guess torques vs RNEA: {fid.figure:.4f} relative'
+    # The DEL residual, relative to the weight forces m g h: small for these torques,
+    # not for the static ones (gravity compensation knot by knot) on the same motion.
+    scale = float(np.max(model.mass)) * 9.81 * prep.h
+    moving = np.max(np.abs(dynamics.del_residual(model, x, u, lam, prep.h))) / scale
+    static = [simulate.gravity_compensation(model, xk) for xk in x[1:-1]]
+    u_s = np.array([s[0] for s in static])
+    u_s = np.concatenate([u_s, u_s[-1:]])
+    lam_s = np.array([s[1] for s in static])
+    held = np.max(np.abs(dynamics.del_residual(model, x, u_s, lam_s, prep.h))) / scale
+    assert moving < 1e-2 and moving < 0.1 * held, (
+        f'{name}: DEL residual {moving:.2e} (static torques {held:.2e}) of m g h')
+
+
+def test_inverse_dynamics_at_rest_is_gravity_compensation(chain5, rng):
+    theta = rng.uniform(-1.0, 1.0, chain5.nj)
+    x = kinematics.forward_kinematics(chain5, np.repeat(theta[None], 5, axis=0))
+    u, lam = simulate.inverse_dynamics(chain5, x, 0.05)
+    u_g, lam_g = simulate.gravity_compensation(chain5, x[0])
+    np.testing.assert_allclose(u, np.broadcast_to(u_g, u.shape), atol=1e-8)
+    np.testing.assert_allclose(lam, np.broadcast_to(lam_g, lam.shape), atol=1e-8)
+
+
+@pytest.mark.parametrize('name', ARMS)
+def test_chosen_horizon_keeps_the_guess_within_the_limits(arms, name):
+    model = arms[name]
+    planner = Planner([model])
+    assert model.settings['duration'] == 0.0 and model.settings['knots'] == 0
+    for i, goal in enumerate(suite.random_goals(model, 3, seed=13)):
+        for scaling in (1.0, 0.3):
+            prep = planner._prepare(PlanRequest(robot=name, goal_position=goal,
+                                                max_velocity_scaling=scaling))
+            duration = prep.h * (prep.knots - 1)
+            assert duration == pytest.approx(horizon.choose_horizon(
+                model, prep.theta0, prep.theta_goal, scaling)[0])
+            theta = guess.interpolated_angles(prep)
+            step = np.max(np.abs(np.diff(theta, axis=0)), axis=0) / prep.h
+            assert np.all(step <= scaling * model.velocity_limit), (
+                f'{name} goal {i}: guess rates {step} beyond {scaling} x the limits')
+            x = kinematics.forward_kinematics(model, theta)
+            u, _ = simulate.inverse_dynamics(model, x, prep.h)
+            gravity = np.max([np.abs(simulate.gravity_compensation(model, xk)[0]) for xk in x],
+                             axis=0)
+            within = gravity < AUTO_LIMIT_FRACTION * model.effort_limit
+            assert np.all(np.abs(u[:, within]) <= model.effort_limit[within]), (
+                f'{name} goal {i}: guess torques beyond the effort limits')
+
+
+def test_horizon_of_no_motion_and_given_values(arms):
+    model = arms['ur5']
+    start = np.zeros(model.nj)
+    duration, knots = horizon.choose_horizon(model, start, start)
+    assert duration == AUTO_MIN_DURATION and knots == 26
+    assert horizon.choose_horizon(model, start, start + 1.0, duration=3.0) == (3.0, 76)
+    assert horizon.choose_horizon(model, start, start, duration=3.0, knots=31) == (3.0, 31)
+    far = horizon.choose_horizon(model, start, start + 3.0)
+    near = horizon.choose_horizon(model, start, start + 1.0)
+    slow = horizon.choose_horizon(model, start, start + 1.0, scaling=0.25)
+    assert far[0] > near[0] and slow[0] > near[0], (far, near, slow)
+
+
+def test_a_goal_reached_only_outside_the_joint_limits_is_unreachable():
+    model = mechanism.MechanismModel.from_urdf(ONE_WAY_ARM)
+    planner = Planner([model])
+    inside = kinematics.end_effector_position(
+        model, kinematics.forward_kinematics(model, np.array([[0.6, 0.6]])))[0]
+    assert _prepared(planner, 'one_way', inside).theta_goal is not None
+    # The mirror image: within the reach, but the joints would have to bend the other way.
+    outside = kinematics.end_effector_position(
+        model, kinematics.forward_kinematics(model, np.array([[-0.6, -0.6]])))[0]
+    with pytest.raises(MctrajError) as err:
+        planner.plan(PlanRequest(robot='one_way', goal_position=outside))
+    assert err.value.code == ErrorCode.UNREACHABLE
+    assert 'joint position limits' in str(err.value) and 'misses it by' in str(err.value)

@@ -75,6 +75,7 @@ def solve_overhead(repeat):
     from mctraj_planner.core.types import PlanRequest
     from mctraj_planner.log.writer import SolveLog
     from mctraj_planner.ros import convert
+    from mctraj_planner.ros import result_msgs
 
     model = mechanism.load_robot('acrobot')
     planner = Planner(robots=[model])
@@ -91,7 +92,7 @@ def solve_overhead(repeat):
 
                 def on_iteration(info, mode=mode, request=request, spent=spent):
                     start = time.perf_counter()
-                    msg = convert.iteration_msg(info, request.solve_id, request.robot)
+                    msg = result_msgs.iteration_msg(info, request.solve_id, request.robot)
                     if mode == 'on':
                         log.iteration(msg)
                     spent.append(time.perf_counter() - start)
@@ -100,7 +101,7 @@ def solve_overhead(repeat):
                     log.begin_solve(convert.request_to_msg(request, 'cli'))
                 result = planner.plan(request, on_iteration=on_iteration)
                 if mode == 'on':
-                    log.end_solve(summary=convert.summary_msg(result))
+                    log.end_solve(summary=result_msgs.summary_msg(result))
                 results[mode].append((result.stats.wall_time, result.stats.iterations,
                                       sum(spent) / max(len(spent), 1) * 1e6))
         log.close()

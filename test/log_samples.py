@@ -127,6 +127,7 @@ def solve_records(model, seed=0, solve_id=None, iterations=12):
     from builtin_interfaces.msg import Time
     from mctraj_planner.ros import convert
     from mctraj_planner.ros import markers
+    from mctraj_planner.ros import result_msgs
 
     solve_id = solve_id or f'solve-{seed:04d}'
     request = sample_request(model, solve_id, seed)
@@ -140,16 +141,16 @@ def solve_records(model, seed=0, solve_id=None, iterations=12):
     records = {
         'request': convert.request_to_msg(request, 'service', stamp=Time(sec=base, nanosec=1),
                                           frame_id=model.root_frame),
-        'iterations': [convert.iteration_msg(info, solve_id, model.name,
-                                             stamp=Time(sec=base, nanosec=1000 + k))
+        'iterations': [result_msgs.iteration_msg(info, solve_id, model.name,
+                                                 stamp=Time(sec=base, nanosec=1000 + k))
                        for k, info in enumerate(infos)],
-        'joint_trajectory': convert.result_to_joint_trajectory(
+        'joint_trajectory': result_msgs.result_to_joint_trajectory(
             result, stamp=Time(sec=base + 1, nanosec=5)),
-        'link_poses': convert.result_to_link_trajectory(
+        'link_poses': result_msgs.result_to_link_trajectory(
             result, model.root_frame, stamp=Time(sec=base + 1, nanosec=5), model=model),
         'markers': markers.result_to_markers(result, model, model.root_frame,
                                              stamp=Time(sec=base + 1, nanosec=5)),
-        'summary': convert.summary_msg(result, stamp=Time(sec=base + 1, nanosec=7)),
+        'summary': result_msgs.summary_msg(result, stamp=Time(sec=base + 1, nanosec=7)),
     }
     records = {kind: [canonical(m) for m in msg] if isinstance(msg, list) else canonical(msg)
                for kind, msg in records.items()}

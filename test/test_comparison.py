@@ -16,7 +16,9 @@ import json
 from mctraj_planner import cli
 from mctraj_planner.cli import figures
 from mctraj_planner.core import baseline
+from mctraj_planner.core import chain
 from mctraj_planner.core import comparison
+from mctraj_planner.core import comparison_report
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 import numpy as np
@@ -34,16 +36,16 @@ def test_chain_urdf_builds_an_n_link_chain():
         assert (model.nb, model.nj, model.nu) == (links, links, links), repr(model)
         total = np.sum(kinematics.end_effector_position(
             model, kinematics.forward_kinematics(model, np.zeros(links))))
-        assert total == pytest.approx(comparison.CHAIN_LENGTH), f'upright tip z = {total}'
+        assert total == pytest.approx(chain.CHAIN_LENGTH), f'upright tip z = {total}'
     with pytest.raises(comparison.MctrajError):
-        comparison.chain_urdf(0)
+        chain.chain_urdf(0)
 
 
 def test_fit_exponent_recovers_a_power_law():
     x = np.array([51.0, 101.0, 201.0, 401.0])
-    assert comparison.fit_exponent(x, 3.0 * x ** 1.5) == pytest.approx(1.5)
-    assert np.isnan(comparison.fit_exponent([51.0], [1.0]))
-    assert comparison.fit_exponent([1.0, 2.0, 4.0, 8.0], [1.0, 2.0, float('nan'), 8.0]) == (
+    assert comparison_report.fit_exponent(x, 3.0 * x ** 1.5) == pytest.approx(1.5)
+    assert np.isnan(comparison_report.fit_exponent([51.0], [1.0]))
+    assert comparison_report.fit_exponent([1.0, 2.0, 4.0, 8.0], [1.0, 2.0, float('nan'), 8.0]) == (
         pytest.approx(1.0))
 
 
@@ -112,7 +114,7 @@ def test_paper_subset_both_coordinates(tmp_path):
 def test_robustness_subset():
     rows = comparison.run_jobs(comparison.robustness_jobs(arm_goals=1, acrobot_starts=1,
                                                           timeout=SOLVE_TIMEOUT), 1)
-    summary = comparison.robustness_summary(rows)
+    summary = comparison_report.robustness_summary(rows)
     assert {(s['set'], s['formulation']) for s in summary} == {
         (robot, form) for robot in ('arm', 'acrobot')
         for form in ('maximal_exact', 'minimal_lbfgs')}
@@ -128,7 +130,7 @@ def test_scaling_subset_pool_equals_serial():
     serial = comparison.run_jobs(jobs, 1)
     pooled = comparison.run_jobs(jobs, 2)
     assert [without_timings(r) for r in serial] == [without_timings(r) for r in pooled]
-    summary = comparison.scaling_summary(serial, base_links=2, base_knots=21)
+    summary = comparison_report.scaling_summary(serial, base_links=2, base_knots=21)
     for s in summary:
         assert np.isfinite(s['exponent_links']) and np.isfinite(s['exponent_knots']), s
 

@@ -38,7 +38,7 @@ from mctraj_planner.core import suite
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.validation import LIMIT_TOL
-from mctraj_planner.ros import convert
+from mctraj_planner.ros import result_msgs
 import numpy as np
 from planner_doubles import SOLVE_TIMEOUT
 import pytest
@@ -193,14 +193,14 @@ def check_plan(name, model, result):
           f'{v.effort_excess:.1e}')
     assert result.success, f'{name}: {result.code.name}: {result.message}'
     assert result.terminal == 'rest' and v.final_speed * (result.times[1]) <= LIMIT_TOL
-    msg = convert.result_to_joint_trajectory(result)
+    msg = result_msgs.result_to_joint_trajectory(result)
     reason = controller_rejects(msg, list(model.joint_names))
     assert reason is None, f'{name}: the controller rejects the plan: {reason}'
     assert _seconds(msg.header.stamp) == 0.0, 'header.stamp zero: start now'
     assert all(len(p.accelerations) == model.nj for p in msg.points)
     assert np.all(np.array(msg.points[-1].velocities) == 0.0)
     assert limit_violations(msg, model, result) == []
-    with_effort = convert.result_to_joint_trajectory(result, effort=True)
+    with_effort = result_msgs.result_to_joint_trajectory(result, effort=True)
     assert 'effort' in controller_rejects(with_effort, list(model.joint_names))
     assert controller_rejects(with_effort, list(model.joint_names), effort_interface=True) is None
 

@@ -22,6 +22,7 @@ from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.ros import convert
 from mctraj_planner.ros import markers
+from mctraj_planner.ros import result_msgs
 import numpy as np
 import pytest
 
@@ -187,7 +188,7 @@ def test_joint_trajectory(acrobot):
     result = fake_result(acrobot)
     result.joint_accelerations = np.arange(result.joint_positions.size, dtype=float).reshape(
         result.joint_positions.shape)
-    msg = convert.result_to_joint_trajectory(result)
+    msg = result_msgs.result_to_joint_trajectory(result)
     assert msg.joint_names == ['joint1', 'joint2']
     assert len(msg.points) == len(result.times)
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (0, 0), 'zero stamp: start now'
@@ -199,7 +200,7 @@ def test_joint_trajectory(acrobot):
                                   result.joint_accelerations)
     assert all(len(p.effort) == 0 for p in msg.points), 'no effort unless asked for'
     stamp = convert.stamp_from_seconds(12.5)
-    msg = convert.result_to_joint_trajectory(result, stamp=stamp, effort=True)
+    msg = result_msgs.result_to_joint_trajectory(result, stamp=stamp, effort=True)
     assert msg.header.stamp == stamp
     # joint1 is passive (effort 0); joint2 carries the torque held on [t_k, t_k+1].
     efforts = np.array([point.effort for point in msg.points])
@@ -211,7 +212,7 @@ def test_joint_trajectory(acrobot):
 def test_link_trajectory_is_knot_major_link_frames(arm):
     import pinocchio
     result = fake_result(arm)
-    msg = convert.result_to_link_trajectory(result, 'world', model=arm)
+    msg = result_msgs.result_to_link_trajectory(result, 'world', model=arm)
     n_links = len(arm.link_names)
     assert msg.header.frame_id == 'world' and msg.link_names == list(arm.link_names)
     assert len(msg.poses) == len(result.times) * n_links
@@ -229,7 +230,7 @@ def test_link_trajectory_is_knot_major_link_frames(arm):
             q = convert.quaternion_from_msg(pose.orientation)
             assert abs(np.linalg.norm(q) - 1.0) <= 1e-12
             np.testing.assert_allclose(quaternion.rotmat(q), placement.rotation, atol=1e-12)
-    body = convert.result_to_link_trajectory(result, 'world')
+    body = result_msgs.result_to_link_trajectory(result, 'world')
     assert body.poses[5].position.x == result.link_poses[0, 5, 0]
 
 
@@ -271,13 +272,13 @@ def test_markers(arm):
 
 
 def test_summary_of_result_and_error(acrobot):
-    msg = convert.summary_msg(fake_result(acrobot))
+    msg = result_msgs.summary_msg(fake_result(acrobot))
     assert (msg.solve_id, msg.robot, msg.success, msg.error_code) == ('s1', 'acrobot', True, 0)
     assert msg.solver_status_text == 'Solve_Succeeded' and msg.iterations == 12
     assert (msg.n_variables, msg.nnz_jacobian, msg.nnz_hessian) == (100, 500, 300)
     assert dict(zip(msg.option_names, msg.option_values))['max_iter'] == '500'
     error = MctrajError(ErrorCode.UNKNOWN_ROBOT, "unknown robot 'r2d2'")
-    msg = convert.summary_msg(error, solve_id='s2', robot='r2d2')
+    msg = result_msgs.summary_msg(error, solve_id='s2', robot='r2d2')
     assert (msg.solve_id, msg.success, msg.error_code) == ('s2', False, 2)
     assert msg.message == "unknown robot 'r2d2'"
 
@@ -286,6 +287,6 @@ def test_iteration_msg():
     info = IterationInfo(iteration=3, objective=1.5, inf_pr=1e-3, inf_du=1e-2, mu=0.1,
                          d_norm=0.5, regularization_size=0.0, alpha_du=1.0, alpha_pr=0.5,
                          ls_trials=np.int64(2), elapsed=0.25)
-    msg = convert.iteration_msg(info, 's1', 'arm')
+    msg = result_msgs.iteration_msg(info, 's1', 'arm')
     assert (msg.solve_id, msg.robot, msg.iteration, msg.ls_trials) == ('s1', 'arm', 3, 2)
     assert msg.inf_pr == 1e-3 and msg.elapsed == 0.25

@@ -10,8 +10,9 @@ first; a module may import its own layer and those below it only:
 
 0. ``errors``, ``core/*``: numerics, and no ROS (no rclpy, no message
    package, no rosidl, no bag or MCAP library);
-1. ``ros/convert``, ``ros/markers``, ``ros/qos``: the only message <-> core
-   translation (markers are results drawn as messages), the QoS table;
+1. ``ros/convert``, ``ros/result_msgs``, ``ros/markers``, ``ros/qos``: the
+   only message <-> core translation (markers are results drawn as messages),
+   the QoS table;
 2. ``log/*``;
 3. the other ``ros/*`` modules: node, worker, parameters, client, republish;
 4. ``cli/*`` and ``__main__``: nothing else imports ``cli``.
@@ -31,7 +32,7 @@ LAYER_NAMES = ('core', 'translation', 'log', 'ros', 'cli')
 # Third-party packages that layer 0 must not import (top-level names, or suffixes).
 ROS_PACKAGES = ('rclpy', 'rosidl_runtime_py', 'rosidl_parser', 'rosidl_pycommon', 'rosbag2_py',
                 'builtin_interfaces', 'mcap', 'mcap_ros2')
-TRANSLATION = ([], ['convert'], ['markers'], ['qos'])
+TRANSLATION = ([], ['convert'], ['markers'], ['qos'], ['result_msgs'])
 # Edges against the layers that are being removed right now, each with who removes it.
 # Nothing may be added here; an entry whose edge is gone is an error to clean up.
 KNOWN_WRONG_WAY = {}

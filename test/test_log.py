@@ -25,8 +25,9 @@ import mctraj_planner
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.log import cdr
+from mctraj_planner.log import files as log_files
 from mctraj_planner.log import schema as log_schema
-from mctraj_planner.log import writer as log_writer
+from mctraj_planner.log.plan_record import record_plan
 from mctraj_planner.log.reader import read_log
 from mctraj_planner.log.schema import KIND_TYPES
 from mctraj_planner.log.schema import message_definition
@@ -315,8 +316,8 @@ def test_record_plan_logs_core_results_and_errors(model):
     error = MctrajError(ErrorCode.UNREACHABLE, 'goal out of reach')
     stream = io.BytesIO()
     log = SolveLog.to_file(stream)
-    assert log.record_plan(request, result, model=model, iterations=infos)
-    assert log.record_plan(request, error)
+    assert record_plan(log, request, result, model=model, iterations=infos)
+    assert record_plan(log, request, error)
     assert log.close()
     first, second = read_log(stream.getvalue()).solves
     assert first.complete and first.summary.success and len(first.iterations) == 5
@@ -378,9 +379,9 @@ def test_unwritable_directory_is_a_clear_startup_error(tmp_path):
 
 def test_default_directory_under_ros_home(monkeypatch, tmp_path):
     monkeypatch.setenv('ROS_HOME', str(tmp_path / 'rh'))
-    assert log_writer.default_directory() == tmp_path / 'rh' / 'mctraj_logs'
+    assert log_files.default_directory() == tmp_path / 'rh' / 'mctraj_logs'
     monkeypatch.delenv('ROS_HOME')
-    assert log_writer.default_directory() == Path('~/.ros/mctraj_logs').expanduser()
+    assert log_files.default_directory() == Path('~/.ros/mctraj_logs').expanduser()
 
 
 class FullDisk:
@@ -408,7 +409,7 @@ def test_disk_full_is_recorded_not_raised(tmp_path, monkeypatch, model, samples)
         opened.append(path)
         return FullDisk(path, 'xb' if exclusive else 'wb', budget)
 
-    monkeypatch.setattr(log_writer, '_open_stream', open_stream)
+    monkeypatch.setattr(log_files, 'open_stream', open_stream)
     log = SolveLog(tmp_path, max_solves=0)
     log.add_robot(model.name, model.urdf, model.settings)
     budget[0] = 10**9

@@ -17,6 +17,7 @@ import sys
 
 import log_samples
 from mctraj_planner.cli import main
+from mctraj_planner.log.plan_record import record_plan
 from mctraj_planner.log.reader import read_log
 from mctraj_planner.log.schema import topic_name
 from mctraj_planner.log.writer import SolveLog
@@ -272,7 +273,7 @@ def real_solve(tmp_path_factory):
     path = tmp_path_factory.mktemp('real') / 'real.mcap'
     log = SolveLog.to_file(path)
     log.add_robot(model.name, model.urdf, robot_settings.thaw(model.settings))
-    assert log.record_plan(request, result, model=model, iterations=infos), log.last_error
+    assert record_plan(log, request, result, model=model, iterations=infos), log.last_error
     assert log.close()
     (solve,) = read_log(path).solves
     records = {kind: getattr(solve, kind) for kind in

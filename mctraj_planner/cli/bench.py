@@ -241,14 +241,14 @@ def _table(header, rows):
     return '\n'.join(lines)
 
 
-def paper_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
+def paper_markdown(rows: List[dict], comparison: Any, report: Any, machine: str) -> str:
     """Tables I and II as measured here, with the paper's columns and footnotes."""
     parts = [f'## Paper suite (Tables I and II), measured here\n\n{machine}\n']
     crossed = [r for r in rows if r.get('warm_from')]
     rows = [r for r in rows if not r.get('warm_from')]
     for problem in dict.fromkeys(r['problem'] for r in rows):
         mine = [r for r in rows if r['problem'] == problem]
-        published = comparison.PAPER_TABLES.get(problem, {})
+        published = report.PAPER_TABLES.get(problem, {})
         header = ['Value'] + [r['formulation'] for r in mine] + [
             f'paper {kind}' for kind in published]
         table = []
@@ -265,9 +265,9 @@ def paper_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
     parts.append('Not run: ' + '; '.join(f'{k}: {v}' for k, v in comparison.UNAVAILABLE.items())
                  + '\n')
     parts.append('Notes on the published figures:\n\n' + '\n'.join(
-        f'{i}. {note}' for i, note in enumerate(comparison.PAPER_NOTES, 1)) + '\n')
+        f'{i}. {note}' for i, note in enumerate(report.PAPER_NOTES, 1)) + '\n')
     parts.append('What differs between our two formulations:\n\n' + '\n'.join(
-        f'- {note}' for note in comparison.DIFFERENCES) + '\n')
+        f'- {note}' for note in report.DIFFERENCES) + '\n')
     return '\n'.join(parts)
 
 
@@ -287,9 +287,9 @@ def cross_markdown(rows: List[dict]) -> str:
                       'iterations', 'cost', 'fidelity', 'status'], table) + '\n')
 
 
-def robustness_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
+def robustness_markdown(rows: List[dict], report: Any, machine: str) -> str:
     """Success rate and iteration/time spread per set and formulation."""
-    summary = comparison.robustness_summary(rows)
+    summary = report.robustness_summary(rows)
     table = [[s['set'], s['formulation'], f'{s["successes"]}/{s["count"]}',
               _cell(s['success_rate'], '%'), _cell(s['median_iterations'], '.3g'),
               _cell(s['worst_iterations'], '.3g'), _cell(s['median_time_s'], '.3g'),
@@ -304,7 +304,7 @@ def robustness_markdown(rows: List[dict], comparison: Any, machine: str) -> str:
     return text
 
 
-def scaling_markdown(rows: List[dict], comparison: Any, machine: str, base_links: int,
+def scaling_markdown(rows: List[dict], report: Any, machine: str, base_links: int,
                      base_knots: int) -> str:
     """Per-shape figures and the fitted exponents of time per iteration."""
     table = [[r['problem'], r['formulation'], str(r['links']), str(r['knots']),
@@ -315,7 +315,7 @@ def scaling_markdown(rows: List[dict], comparison: Any, machine: str, base_links
     fits = [[s['formulation'], _cell(s['exponent_knots'], '.2f'),
              _cell(s['exponent_links'], '.2f'), _cell(s['exponent_knots_total'], '.2f'),
              _cell(s['exponent_links_total'], '.2f')]
-            for s in comparison.scaling_summary(rows, base_links, base_knots)]
+            for s in report.scaling_summary(rows, base_links, base_knots)]
     return (f'## Scaling suite, measured here\n\n{machine}\n\n'
             + _table(['problem', 'formulation', 'links', 'knots', 'status', 'iterations',
                       'ms/iter', 'solve s', 'factorizations/iter', 'nnz(KKT)'], table)
@@ -355,6 +355,7 @@ def _suite_params(args, comparison):
 def run_suite(args: argparse.Namespace) -> int:
     """Run one comparison suite (``--suite``); see :func:`main` for the exit code."""
     from mctraj_planner.core import comparison
+    from mctraj_planner.core import comparison_report as report
     from mctraj_planner.errors import ErrorCode, MctrajError
 
     workers = comparison.default_jobs_count() if args.jobs is None else args.jobs
@@ -386,11 +387,11 @@ def run_suite(args: argparse.Namespace) -> int:
                f'are exact. Per-solve limit: {", ".join(f"{t:g}" for t in limits)} s of CPU '
                f'time (Ipopt max_cpu_time).')
     if args.suite == 'paper':
-        text = paper_markdown(rows, comparison, machine)
+        text = paper_markdown(rows, comparison, report, machine)
     elif args.suite == 'robustness':
-        text = robustness_markdown(rows, comparison, machine)
+        text = robustness_markdown(rows, report, machine)
     else:
-        text = scaling_markdown(rows, comparison, machine, base_links, base_knots)
+        text = scaling_markdown(rows, report, machine, base_links, base_knots)
     plots = []
     if args.plots:
         from mctraj_planner.cli import figures
@@ -398,16 +399,15 @@ def run_suite(args: argparse.Namespace) -> int:
         output.say(f'wrote {len(plots)} figures to {args.plots}')
     if args.json:
         output.say(text)
-        report = {'suite': args.suite, 'jobs': workers, 'rows': rows, 'plots': plots}
+        out = {'suite': args.suite, 'jobs': workers, 'rows': rows, 'plots': plots}
         if args.suite == 'paper':
-            report.update(paper=comparison.PAPER_TABLES, notes=list(comparison.PAPER_NOTES),
-                          differences=list(comparison.DIFFERENCES),
-                          unavailable=comparison.UNAVAILABLE)
+            out.update(paper=report.PAPER_TABLES, notes=list(report.PAPER_NOTES),
+                       differences=list(report.DIFFERENCES), unavailable=comparison.UNAVAILABLE)
         elif args.suite == 'robustness':
-            report['summary'] = comparison.robustness_summary(rows)
+            out['summary'] = report.robustness_summary(rows)
         else:
-            report['summary'] = comparison.scaling_summary(rows, base_links, base_knots)
-        output.print_json(report)
+            out['summary'] = report.scaling_summary(rows, base_links, base_knots)
+        output.print_json(out)
     else:
         print(text)
     refused = [r for r in rows if 'iterations' not in r]

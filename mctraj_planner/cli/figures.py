@@ -32,6 +32,11 @@ def _traced(rows, problem):
     return [r for r in rows if r['problem'] == problem and isinstance(r.get('trace'), dict)]
 
 
+def _traced_problems(rows):
+    """Return the problems with a traced row, in the order they first appear."""
+    return list(dict.fromkeys(r['problem'] for r in rows if isinstance(r.get('trace'), dict)))
+
+
 def end_effector_paths(rows: List[dict], directory: pathlib.Path,
                        problem: str = 'acrobot') -> Optional[str]:
     """Fig. 2: the end-effector path in the x-z plane coloured by time, per formulation."""
@@ -92,8 +97,7 @@ def elbow_torque(rows: List[dict], directory: pathlib.Path,
 
 def objective_history(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
     """Fig. 4: objective against iteration, one axes per paper problem."""
-    problems = list(dict.fromkeys(r['problem'] for r in rows
-                                  if isinstance(r.get('trace'), dict)))
+    problems = _traced_problems(rows)
     if not problems:
         return None
     fig = _figure(figsize=(5 * len(problems), 4))
@@ -116,8 +120,7 @@ def objective_history(rows: List[dict], directory: pathlib.Path) -> Optional[str
 
 def infeasibility_history(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
     """Fig. 5: primal (top) and dual (bottom) infeasibility against iteration, per problem."""
-    problems = list(dict.fromkeys(r['problem'] for r in rows
-                                  if isinstance(r.get('trace'), dict)))
+    problems = _traced_problems(rows)
     if not problems:
         return None
     fig = _figure(figsize=(5 * len(problems), 6.5))

@@ -123,12 +123,13 @@ def _print_iteration(info):
 def write_mcap(path: str, request: Any, outcome: Any, model: Any, iterations: List) -> int:
     """Write one solve's log to ``path``; return 0, or 3 after saying why not."""
     from mctraj_planner.core import settings as robot_settings
+    from mctraj_planner.log.plan_record import record_plan
     from mctraj_planner.log.writer import SolveLog
 
     try:
         with SolveLog.to_file(path) as log:
             log.add_robot(model.name, model.urdf, robot_settings.thaw(model.settings))
-            log.record_plan(request, outcome, model=model, iterations=iterations)
+            record_plan(log, request, outcome, model=model, iterations=iterations)
             if log.last_error:
                 raise OSError(log.last_error)
     except (OSError, MctrajError) as exc:

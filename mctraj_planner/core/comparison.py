@@ -15,26 +15,26 @@ statuses either way; only the timings differ):
     Seeded random reachable goals for the arm under gravity (end-effector
     positions of random joint angles) and random acrobot start angles.
 ``scaling``
-    Generated n-link chains (:func:`chain_urdf`) against the number of links
-    at fixed knots and against the number of knots at fixed links, with the
-    fitted exponents of time per iteration (:func:`fit_exponent`).
+    Generated n-link chains (:func:`.chain.chain_urdf`) against the number of
+    links at fixed knots and against the number of knots at fixed links, with
+    the fitted exponents of time per iteration
+    (:func:`.comparison_report.fit_exponent`).
 
 Both formulations use the same robot settings (cost weights, goal tolerance,
 joint-step limit, initial guess) and the same Ipopt option set
 (``config/solver``), so the tolerances are the same. What differs is listed in
-:data:`DIFFERENCES`. The paper's published figures are data
-(:data:`PAPER_TABLES`, :data:`PAPER_NOTES`), printed beside ours; nothing
-here prints.
+:data:`.comparison_report.DIFFERENCES`. The paper's published figures are data
+(:mod:`.comparison_report`), printed beside ours; nothing here prints.
 """
 
 import concurrent.futures
 import dataclasses
-import math
 import os
 import statistics
 from typing import Optional
 
 from mctraj_planner.core import bench
+from mctraj_planner.core import chain
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.solve import Planner
@@ -81,67 +81,11 @@ SCALING_BASE_LINKS = 4
 SCALING_BASE_KNOTS = 51
 SCALING_DURATION = 1.0
 SCALING_BEND = 1.2
-CHAIN_LENGTH = 1.0
-CHAIN_RADIUS = 0.02
-CHAIN_DENSITY = 2700.0
-CHAIN_EFFORT = 50.0
 SCALING_FORMULATIONS = ('maximal_exact', 'minimal_lbfgs')
 # Ipopt's status Maximum_CpuTime_Exceeded.
 IPOPT_CPU_LIMIT = -4
 # The paper suite's cross-check: each of these started from the other's optimum.
 CROSS = ('maximal_exact', 'minimal_lbfgs')
-
-# The paper's published figures (Jackson, "Trajectory Optimization in Maximal
-# Coordinates", Tables I and II), as printed. Keys as in our rows.
-PAPER_TABLES = {
-    'acrobot': {
-        'minimal': {'n_variables': 504, 'n_constraints': 403, 'nnz_jac': 3606,
-                    'jac_density': 0.018, 'iterations': 93, 'cost': 19683.0,
-                    'wall_time_s': 6.54, 'time_per_iteration_ms': 70.0},
-        'maximal': {'n_variables': 2514, 'n_constraints': 2391, 'nnz_jac': 45773,
-                    'jac_density': 0.008, 'iterations': 388, 'cost': 429.0,
-                    'wall_time_s': 13.5, 'time_per_iteration_ms': 145.0},
-    },
-    'arm_nograv': {
-        'maximal': {'n_variables': 3942, 'n_constraints': 3567, 'nnz_jac': 84269,
-                    'jac_density': 0.006, 'iterations': 235, 'cost': 140.0,
-                    'wall_time_s': 39.17, 'time_per_iteration_ms': 167.0},
-    },
-}
-PAPER_NOTES = (
-    'Paper: Intel i7-1165G7; both of its formulations ran Ipopt with the limited-memory '
-    'Hessian (no Hessian was supplied); acrobot tol = 1.0, constr_viol_tol = 1e-5; arm '
-    'tol = 1e-2, constr_viol_tol = 1e-6. Ours: tol = constr_viol_tol = 1e-6 in every row.',
-    "Table I's maximal-coordinate time per iteration (145 ms) divides the run time by the "
-    'minimal-coordinate iteration count (13.5 s / 93); per its own 388 iterations it is '
-    '13.5 s / 388 = 35 ms.',
-    "The paper's nnz(jac) counts dense blocks including structural zeros; the structural "
-    'counts of its formulation are 25727 (acrobot) and 47571 (arm). Ours are structural.',
-    "The paper's minimal-coordinate model (implicit midpoint) did not match its maximal one "
-    'exactly, so its minimal cost (19683) is not comparable with its maximal cost (429).',
-    'The paper solved the arm without gravity only (with gravity it did not converge); its '
-    'Table II has no minimal-coordinate column.',
-    'The paper kept inert variables and rows (the start knots, an unused multiplier column); '
-    'our sizes leave them out.',
-)
-DIFFERENCES = (
-    'Same in both formulations: robot (URDF and settings), cost function and weights, '
-    'end-effector goal box, effort limits, initial guess (translated: joint angles of the '
-    'guessed poses, rates by differences, same torques; the joint forces of the maximal '
-    'guess have no counterpart), Ipopt option set and tolerances.',
-    'Dynamics: maximal = discrete Euler-Lagrange (variational integrator) with joint '
-    'constraints, torques averaged over the two intervals at a knot; minimal = implicit '
-    'midpoint on pinocchio ABA, torque of the interval. Both converge at second order to the '
-    'same ODE, but the optima found differ (see the costs); discretisation and local minima '
-    'are not separated here.',
-    'Step limit: maximal bounds the turn of every body per knot by max_joint_step / 2 '
-    '(against the one-step flip of the maximal DEL); minimal bounds the step of every joint '
-    'by max_joint_step. Relaxing the maximal limit did not lower its arm cost (measured).',
-    'Angle and velocity limits: both bound the joint angles by the URDF position limits and '
-    'the joint steps by the URDF velocity limits times h (maximal: through its joint-angle '
-    'variables and rows, core/joint_limits.py).',
-    'Hessian: maximal exact or limited-memory; minimal limited-memory only.',
-)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -221,64 +165,11 @@ class Job:
 # --------------------------------------------------------------------------- robots
 
 
-def chain_urdf(links, length=CHAIN_LENGTH, radius=CHAIN_RADIUS, density=CHAIN_DENSITY,
-               effort=CHAIN_EFFORT):
-    """
-    URDF text of an n-link chain of solid cylinders (the scaling suite's robots).
-
-    Link i has length ``length / links`` along its z axis, joint i sits at its
-    parent's tip, and the axes alternate between y and x so that the chain
-    moves in space. Every joint is revolute within +-pi and actuated within
-    ``effort``. The end effector is the last link's tip, ``(0, 0, l)`` in its
-    frame.
-
-    Parameters
-    ----------
-    links : int
-        Number of links, >= 1.
-    length, radius, density, effort : float
-        Total length (m), cylinder radius (m), density (kg/m^3), effort limit (N m).
-
-    Returns
-    -------
-    str
-
-    """
-    links = int(links)
-    if links < 1:
-        raise MctrajError(ErrorCode.INVALID_REQUEST, f'a chain needs >= 1 link, got {links}',
-                          field='links')
-    seg = length / links
-    mass = math.pi * radius ** 2 * seg * density
-    ixx = mass * (3 * radius ** 2 + seg ** 2) / 12.0
-    izz = mass * radius ** 2 / 2.0
-    parts = ['<?xml version="1.0"?>', f'<robot name="chain{links}">', '  <link name="world"/>']
-    for i in range(1, links + 1):
-        parent = 'world' if i == 1 else f'link{i - 1}'
-        z = 0.0 if i == 1 else seg
-        axis = '0 1 0' if i % 2 else '1 0 0'
-        parts += [
-            f'  <joint name="joint{i}" type="revolute">',
-            f'    <parent link="{parent}"/>', f'    <child link="link{i}"/>',
-            f'    <origin xyz="0 0 {z!r}" rpy="0 0 0"/>', f'    <axis xyz="{axis}"/>',
-            f'    <limit lower="{-math.pi!r}" upper="{math.pi!r}" effort="{effort!r}" '
-            'velocity="100.0"/>',
-            '  </joint>',
-            f'  <link name="link{i}">', '    <inertial>',
-            f'      <origin xyz="0 0 {seg / 2.0!r}" rpy="0 0 0"/>',
-            f'      <mass value="{mass!r}"/>',
-            f'      <inertia ixx="{ixx!r}" iyy="{ixx!r}" izz="{izz!r}" ixy="0" ixz="0" '
-            'iyz="0"/>',
-            '    </inertial>', '  </link>']
-    parts.append('</robot>')
-    return '\n'.join(parts) + '\n'
-
-
 def chain_model(links, knots=SCALING_BASE_KNOTS, duration=SCALING_DURATION):
-    """Return the :class:`MechanismModel` of :func:`chain_urdf` (ee at the tip)."""
-    settings = {'ee_link': f'link{links}', 'ee_offset': [0.0, 0.0, CHAIN_LENGTH / links],
+    """Return the :class:`MechanismModel` of :func:`.chain.chain_urdf` (ee at the tip)."""
+    settings = {'ee_link': f'link{links}', 'ee_offset': [0.0, 0.0, chain.CHAIN_LENGTH / links],
                 'knots': int(knots), 'duration': float(duration)}
-    return mechanism.MechanismModel.from_urdf(chain_urdf(links), settings)
+    return mechanism.MechanismModel.from_urdf(chain.chain_urdf(links), settings)
 
 
 # --------------------------------------------------------------------------- jobs
@@ -415,7 +306,7 @@ def scaling_jobs(links=SCALING_LINKS, knots=SCALING_KNOTS, base_links=SCALING_BA
             jobs.append(Job(
                 suite='scaling', problem=f'chain{n}_N{k}', formulation=form, robot=model.name,
                 goal=tuple(float(v) for v in goal), knots=k, duration=SCALING_DURATION,
-                urdf=model.urdf, ee_link=f'link{n}', ee_offset=(0.0, 0.0, CHAIN_LENGTH / n),
+                urdf=model.urdf, ee_link=f'link{n}', ee_offset=(0.0, 0.0, chain.CHAIN_LENGTH / n),
                 links=n, timeout=timeout))
     return jobs
 
@@ -599,101 +490,3 @@ def run_jobs(jobs, workers=1, on_result=None):
             rows.append(row)
             report(row)
     return rows
-
-
-# --------------------------------------------------------------------------- summaries
-
-
-def fit_exponent(x, y):
-    """
-    Least-squares slope of ``log y`` against ``log x`` (``y ~ x^p``); nan if < 2 points.
-
-    Parameters
-    ----------
-    x, y : sequence of float
-        Positive values; pairs with a non-finite or non-positive member are left out.
-
-    Returns
-    -------
-    float
-
-    """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
-    if np.count_nonzero(ok) < 2 or np.unique(x[ok]).size < 2:
-        return float('nan')
-    return float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
-
-
-def robustness_summary(rows):
-    """
-    Success rate, median and worst iterations and time per set and formulation.
-
-    Parameters
-    ----------
-    rows : list of dict
-        :func:`run_job` results of the robustness suite.
-
-    Returns
-    -------
-    list of dict
-        One per (set, formulation): ``set`` (``arm`` or ``acrobot``),
-        ``formulation``, ``count``, ``successes``, ``success_rate``,
-        ``median_iterations``, ``worst_iterations``, ``median_time_s``,
-        ``worst_time_s`` (over all solves, failed ones included).
-
-    """
-    groups = {}
-    for row in rows:
-        groups.setdefault((row['robot'], row['formulation']), []).append(row)
-    out = []
-    for (robot, form), group in groups.items():
-        ran = [r for r in group if 'iterations' in r]
-        its = [r['iterations'] for r in ran]
-        times = [r['wall_time_s'] for r in ran]
-        successes = sum(1 for r in group if r['success'])
-        out.append({
-            'set': robot, 'formulation': form, 'count': len(group), 'successes': successes,
-            'success_rate': successes / len(group),
-            'median_iterations': statistics.median(its) if its else float('nan'),
-            'worst_iterations': max(its) if its else float('nan'),
-            'median_time_s': statistics.median(times) if times else float('nan'),
-            'worst_time_s': max(times) if times else float('nan')})
-    return out
-
-
-def scaling_summary(rows, base_links=SCALING_BASE_LINKS, base_knots=SCALING_BASE_KNOTS):
-    """
-    Fitted exponents of time per iteration against knots and against links.
-
-    Parameters
-    ----------
-    rows : list of dict
-        :func:`run_job` results of the scaling suite.
-    base_links, base_knots : int
-        The fixed value of the other variable in each sweep.
-
-    Returns
-    -------
-    list of dict
-        One per formulation: ``formulation``, ``exponent_knots`` (at
-        ``base_links``), ``exponent_links`` (at ``base_knots``), and the same
-        for the total solve time (``exponent_knots_total``,
-        ``exponent_links_total``). Failed solves count (their time per
-        iteration is still a measurement); refused ones are left out.
-
-    """
-    out = []
-    for form in dict.fromkeys(r['formulation'] for r in rows):
-        mine = [r for r in rows if r['formulation'] == form and 'iterations' in r]
-        by_knots = sorted((r for r in mine if r['links'] == base_links), key=lambda r: r['knots'])
-        by_links = sorted((r for r in mine if r['knots'] == base_knots), key=lambda r: r['links'])
-        entry = {'formulation': form}
-        for name, sweep, key in (('knots', by_knots, 'knots'), ('links', by_links, 'links')):
-            xs = [r[key] for r in sweep]
-            entry[f'exponent_{name}'] = fit_exponent(xs,
-                                                     [r['time_per_iteration_ms'] for r in sweep])
-            entry[f'exponent_{name}_total'] = fit_exponent(xs, [r['time_solve_s'] for r in sweep])
-        out.append(entry)
-    return out

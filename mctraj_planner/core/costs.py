@@ -7,11 +7,18 @@ A term is a :class:`Cost` subclass; :data:`COSTS` lists them in the order
 their values are summed, and
 :class:`~mctraj_planner.core.nlp.TrajectoryProblem` builds their Hessian
 sparsity once, whatever the weights (a zero weight gives zero values).
+:class:`PoseObjective` sums them on link poses for both transcriptions: the
+maximal one, whose variables are the poses, and the minimal one
+(:class:`~mctraj_planner.core.minimal.MinimalProblem`), which computes the
+poses from joint angles and chains the pose gradient through them.
 Adding a term: one class here, its weight in
 :class:`~mctraj_planner.core.nlp.CostWeights` and one line in :data:`COSTS`.
 """
 
+from typing import Tuple
+
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import T
 import numpy as np
@@ -181,3 +188,60 @@ class AttitudeCost(Cost):
 
 #: The cost terms, in the order their values are summed. A new term: a class and a line here.
 COSTS = (EndEffectorCost, ControlCost, LinearVelocityCost, AngularVelocityCost, AttitudeCost)
+
+
+class PoseObjective:
+    """
+    The objective of problem (28) on link poses, shared by both transcriptions.
+
+    A subclass keeps ``goal_position`` (3,) and ``q_ref`` (N, nb, 4) (its
+    ``set_parameters``) and its ``_state(z)`` returns a dict holding at least
+    the link poses ``x`` (N, nb, 7) and the torques ``u`` (N-1, nu) at ``z``.
+
+    Parameters
+    ----------
+    model : MechanismModel
+    knots : int
+        N >= 3.
+    h : float
+        Time step, s.
+    weights : CostWeights
+    orientation_goal : bool
+        Whether the goal constrains the end-effector body attitude.
+
+    """
+
+    def __init__(self, model, knots: int, h: float, weights, orientation_goal: bool = False):
+        if knots < 3:
+            raise ValueError('knots must be >= 3')
+        self.model = model
+        self.knots = int(knots)
+        self.h = float(h)
+        self.weights = weights
+        self.orientation_goal = bool(orientation_goal)
+        self.terms = [term() for term in COSTS]
+
+    def ee_error(self, x: np.ndarray) -> np.ndarray:
+        """End-effector error of the free knots 2..N-1; (N-2, 3)."""
+        return kinematics.end_effector_position(self.model, x[2:]) - self.goal_position
+
+    def _active_costs(self):
+        """Return the cost terms with a non-zero weight, with their weights."""
+        return [(term, float(getattr(self.weights, term.weight))) for term in self.terms
+                if getattr(self.weights, term.weight)]
+
+    def objective(self, z: np.ndarray) -> float:
+        """Objective value (a float): the sum of the weighted terms at ``z``."""
+        st = self._state(z)
+        f = 0.0
+        for term, w in self._active_costs():
+            f += term.value(self, st, w)
+        return float(f)
+
+    def pose_gradient(self, st: dict) -> Tuple[np.ndarray, np.ndarray]:
+        """Return the objective's gradient in the poses, (N, nb, 7), and torques, (N-1, nu)."""
+        gx = np.zeros_like(st['x'])
+        gu = np.zeros_like(st['u'])
+        for term, w in self._active_costs():
+            term.gradient(self, st, w, gx, gu)
+        return gx, gu

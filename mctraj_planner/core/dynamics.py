@@ -248,6 +248,23 @@ def _joint_psi(model, qp, qc):
     return psi, quat.mul(quat.conj(model.joint_q0), psi)
 
 
+def _wrench_terms(model, xp, xc, lam):
+    """
+    Return what :func:`joint_wrench` and its Jacobians share: ``(qp, qc, lp, ell, psi, psi_j)``.
+
+    The attitudes of parent and child, the force ``lp = lam[:3]``, the pure
+    quaternion of the torque multipliers on the joint's perpendicular axes
+    ``ell = H P^T lambda_rot`` and the joint's relative attitudes (:func:`_joint_psi`;
+    docs/method.md §12).
+    """
+    qp = xp[..., 3:]
+    qc = xc[..., 3:]
+    lp = lam[..., :3]
+    ell = quat.pure(_mv(_mt(model.joint_perp), lam[..., 3:]))
+    psi, psi_j = _joint_psi(model, qp, qc)
+    return qp, qc, lp, ell, psi, psi_j
+
+
 def joint_constraint(model, xp, xc):
     """
     Revolute joint constraint, eq. (22) with docs/method.md §5; (..., nj, 5).
@@ -337,11 +354,7 @@ def joint_wrench(model, xp, xc, lam):
         Force in the world frame, torque in the body frame.
 
     """
-    qp = xp[..., 3:]
-    qc = xc[..., 3:]
-    lp = lam[..., :3]
-    ell = quat.pure(_mv(_mt(model.joint_perp), lam[..., 3:]))
-    psi, psi_j = _joint_psi(model, qp, qc)
+    qp, qc, lp, ell, psi, psi_j = _wrench_terms(model, xp, xc, lam)
     tp = (quat.cross(model.joint_p1, quat.rotate(quat.conj(qp), lp))
           - 0.5 * quat.mul(quat.mul(model.joint_q0, ell), quat.conj(psi))[..., 1:])
     tc = (-quat.cross(model.joint_p2, quat.rotate(quat.conj(qc), lp))
@@ -361,11 +374,7 @@ def joint_wrench_jacobians(model, xp, xc, lam):
     wp_dlam, wc_dlam : ndarray, shape (..., nj, 6, 5)
 
     """
-    qp = xp[..., 3:]
-    qc = xc[..., 3:]
-    lp = lam[..., :3]
-    ell = quat.pure(_mv(_mt(model.joint_perp), lam[..., 3:]))
-    psi, psi_j = _joint_psi(model, qp, qc)
+    qp, qc, lp, ell, psi, psi_j = _wrench_terms(model, xp, xc, lam)
     lq0t = _mt(quat.lmat(model.joint_q0))
     dpsi_dqp = quat.rmat(qc) @ T
     dpsi_dqc = _mt(quat.lmat(qp))

@@ -38,8 +38,11 @@ The objective is the maximal problem's (docs/method.md §16-§17), evaluated on 
 poses of the forward kinematics ``x(theta)`` (:func:`kinematics.forward_kinematics`):
 ``sum_k 1/2 w_ee |r_ee,k - r_goal|^2`` and ``w_att (1 - q . q_ref)`` over the
 knots k = 2..N-1, the link midpoint velocity terms over every interval, and
-``1/2 w_u |u_k|^2``. On the same trajectory both formulations give the same
-value (``test_minimal`` checks it).
+``1/2 w_u |u_k|^2``. It is the one implementation of the cost terms
+(:class:`.costs.PoseObjective`, :data:`.costs.COSTS`); the gradient in the
+poses is chained through ``d x / d theta`` (:func:`pose_jacobians`). On the
+same trajectory both formulations give the same value (``test_minimal``
+checks it).
 
 Hessian: none. pinocchio 4.1's Python API binds no second-order derivatives of
 ABA or RNEA, so this formulation runs Ipopt's limited-memory quasi-Newton
@@ -55,7 +58,7 @@ in a loop (the one loop over knots in a callback of this formulation).
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import urdf
-from mctraj_planner.core.quaternion import T
+from mctraj_planner.core.costs import PoseObjective
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 import pinocchio
@@ -156,7 +159,7 @@ def point_jacobian(model, point, body, axis_w, point_w, anc):
     return np.swapaxes(d, -1, -2)
 
 
-class MinimalProblem:
+class MinimalProblem(PoseObjective):
     """
     The minimal-coordinate NLP for one robot and shape; structure built once.
 
@@ -181,13 +184,8 @@ class MinimalProblem:
     coordinates = 'minimal'
 
     def __init__(self, model, knots, h, weights, orientation_goal=False):
-        if knots < 3:
-            raise ValueError('knots must be >= 3')
-        self.model = model
-        self.knots = n = int(knots)
-        self.h = float(h)
-        self.weights = weights
-        self.orientation_goal = bool(orientation_goal)
+        super().__init__(model, knots, h, weights, orientation_goal)
+        n = self.knots
         nj, nu = model.nj, model.nu
         self.nb, self.nj, self.nu = model.nb, nj, nu
         self.anc = ancestors(model)
@@ -436,54 +434,15 @@ class MinimalProblem:
         """End-effector points at every knot; (N, 3)."""
         return kinematics.end_effector_position(self.model, st['x'])
 
-    def objective(self, z):
-        """Objective value (a float): the maximal problem's, on ``x(theta)``."""
-        st = self._state(z)
-        x, u = st['x'], st['u']
-        w = self.weights
-        e = self._ee(st)[2:] - self.goal_position
-        f = 0.5 * w.ee * np.sum(e * e) + 0.5 * w.control * np.sum(u * u)
-        if w.velocity_linear:
-            dr = (x[1:, :, :3] - x[:-1, :, :3]) / self.h
-            f += 0.5 * w.velocity_linear * np.sum(dr * dr)
-        if w.velocity_angular:
-            v = quat.mul(quat.conj(x[:-1, :, 3:]), x[1:, :, 3:])[..., 1:]
-            f += 0.5 * w.velocity_angular * (4.0 / self.h ** 2) * np.sum(v * v)
-        if w.attitude:
-            f += w.attitude * np.sum(1.0 - np.sum(x[2:, :, 3:] * self.q_ref[2:], axis=-1))
-        return float(f)
-
     def gradient(self, z):
-        """Objective gradient, shape (n,): the pose gradient times ``d x / d theta``."""
+        """Objective gradient, shape (n,): :meth:`pose_gradient` times ``d x / d theta``."""
         st = self._state(z)
-        x, u = st['x'], st['u']
-        w = self.weights
-        mdl = self.model
-        gr = np.zeros(x.shape[:-1] + (3,))
-        gq = np.zeros(x.shape[:-1] + (4,))
-        if w.velocity_linear:
-            dr = w.velocity_linear * (x[1:, :, :3] - x[:-1, :, :3]) / self.h ** 2
-            gr[1:] += dr
-            gr[:-1] -= dr
-        if w.velocity_angular:
-            q0, q1 = x[:-1, :, 3:], x[1:, :, 3:]
-            psi = quat.mul(quat.conj(q0), q1)
-            psi[..., 0] = 0.0
-            gpsi = w.velocity_angular * (4.0 / self.h ** 2) * psi
-            gq[:-1] += np.einsum('...ij,...i->...j', quat.rmat(q1) @ T, gpsi)
-            gq[1:] += np.einsum('...ij,...j->...i', quat.lmat(q0), gpsi)
-        if w.attitude:
-            gq[2:] -= w.attitude * self.q_ref[2:]
-        gtheta = (np.einsum('kbi,kbij->kj', gr, st['dr'])
-                  + np.einsum('kbi,kbij->kj', gq, st['dq']))
-        if w.ee:
-            ee = self._ee(st)
-            dp = point_jacobian(mdl, ee[2:], mdl.ee_body, st['axis_w'][2:],
-                                st['point_w'][2:], self.anc)
-            gtheta[2:] += w.ee * np.einsum('ki,kij->kj', ee[2:] - self.goal_position, dp)
+        gx, gu = self.pose_gradient(st)
+        gtheta = (np.einsum('kbi,kbij->kj', gx[..., :3], st['dr'])
+                  + np.einsum('kbi,kbij->kj', gx[..., 3:], st['dq']))
         g = np.zeros(self.n)
         g[self.idx_theta[1:].ravel()] = gtheta[1:].ravel()
-        g[self.idx_u.ravel()] = w.control * u.ravel()
+        g[self.idx_u.ravel()] = gu.ravel()
         return g
 
     def constraints(self, z):

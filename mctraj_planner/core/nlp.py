@@ -63,7 +63,7 @@ from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.constraints import CONSTRAINTS
 from mctraj_planner.core.constraints import INF
 from mctraj_planner.core.constraints import LAST_STAGE
-from mctraj_planner.core.costs import COSTS
+from mctraj_planner.core.costs import PoseObjective
 from mctraj_planner.core.deadline import check as deadline_check
 import numpy as np
 
@@ -176,7 +176,7 @@ class _Assembler:
         return np.bincount(self.inverse, weights=np.concatenate(parts), minlength=self.nnz)
 
 
-class TrajectoryProblem:
+class TrajectoryProblem(PoseObjective):
     """
     Problem (28) for one robot and shape; its structure is built once.
 
@@ -202,14 +202,9 @@ class TrajectoryProblem:
     """
 
     def __init__(self, model, knots, h, weights, orientation_goal=False, deadline=None):
-        if knots < 3:
-            raise ValueError('knots must be >= 3')
-        self.model = model
-        self.knots = n = int(knots)
-        self.h = float(h)
+        super().__init__(model, knots, h, weights, orientation_goal)
+        n = self.knots
         self._deadline = deadline
-        self.weights = weights
-        self.orientation_goal = bool(orientation_goal)
         nb, nj, nu = model.nb, model.nj, model.nu
         self.nb, self.nj, self.nu = nb, nj, nu
         # Variable index maps; -1 marks the fixed start knots 0 and 1.
@@ -238,7 +233,6 @@ class TrajectoryProblem:
         self.row_goal = np.concatenate([rows['goal']] + (
             [rows['goal_rot']] if self.orientation_goal else []))
         self.row_angle, self.row_joint_step = rows['angle'], rows['joint_step']
-        self.terms = [term() for term in COSTS]
         self._build_structure()
         self._deadline = None
         self._cache_key = None
@@ -436,30 +430,9 @@ class TrajectoryProblem:
 
     # ------------------------------------------------------------------ functions
 
-    def ee_error(self, x: np.ndarray) -> np.ndarray:
-        """End-effector error of the free knots 2..N-1; (N-2, 3)."""
-        return kinematics.end_effector_position(self.model, x[2:]) - self.goal_position
-
-    def _active_costs(self):
-        """Return the cost terms with a non-zero weight, with their weights."""
-        return [(term, float(getattr(self.weights, term.weight))) for term in self.terms
-                if getattr(self.weights, term.weight)]
-
-    def objective(self, z: np.ndarray) -> float:
-        """Objective value (a float)."""
-        st = self._state(z)
-        f = 0.0
-        for term, w in self._active_costs():
-            f += term.value(self, st, w)
-        return float(f)
-
     def gradient(self, z: np.ndarray) -> np.ndarray:
-        """Objective gradient, shape (n,)."""
-        st = self._state(z)
-        gx = np.zeros_like(st['x'])
-        gu = np.zeros_like(st['u'])
-        for term, w in self._active_costs():
-            term.gradient(self, st, w, gx, gu)
+        """Objective gradient, shape (n,): :meth:`pose_gradient` at the pose variables."""
+        gx, gu = self.pose_gradient(self._state(z))
         g = np.zeros(self.n)
         g[self.idx_x[2:].ravel()] = gx[2:].ravel()
         g[self.idx_u.ravel()] = gu.ravel()

@@ -295,36 +295,8 @@ class Planner:
         stats.regularised_iterations = adapter.regularised
         stats.fidelity = fidelity.plan_fidelity(model, angles, prep.h, u, prep.dtheta0,
                                                 prep.terminal).figure
-        converged = status == 0
-        if adapter.stop_reason is not None:
-            code = adapter.stop_reason
-        elif status == -5:
-            code = ErrorCode.TIMEOUT
-        elif converged and validation.ok:
-            code = ErrorCode.OK
-        else:
-            code = ErrorCode.SOLVER_FAILED
-        if code == ErrorCode.OK:
-            message = (f'planned in {stats.iterations} iterations: cost {stats.cost:.6g}, '
-                       f'end-effector error {validation.ee_error:.2e} m')
-        elif code == ErrorCode.SOLVER_FAILED and converged:
-            message = 'plan failed validation: ' + '; '.join(validation.failures)
-        elif code == ErrorCode.TIMEOUT:
-            message = f'solve stopped at its time limit of {prep.timeout:g} s ({status_text})'
-        elif code == ErrorCode.CANCELLED:
-            message = 'solve cancelled'
-        else:
-            message = f'Ipopt ended with {status_text} after {stats.iterations} iterations'
-        if code == ErrorCode.SOLVER_FAILED:
-            steps = c[problem.row_step]
-            if steps.size and np.min(steps) <= STEP_ACTIVE_TOL:
-                message += (f'; the attitude-step limit of {problem.max_step:.3g} rad per knot '
-                            f'(half of max_joint_step) is active: this motion may need more '
-                            f'knots than {prep.knots}')
-            active = (checks.active_limits(problem, z, c, lb, ub, cl, cu)
-                      if isinstance(problem, nlp.TrajectoryProblem) else [])
-            if active:
-                message += '; active limits: ' + ', '.join(active)
+        code, message = _outcome(prep, problem, stats, validation, adapter.stop_reason,
+                                 status_text, z, c, (lb, ub, cl, cu))
         return PlanResult(
             solve_id=request.solve_id, robot=model.name, success=code == ErrorCode.OK,
             code=code, message=message, times=np.arange(prep.knots) * prep.h,
@@ -335,6 +307,48 @@ class Planner:
             ee_positions=ee, stats=stats, validation=validation,
             solution={'z': z, 'mult_g': info['mult_g'], 'mult_x_l': info['mult_x_L'],
                       'mult_x_u': info['mult_x_U'], 'shape': key})
+
+
+def _outcome(prep, problem, stats, validation, stop_reason, status_text, z, c, bounds):
+    """
+    Return the ``(code, message)`` of a finished solve.
+
+    ``stop_reason`` is the adapter's (cancel, timeout) or None; ``c`` the
+    constraint values and ``bounds`` the ``(lb, ub, cl, cu)`` at the solution
+    ``z``, for a failure message that names the step or URDF limits at their
+    bound.
+    """
+    converged = stats.solver_status == 0
+    if stop_reason is not None:
+        code = stop_reason
+    elif stats.solver_status == -5:
+        code = ErrorCode.TIMEOUT
+    elif converged and validation.ok:
+        code = ErrorCode.OK
+    else:
+        code = ErrorCode.SOLVER_FAILED
+    if code == ErrorCode.OK:
+        message = (f'planned in {stats.iterations} iterations: cost {stats.cost:.6g}, '
+                   f'end-effector error {validation.ee_error:.2e} m')
+    elif code == ErrorCode.SOLVER_FAILED and converged:
+        message = 'plan failed validation: ' + '; '.join(validation.failures)
+    elif code == ErrorCode.TIMEOUT:
+        message = f'solve stopped at its time limit of {prep.timeout:g} s ({status_text})'
+    elif code == ErrorCode.CANCELLED:
+        message = 'solve cancelled'
+    else:
+        message = f'Ipopt ended with {status_text} after {stats.iterations} iterations'
+    if code == ErrorCode.SOLVER_FAILED:
+        steps = c[problem.row_step]
+        if steps.size and np.min(steps) <= STEP_ACTIVE_TOL:
+            message += (f'; the attitude-step limit of {problem.max_step:.3g} rad per knot '
+                        f'(half of max_joint_step) is active: this motion may need more '
+                        f'knots than {prep.knots}')
+        active = (checks.active_limits(problem, z, c, *bounds)
+                  if isinstance(problem, nlp.TrajectoryProblem) else [])
+        if active:
+            message += '; active limits: ' + ', '.join(active)
+    return code, message
 
 
 def _guess_angles(problem, x, prep):

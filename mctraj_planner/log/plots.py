@@ -56,7 +56,7 @@ def ee_path(markers):
     Parameters
     ----------
     markers : visualization_msgs.msg.MarkerArray or None
-        The markers of ``convert.result_to_markers`` (namespace ``<robot>/ee_path``).
+        The markers of ``markers.result_to_markers`` (namespace ``<robot>/ee_path``).
 
     Returns
     -------

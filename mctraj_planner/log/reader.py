@@ -35,10 +35,10 @@ import pathlib
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.log import recovery
+from mctraj_planner.log.metadata import METADATA_FILE
+from mctraj_planner.log.metadata import METADATA_ROBOT_PREFIX
 from mctraj_planner.log.schema import KIND_TYPES
 from mctraj_planner.log.schema import RESULT_KINDS
-from mctraj_planner.log.writer import METADATA_FILE
-from mctraj_planner.log.writer import METADATA_ROBOT_PREFIX
 import yaml
 
 LOG = logging.getLogger(__name__)

@@ -60,7 +60,10 @@ directory, created if missing. A new file starts at the first solve and, when
 no solve is open, at the start of a solve once the current file holds
 ``max_solves`` solves or ``max_bytes`` bytes (0 disables either limit), so a
 solve never spans two files. :meth:`SolveLog.to_file` writes one given file
-(or stream) without rotation, for ``mctraj plan --mcap FILE``.
+(or stream) without rotation, for ``mctraj plan --mcap FILE``
+(:func:`.plan_record.record_plan` logs a core solve into it). File names and
+the directory checks are :mod:`.files`'s, the metadata records
+:mod:`.metadata`'s.
 
 Errors: an unusable directory or target raises :class:`MctrajError`
 (``INTERNAL``, naming the path) when the log is created. Any later write error
@@ -70,124 +73,24 @@ dropped (what was written stays readable), and the next solve tries a new
 file.
 """
 
-import datetime
 import logging
 import os
 import pathlib
-import socket
 import threading
 import time
-import types
 
 from mcap.exceptions import McapError
-import mctraj_planner
-from mctraj_planner.errors import ErrorCode
-from mctraj_planner.errors import MctrajError
 from mctraj_planner.log import cdr
+from mctraj_planner.log import files
+from mctraj_planner.log import metadata
 from mctraj_planner.log.mcap_file import LogFile
 from mctraj_planner.log.mcap_file import stamp_ns
 from mctraj_planner.log.schema import DEFAULT_NAMESPACE
-import numpy as np
-import yaml
 
 LOG = logging.getLogger(__name__)
 
 DEFAULT_MAX_BYTES = 64 * 2**20
 DEFAULT_MAX_SOLVES = 500
-FILE_PREFIX = 'mctraj_'
-FILE_SUFFIX = '.mcap'
-FORMAT = 'mctraj_planner solve log 1'
-METADATA_FILE = 'mctraj_planner'
-METADATA_ROBOT_PREFIX = 'mctraj_planner.robot.'
-
-
-def _internal(message, **fields):
-    return MctrajError(ErrorCode.INTERNAL, message, **fields)
-
-
-def default_directory():
-    """
-    Return the default log directory: ``$ROS_HOME/mctraj_logs`` (``~/.ros`` if unset).
-
-    Returns
-    -------
-    pathlib.Path
-
-    """
-    ros_home = os.environ.get('ROS_HOME') or os.path.join('~', '.ros')
-    return pathlib.Path(ros_home).expanduser() / 'mctraj_logs'
-
-
-# --------------------------------------------------------------------------- helpers
-
-
-def _plain(value):
-    """Plain YAML-safe copy of settings (mappings, sequences, numpy values)."""
-    if isinstance(value, (dict, types.MappingProxyType)):
-        return {str(key): _plain(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(item) for item in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, pathlib.PurePath):
-        return str(value)
-    return value
-
-
-def settings_yaml(settings):
-    """
-    Return planning settings as YAML text (a str is taken as YAML already).
-
-    Parameters
-    ----------
-    settings : mapping or str or None
-        E.g. ``model.settings``.
-
-    Returns
-    -------
-    str
-
-    Raises
-    ------
-    MctrajError
-        ``INVALID_REQUEST`` if the settings hold a value YAML cannot represent.
-
-    """
-    if settings is None:
-        return ''
-    if isinstance(settings, str):
-        return settings
-    try:
-        return yaml.safe_dump(_plain(settings), sort_keys=False, default_flow_style=None)
-    except yaml.YAMLError as exc:
-        raise MctrajError(ErrorCode.INVALID_REQUEST,
-                          f'robot settings cannot be written as YAML: {exc}') from exc
-
-
-def _open_stream(path, exclusive):
-    """Open a log file for writing (a seam the tests replace to inject disk errors)."""
-    return open(path, 'xb' if exclusive else 'wb')
-
-
-def _fsync_directory(directory):
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def _describe(exc):
-    if isinstance(exc, OSError) and exc.strerror:
-        return f'{exc.strerror} (errno {exc.errno})'
-    return f'{type(exc).__name__}: {exc}'
 
 
 # --------------------------------------------------------------------------- the log
@@ -234,7 +137,7 @@ class SolveLog:
         self._directory = pathlib.Path(directory).expanduser()
         self._max_bytes = int(max_bytes)
         self._max_solves = int(max_solves)
-        _check_directory(self._directory)
+        files.check_directory(self._directory)
 
     @classmethod
     def to_file(cls, target, clock=None, namespace=DEFAULT_NAMESPACE):
@@ -272,7 +175,7 @@ class SolveLog:
         log._target = target
         with log._lock:
             if not log._open_file():
-                raise _internal(log.last_error, path=str(log._describe_target()))
+                raise files.internal(log.last_error, path=str(log._describe_target()))
         return log
 
     def _setup(self, clock, namespace):
@@ -312,6 +215,11 @@ class SolveLog:
     def namespace(self):
         """Return the prefix of the logged topics."""
         return self._namespace
+
+    @property
+    def clock(self):
+        """Return the callable that reads the log time, integer ns."""
+        return self._clock
 
     @property
     def closed(self):
@@ -360,16 +268,14 @@ class SolveLog:
             ``INVALID_REQUEST`` if the settings cannot be written as YAML.
 
         """
-        record = {'robot': str(name), 'urdf': str(urdf_text or ''),
-                  'settings': settings_yaml(settings),
-                  'version': mctraj_planner.__version__}
+        record = metadata.robot_record(name, urdf_text, settings)
         with self._lock:
             self._robots[str(name)] = record
             if self._file is None:
                 return not self._closed
             ok = self._write_op('write the metadata of robot ' + repr(str(name)),
                                 lambda f: f.writer.add_metadata(
-                                    METADATA_ROBOT_PREFIX + str(name), record))
+                                    metadata.METADATA_ROBOT_PREFIX + str(name), record))
             return ok and self._write_description(str(name), log_time)
 
     def begin_solve(self, request_msg, log_time=None):
@@ -413,7 +319,7 @@ class SolveLog:
         Parameters
         ----------
         msg : mctraj_msgs.msg.SolverIteration
-            One iteration (``convert.iteration_msg``); ``solve_id`` names the solve.
+            One iteration (``result_msgs.iteration_msg``); ``solve_id`` names the solve.
         log_time : int, optional
             When Ipopt reported it, ns; the clock now if None.
 
@@ -446,7 +352,7 @@ class SolveLog:
         markers : visualization_msgs.msg.MarkerArray, optional
             The markers; None if the solve produced none.
         summary : mctraj_msgs.msg.SolveSummary
-            Its outcome (``convert.summary_msg``); its ``solve_id`` names the
+            Its outcome (``result_msgs.summary_msg``); its ``solve_id`` names the
             solve (without it, the one open solve is meant). Without a summary
             the solve reads back as incomplete.
         log_time : int, optional
@@ -480,79 +386,6 @@ class SolveLog:
                 if msg is not None and not self._write(kind, robot, msg, log_time):
                     return False
             return self._write_op('sync the solve', lambda f: f.flush(sync=True))
-
-    def record_plan(self, request, outcome, model=None, iterations=(), source='cli',
-                    stamp=None, received=None, iteration_times=None, ended=None):
-        """
-        Log one whole solve from core types (for ``mctraj plan --mcap``).
-
-        Builds the messages with :mod:`mctraj_planner.ros.convert` exactly as
-        the node does, then writes them with :meth:`begin_solve`,
-        :meth:`iteration` and :meth:`end_solve`, each at the time it happened.
-
-        Parameters
-        ----------
-        request : mctraj_planner.core.types.PlanRequest
-            What was planned.
-        outcome : PlanResult or MctrajError
-            The result, or the error the request raised (then only the
-            request and the summary are logged).
-        model : MechanismModel, optional
-            The robot; needed for the markers and for URDF link-frame poses
-            (without it no markers are logged and the poses are body frames).
-        iterations : iterable of IterationInfo
-            The iterations streamed by ``Planner.plan(on_iteration=...)``.
-        source : str
-            ``'cli'``, ``'service'`` or ``'topic'``.
-        stamp : builtin_interfaces.msg.Time, optional
-            Stamp of the result messages; ``ended`` (or now) if None.
-        received : int, optional
-            When the solve started, ns (the request's log time); if None,
-            ``ended`` less the solve's wall time (or its last iteration's
-            ``elapsed``), so a solve logged after it ran keeps its timeline.
-        iteration_times : sequence of int, optional
-            When each iteration was reported, ns; ``received`` plus the
-            iteration's ``elapsed`` if None.
-        ended : int, optional
-            When the solve ended, ns; the clock now if None.
-
-        Returns
-        -------
-        bool
-
-        """
-        from mctraj_planner.ros import convert
-        from mctraj_planner.ros import markers as ros_markers
-
-        iterations = list(iterations)
-        ended = int(self._clock()) if ended is None else int(ended)
-        if received is None:
-            span = max([float(info.elapsed) for info in iterations], default=0.0)
-            if not isinstance(outcome, MctrajError):
-                span = max(span, float(outcome.stats.wall_time))
-            received = ended - int(span * 1e9)
-        received = int(received)
-        if iteration_times is None:
-            iteration_times = [received + int(info.elapsed * 1e9) for info in iterations]
-        frame = model.root_frame if model is not None else ''
-        ok = self.begin_solve(convert.request_to_msg(
-            request, source, stamp=_stamp(received), frame_id=frame), log_time=received)
-        for info, when in zip(iterations, iteration_times):
-            ok = self.iteration(convert.iteration_msg(info, request.solve_id, request.robot,
-                                                      stamp=_stamp(when)),
-                                log_time=when) and ok
-        stamp = _stamp(ended) if stamp is None else stamp
-        if isinstance(outcome, MctrajError):
-            summary = convert.summary_msg(outcome, solve_id=request.solve_id,
-                                          robot=request.robot, stamp=stamp)
-            return self.end_solve(summary=summary, log_time=ended) and ok
-        markers = None
-        if model is not None:
-            markers = ros_markers.result_to_markers(outcome, model, frame, stamp=stamp)
-        return self.end_solve(
-            convert.result_to_joint_trajectory(outcome, stamp=stamp, effort=True),
-            convert.result_to_link_trajectory(outcome, frame, stamp=stamp, model=model),
-            markers, convert.summary_msg(outcome, stamp=stamp), log_time=ended) and ok
 
     def close(self):
         """
@@ -595,8 +428,7 @@ class SolveLog:
         return bool(self._max_bytes and current.size >= self._max_bytes)
 
     def _next_path(self):
-        stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%S')
-        name = f'{FILE_PREFIX}{stamp}Z_{os.getpid()}_{self._sequence:04d}{FILE_SUFFIX}'
+        name = files.file_name(self._sequence)
         self._sequence += 1
         return self._directory / name
 
@@ -614,7 +446,7 @@ class SolveLog:
                 if isinstance(target, (str, os.PathLike)):
                     path = pathlib.Path(target).expanduser()
                     path.parent.mkdir(parents=True, exist_ok=True)
-                    stream = _open_stream(path, exclusive=False)
+                    stream = files.open_stream(path, exclusive=False)
                 else:
                     stream, owns = target, False
             else:
@@ -622,19 +454,20 @@ class SolveLog:
                 for _ in range(100):
                     path = self._next_path()
                     try:
-                        stream = _open_stream(path, exclusive=True)
+                        stream = files.open_stream(path, exclusive=True)
                         break
                     except FileExistsError:
                         continue
                 else:
                     raise FileExistsError(f'no free file name in {self._directory}')
             current = LogFile(path, stream, owns, self._namespace)
-            current.writer.add_metadata(METADATA_FILE, self._file_metadata())
+            current.writer.add_metadata(metadata.METADATA_FILE, metadata.file_metadata(
+                self._namespace, max(0, self._sequence - 1)))
             for name, record in self._robots.items():
-                current.writer.add_metadata(METADATA_ROBOT_PREFIX + name, record)
+                current.writer.add_metadata(metadata.METADATA_ROBOT_PREFIX + name, record)
             current.flush(sync=True)
             if path is not None and self._directory is not None:
-                _fsync_directory(self._directory)
+                files.fsync_directory(self._directory)
         except (OSError, McapError, ValueError) as exc:
             where = path if path is not None else self._describe_target()
             if stream is not None and owns:
@@ -647,24 +480,13 @@ class SolveLog:
                     path.unlink()
                 except OSError:
                     pass
-            return self._error(f'solve log {where}: cannot start the file: {_describe(exc)}')
+            return self._error(f'solve log {where}: cannot start the file: {files.describe(exc)}')
         self._file = current
         self._opened = True
         if path is not None:
             self._paths.append(path)
         written = [self._write_description(name) for name in self._robots]
         return all(written)
-
-    def _file_metadata(self):
-        return {
-            'version': mctraj_planner.__version__,
-            'format': FORMAT,
-            'namespace': self._namespace,
-            'created': datetime.datetime.now(datetime.timezone.utc).isoformat(),
-            'pid': str(os.getpid()),
-            'host': socket.gethostname(),
-            'file_index': str(max(0, self._sequence - 1)),
-        }
 
     def _close_file(self):
         current, self._file = self._file, None
@@ -673,7 +495,7 @@ class SolveLog:
         except (OSError, McapError, ValueError) as exc:
             current.abandon()
             where = current.path or self._describe_target()
-            return self._error(f'solve log {where}: cannot finish the file: {_describe(exc)}')
+            return self._error(f'solve log {where}: cannot finish the file: {files.describe(exc)}')
         return True
 
     def _write_description(self, name, log_time=None):
@@ -692,7 +514,7 @@ class SolveLog:
             data = cdr.serialize(msg)
         except (TypeError, ValueError, AttributeError) as exc:
             return self._error(f'solve log: cannot serialise the {kind} record '
-                               f'({type(msg).__name__}): {_describe(exc)}')
+                               f'({type(msg).__name__}): {files.describe(exc)}')
         log_time = int(self._clock()) if log_time is None else int(log_time)
         publish_time = stamp_ns(msg) or log_time
 
@@ -710,38 +532,6 @@ class SolveLog:
             self._file = None
             current.abandon()
             where = current.path or self._describe_target()
-            return self._error(f'solve log {where}: cannot {action}: {_describe(exc)}; '
+            return self._error(f'solve log {where}: cannot {action}: {files.describe(exc)}; '
                                'the next solve starts a new file')
         return True
-
-
-def _check_directory(directory):
-    """Create the log directory and prove it writable; raise MctrajError naming it."""
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise _internal(f'cannot create the solve log directory {directory}: {_describe(exc)}',
-                        path=str(directory)) from exc
-    if not directory.is_dir():
-        raise _internal(f'the solve log directory {directory} is not a directory',
-                        path=str(directory))
-    probe = directory / f'.{FILE_PREFIX}probe_{os.getpid()}_{threading.get_ident()}'
-    try:
-        with open(probe, 'wb') as stream:
-            stream.write(b'\0')
-            stream.flush()
-    except OSError as exc:
-        raise _internal(f'the solve log directory {directory} is not writable: '
-                        f'{_describe(exc)}', path=str(directory)) from exc
-    finally:
-        try:
-            probe.unlink()
-        except OSError:
-            pass
-
-
-def _stamp(ns):
-    """Return a ``builtin_interfaces/Time`` of integer nanoseconds."""
-    from builtin_interfaces.msg import Time
-
-    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))

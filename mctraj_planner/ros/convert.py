@@ -4,7 +4,9 @@
 The only place where ROS messages meet the core's types.
 
 Every function here builds or reads messages without a node, so the log
-writer, the replay and the tests use them as they are. The quaternion order
+writer, the replay and the tests use them as they are. This module has the
+time stamps, poses, goals, start states and requests; a plan's results, its
+summary and its iterations as messages are :mod:`.result_msgs`'s. The quaternion order
 changes here and nowhere else: the core is scalar-first (w, x, y, z), ROS
 messages are x, y, z, w (:func:`quaternion_to_msg`, :func:`quaternion_from_msg`
 and the batched :func:`_xyzw`/:func:`_wxyz`).
@@ -25,23 +27,15 @@ from geometry_msgs.msg import Point
 from geometry_msgs.msg import Pose
 from geometry_msgs.msg import PoseStamped
 from geometry_msgs.msg import Quaternion
-from mctraj_msgs.msg import LinkTrajectory
 from mctraj_msgs.msg import PlanRequest as PlanRequestMsg
-from mctraj_msgs.msg import SolverIteration
-from mctraj_msgs.msg import SolveSummary
 from mctraj_planner.core import ipopt_options
-from mctraj_planner.core import joint_limits
-from mctraj_planner.core import kinematics
 from mctraj_planner.core import types as core_types
 from mctraj_planner.core.types import JointStart
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import clip_text
 from mctraj_planner.errors import invalid
-from mctraj_planner.errors import MctrajError
 import numpy as np
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory
-from trajectory_msgs.msg import JointTrajectoryPoint
 
 SOURCES = ('topic', 'service', 'action', 'cli')
 
@@ -447,230 +441,3 @@ def msg_to_request(msg):
         options={name: ipopt_options.parse_value(value)
                  for name, value in zip(msg.option_names, msg.option_values)},
         solve_id=msg.solve_id)
-
-
-# --------------------------------------------------------------------------- outputs
-
-
-def result_efforts(result):
-    """
-    Return the effort of every joint at every knot; (N, nj).
-
-    Knot k carries the torque held on ``[t_k, t_{k+1}]``; the last knot repeats
-    the last interval's torque. Unactuated joints have effort 0.
-
-    Parameters
-    ----------
-    result : PlanResult
-        A finished plan.
-
-    Returns
-    -------
-    ndarray, shape (N, nj)
-
-    """
-    n_knots = len(result.times)
-    efforts = np.zeros((n_knots, len(result.joint_names)))
-    torques = np.asarray(result.torques, dtype=float).reshape(
-        -1, len(result.actuated_joint_names))
-    if len(torques):
-        held = np.concatenate([torques, torques[-1:]], axis=0)[:n_knots]
-        columns = [result.joint_names.index(name) for name in result.actuated_joint_names]
-        efforts[:len(held), columns] = held
-    return efforts
-
-
-def result_to_joint_trajectory(result, stamp=None, frame_id='', effort=False):
-    """
-    Return the ``trajectory_msgs/JointTrajectory`` of a plan.
-
-    One point per knot with ``time_from_start`` (strictly increasing from 0),
-    positions (rad, tracked through their winding from the start), velocities
-    (rad/s) and accelerations (rad/s^2) of the discrete trajectory
-    (:func:`mctraj_planner.core.joint_limits.knot_derivatives`: central
-    differences of the knot angles, the start velocity at the first knot, and
-    exactly 0 at a goal reached at rest), joints in URDF names and model order.
-    ``effort`` adds the planned torques (N m; see :func:`result_efforts`): a
-    ``joint_trajectory_controller`` that does not command effort rejects a
-    trajectory with efforts, so they are left out unless asked for.
-
-    Parameters
-    ----------
-    result : PlanResult
-        A finished plan.
-    stamp : builtin_interfaces.msg.Time, optional
-        Time zero of the trajectory; None leaves it zero ("start now", the
-        controller's convention).
-    frame_id : str
-        Header frame (empty: joint trajectories need none).
-    effort : bool
-        Fill ``effort`` with the planned torques.
-
-    Returns
-    -------
-    trajectory_msgs.msg.JointTrajectory
-
-    """
-    msg = JointTrajectory()
-    if stamp is not None:
-        msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.joint_names = list(result.joint_names)
-    if not len(result.times):
-        return msg
-    positions = np.asarray(result.joint_positions, dtype=float)
-    velocities = np.asarray(result.joint_velocities, dtype=float)
-    if result.joint_accelerations is not None:
-        accelerations = np.asarray(result.joint_accelerations, dtype=float)
-    elif len(result.times) > 1:   # a result from before accelerations were kept
-        accelerations = joint_limits.knot_derivatives(
-            positions, float(result.times[1] - result.times[0]), velocities[0],
-            result.terminal)[1]
-    else:
-        accelerations = np.zeros_like(positions)
-    efforts = result_efforts(result) if effort else None
-    points = []
-    for k, t in enumerate(np.asarray(result.times, dtype=float)):
-        point = JointTrajectoryPoint()
-        point.positions = positions[k].tolist()
-        point.velocities = velocities[k].tolist()
-        point.accelerations = accelerations[k].tolist()
-        if effort:
-            point.effort = efforts[k].tolist()
-        point.time_from_start = duration_from_seconds(t)
-        points.append(point)
-    msg.points = points
-    return msg
-
-
-def result_to_link_trajectory(result, frame_id, stamp=None, model=None):
-    """
-    Return the ``mctraj_msgs/LinkTrajectory`` of a plan (knot-major poses).
-
-    Parameters
-    ----------
-    result : PlanResult
-        A finished plan.
-    frame_id : str
-        The planning frame.
-    stamp : builtin_interfaces.msg.Time, optional
-        Time zero of the trajectory; now if None.
-    model : MechanismModel, optional
-        With it the poses are those of the URDF link frames (as
-        LinkTrajectory.msg specifies), else of the centre-of-mass body frames.
-
-    Returns
-    -------
-    mctraj_msgs.msg.LinkTrajectory
-
-    """
-    msg = LinkTrajectory()
-    msg.header.stamp = stamp_from_seconds() if stamp is None else stamp
-    msg.header.frame_id = frame_id
-    msg.link_names = list(result.link_names)
-    msg.time_from_start = [duration_from_seconds(t) for t in np.asarray(result.times)]
-    poses = np.asarray(result.link_poses, dtype=float)
-    if model is not None:
-        poses = kinematics.link_frame_poses(model, poses)
-    msg.poses = [pose_to_msg(x) for x in poses.reshape(-1, 7)]
-    return msg
-
-
-def _finite_or_nan(value):
-    value = float(value)
-    return value if math.isfinite(value) else float('nan')
-
-
-def summary_msg(outcome, solve_id='', robot='', stamp=None):
-    """
-    Return the ``mctraj_msgs/SolveSummary`` of a result or of an error.
-
-    Parameters
-    ----------
-    outcome : PlanResult or MctrajError
-        A finished solve, or the error that stopped a request (before or
-        instead of a solve).
-    solve_id, robot : str
-        Used for an error (a result carries its own).
-    stamp : builtin_interfaces.msg.Time, optional
-        When the solve finished; now if None.
-
-    Returns
-    -------
-    mctraj_msgs.msg.SolveSummary
-
-    """
-    msg = SolveSummary()
-    msg.header.stamp = stamp_from_seconds() if stamp is None else stamp
-    if isinstance(outcome, MctrajError):
-        msg.solve_id = solve_id
-        msg.robot = robot
-        msg.error_code = int(outcome.code)
-        msg.success = False
-        msg.message = outcome.message
-        msg.cost = msg.max_violation = msg.ee_error = msg.fidelity = float('nan')
-        return msg
-    stats = outcome.stats
-    msg.solve_id = outcome.solve_id or solve_id
-    msg.robot = outcome.robot or robot
-    msg.solver_status = int(stats.solver_status)
-    status_text = stats.solver_status_text
-    if isinstance(status_text, bytes):
-        status_text = status_text.decode(errors='replace')
-    msg.solver_status_text = str(status_text)
-    msg.error_code = int(outcome.code)
-    msg.success = bool(outcome.success)
-    msg.message = str(outcome.message)
-    msg.iterations = max(0, int(stats.iterations))
-    msg.wall_time = float(stats.wall_time)
-    msg.time_callbacks = float(stats.time_callbacks)
-    msg.time_ipopt = float(stats.time_ipopt)
-    msg.cost = _finite_or_nan(stats.cost)
-    msg.max_violation = _finite_or_nan(stats.max_violation)
-    msg.ee_error = _finite_or_nan(stats.ee_error)
-    msg.terminal = str(getattr(outcome, 'terminal', ''))
-    msg.fidelity = _finite_or_nan(stats.fidelity)
-    msg.n_variables = int(stats.n_variables)
-    msg.n_constraints = int(stats.n_constraints)
-    msg.nnz_jacobian = int(stats.nnz_jac)
-    msg.nnz_hessian = int(stats.nnz_hess)
-    msg.option_names = [str(name) for name in stats.options]
-    msg.option_values = [str(value) for value in stats.options.values()]
-    return msg
-
-
-def iteration_msg(info, solve_id, robot, stamp=None):
-    """
-    Return the ``mctraj_msgs/SolverIteration`` of one Ipopt iteration.
-
-    Parameters
-    ----------
-    info : IterationInfo
-        The iteration as the core reports it.
-    solve_id, robot : str
-        The solve and robot it belongs to.
-    stamp : builtin_interfaces.msg.Time, optional
-        When it was reported; now if None.
-
-    Returns
-    -------
-    mctraj_msgs.msg.SolverIteration
-
-    """
-    msg = SolverIteration()
-    msg.header.stamp = stamp_from_seconds() if stamp is None else stamp
-    msg.solve_id = solve_id
-    msg.robot = robot
-    msg.iteration = max(0, int(info.iteration))
-    msg.objective = float(info.objective)
-    msg.inf_pr = float(info.inf_pr)
-    msg.inf_du = float(info.inf_du)
-    msg.mu = float(info.mu)
-    msg.d_norm = float(info.d_norm)
-    msg.regularization_size = float(info.regularization_size)
-    msg.alpha_du = float(info.alpha_du)
-    msg.alpha_pr = float(info.alpha_pr)
-    msg.restoration = bool(info.restoration)
-    msg.ls_trials = max(0, int(info.ls_trials))
-    msg.elapsed = float(info.elapsed)
-    return msg

@@ -20,7 +20,6 @@ worker's answer, so the executor keeps spinning meanwhile.
 
 import functools
 import itertools
-import pathlib
 import signal
 import sys
 import threading
@@ -33,20 +32,19 @@ from mctraj_msgs.msg import PlannerStatus
 from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.srv import PlanTrajectory
 from mctraj_planner.core import ipopt_options
-from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.types import PlanRequest
-from mctraj_planner.core.types import PlanResult
 from mctraj_planner.errors import clip_text
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
-from mctraj_planner.log import writer as log_writer
+from mctraj_planner.ros import answers
 from mctraj_planner.ros import convert
 from mctraj_planner.ros import diagnostics
-from mctraj_planner.ros import markers
 from mctraj_planner.ros import parameters
 from mctraj_planner.ros import qos
+from mctraj_planner.ros import result_msgs
 from mctraj_planner.ros import robots
 from mctraj_planner.ros.job_queue import Job
+from mctraj_planner.ros.node_log import NodeLog
 from mctraj_planner.ros.parameters import ParameterError
 from mctraj_planner.ros.plan_action import PlanActionServer
 from mctraj_planner.ros.worker import RobotWorker
@@ -109,11 +107,29 @@ class PlannerNode(Node):
         self._joint_state = None
         self._config = self._declare_parameters()
         self._models, self._description_topics = robots.load_models(self._config)
-        self._log, self._log_error = self._open_log(), ''
-        self._log_lock = threading.Lock()
+        self._log = NodeLog(self._config, self._models, self.get_fully_qualified_name(),
+                            self.get_logger())
         self._status = {name: {'last_error': '', 'last_summary': None, 'last_goal': None}
                         for name in self._config['robots']}
 
+        self._create_interfaces()
+        self.add_pre_set_parameters_callback(parameters.coerce_parameters)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+
+        self._planner_spec = planner_spec
+        self.workers = {}
+        for model in self._models.values():
+            self._start_worker(model)
+        described = ', '.join(f'{n} ({m.nj} joints, frame {m.root_frame!r})'
+                              for n, m in self._models.items())
+        waiting = ', '.join(f'{n} (waiting for {t})' for n, t in self._description_topics.items())
+        where = self._log.directory if self._log.enabled else 'off'
+        self.get_logger().info(f'planning for {", ".join(filter(None, (described, waiting)))}; '
+                               f'MCAP logs: {where}')
+
+    def _create_interfaces(self):
+        """Create the publishers, subscriptions, service, action and timers (README table)."""
         overridable = QoSOverridingOptions(policy_kinds=(
             QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH, QoSPolicyKind.RELIABILITY,
             QoSPolicyKind.DURABILITY))
@@ -163,20 +179,6 @@ class PlannerNode(Node):
         self._status_timer = self.create_timer(
             1.0 / self._config['status_rate'], self._publish_all_status,
             callback_group=self._input_group)
-        self.add_pre_set_parameters_callback(parameters.coerce_parameters)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
-
-        self._planner_spec = planner_spec
-        self.workers = {}
-        for model in self._models.values():
-            self._start_worker(model)
-        described = ', '.join(f'{n} ({m.nj} joints, frame {m.root_frame!r})'
-                              for n, m in self._models.items())
-        waiting = ', '.join(f'{n} (waiting for {t})' for n, t in self._description_topics.items())
-        where = self._log_directory if self._log is not None else 'off'
-        self.get_logger().info(f'planning for {", ".join(filter(None, (described, waiting)))}; '
-                               f'MCAP logs: {where}')
 
     def _start_worker(self, model):
         worker = RobotWorker(
@@ -208,9 +210,7 @@ class PlannerNode(Node):
             return
         with self._lock:
             self._models[robot] = model
-        if self._log is not None:
-            with self._log_lock:
-                self._log.add_robot(robot, model.urdf, robot_settings.thaw(model.settings))
+        self._log.add_robot(robot, model)
         if robot in self.workers:
             self.workers[robot].set_model(model)
             self.get_logger().info(f'robot_description of {robot} changed: {model.nj} joints; '
@@ -229,12 +229,12 @@ class PlannerNode(Node):
     @property
     def log_directory(self):
         """Return the MCAP log folder, or None when logging is off."""
-        return self._log_directory if self._log is not None else None
+        return self._log.directory if self._log.enabled else None
 
     @property
     def log_paths(self):
         """Return the MCAP files written so far (list of pathlib.Path)."""
-        return self._log.paths if self._log is not None else []
+        return self._log.paths
 
     # ----------------------------------------------------------------------- parameters
 
@@ -272,51 +272,6 @@ class PlannerNode(Node):
     def _now(self):
         """Return the node clock's time (every stamp the node writes; use_sim_time works)."""
         return self.get_clock().now().to_msg()
-
-    # ----------------------------------------------------------------------- log
-
-    def _open_log(self):
-        """Open the MCAP solve log (None if disabled); raise ParameterError if unwritable."""
-        directory = self._config['log_directory'] or str(log_writer.default_directory())
-        self._log_directory = pathlib.Path(directory).expanduser()
-        if not self._config['log.enabled']:
-            return None
-        try:
-            log = log_writer.SolveLog(
-                self._log_directory, max_bytes=self._config['log.max_bytes'],
-                max_solves=self._config['log.max_solves'],
-                namespace=self.get_fully_qualified_name())
-            for name, model in self._models.items():
-                log.add_robot(name, model.urdf, robot_settings.thaw(model.settings))
-        except (OSError, MctrajError) as exc:
-            reason = exc.message if isinstance(exc, MctrajError) else str(exc)
-            raise ParameterError('log_directory', directory,
-                                 f'cannot write MCAP logs there: {reason}')
-        return log
-
-    def _log_record(self, job, method, *args, **kwargs):
-        """
-        Write one record of a job's solve to the MCAP log, as it happens.
-
-        ``method`` is a :class:`~mctraj_planner.log.writer.SolveLog` method
-        name. A write failure is reported on status (``last_error``) and the
-        node's log, once per distinct error; planning goes on.
-
-        """
-        if self._log is None or 'request_msg' not in job.context:
-            return
-        with self._log_lock:
-            try:
-                ok = getattr(self._log, method)(*args, **kwargs)
-            except Exception as exc:  # noqa: B902 - a writer bug must not stop planning
-                ok, self._log.last_error = False, f'{type(exc).__name__}: {exc}'
-            if ok is False:
-                text = f'MCAP log of {job.solve_id}: {self._log.last_error}'
-                if text != self._log_error:
-                    self.get_logger().error(text)
-                self._log_error = text
-            elif method == 'end_solve':
-                self._log_error = ''
 
     # ----------------------------------------------------------------------- inputs
 
@@ -440,44 +395,8 @@ class PlannerNode(Node):
         return job, finished
 
     def fill_answer(self, answer, outcome, job=None, solve_id='', robot=''):
-        """
-        Fill a service response or an action result with the outcome of a request.
-
-        Parameters
-        ----------
-        answer : PlanTrajectory.Response or PlanTrajectory.Result
-            The two have the same fields.
-        outcome : PlanResult or MctrajError
-            What the worker answered (or why the request was refused).
-        job : Job, optional
-            The job, after the worker answered it (its messages are in its context).
-        solve_id, robot : str
-            For an error without a job.
-
-        Returns
-        -------
-        The filled ``answer``.
-
-        """
-        if job is not None:
-            outcome = job.context.get('error', outcome)
-            solve_id, robot = job.solve_id, job.request.robot
-        if isinstance(outcome, MctrajError):
-            answer.success = False
-            answer.error_code = int(outcome.code)
-            answer.message = outcome.message
-            answer.summary = convert.summary_msg(outcome, solve_id=solve_id, robot=robot,
-                                                 stamp=self._now())
-            return answer
-        parts = job.context
-        answer.success = bool(outcome.success)
-        answer.error_code = int(outcome.code)
-        answer.message = outcome.message
-        answer.summary = parts['summary']
-        if outcome.success:
-            answer.trajectory = parts['joint_trajectory']
-            answer.link_poses = parts['link_poses']
-        return answer
+        """Fill a service response or action result (:func:`.answers.fill_answer`)."""
+        return answers.fill_answer(answer, outcome, job, solve_id, robot, stamp=self._now())
 
     async def _on_plan(self, request, response):
         solve_id = self.new_solve_id(request.robot)
@@ -499,14 +418,14 @@ class PlannerNode(Node):
         context['request_msg'] = convert.request_to_msg(
             job.request, job.source, stamp=context['stamp'], frame_id=context['frame_id'])
         received = context['stamp'].sec * 1_000_000_000 + context['stamp'].nanosec
-        self._log_record(job, 'begin_solve', context['request_msg'], log_time=received)
+        self._log.record(job, 'begin_solve', context['request_msg'], log_time=received)
 
     def _on_iteration(self, job, info):
         if self._closing:
             return
-        msg = convert.iteration_msg(info, job.solve_id, job.request.robot, stamp=self._now())
+        msg = result_msgs.iteration_msg(info, job.solve_id, job.request.robot, stamp=self._now())
         self._iteration_pub.publish(msg)
-        self._log_record(job, 'iteration', msg)
+        self._log.record(job, 'iteration', msg)
         if job.source == 'action':
             try:
                 PlanActionServer.feedback(job, info)
@@ -521,16 +440,16 @@ class PlannerNode(Node):
         robot = job.request.robot
         stamp = self._now()
         try:
-            parts = self._result_messages(job, outcome, stamp)
+            parts = answers.result_messages(job, outcome, stamp, self._config)
         except Exception as exc:  # noqa: B902 - a conversion bug is answered, not fatal
             error = MctrajError(ErrorCode.INTERNAL, f'the result of {job.solve_id} could not be '
                                 f'converted to messages: {type(exc).__name__}: {exc}')
-            parts = {'error': error, 'summary': convert.summary_msg(
+            parts = {'error': error, 'summary': result_msgs.summary_msg(
                 error, solve_id=job.solve_id, robot=robot, stamp=stamp)}
         summary = parts['summary']
         job.context.update(parts)
         started = job.started is not None
-        self._log_record(job, 'end_solve', parts.get('joint_trajectory'),
+        self._log.record(job, 'end_solve', parts.get('joint_trajectory'),
                          parts.get('link_poses'), parts.get('markers'), summary)
         if not self._closing and summary.success:
             publishers = self._result_pubs[robot]
@@ -553,28 +472,6 @@ class PlannerNode(Node):
             self.get_logger().warning(f'{job.solve_id} for {robot} failed: '
                                       f'{error.code.name}: {error.message}')
             self._record_error(robot, job.solve_id, error, publish=False)
-
-    def _result_messages(self, job, outcome, stamp):
-        """Return the messages of an outcome: summary and, for a plan, its results."""
-        if not isinstance(outcome, PlanResult):
-            return {'summary': convert.summary_msg(outcome, solve_id=job.solve_id,
-                                                   robot=job.request.robot, stamp=stamp)}
-        model = job.context['model']
-        parts = {'summary': convert.summary_msg(outcome, stamp=stamp)}
-        if len(outcome.times):
-            # The answer and the log: plan time, torques as efforts. The topic: what a
-            # joint_trajectory_controller accepts (parameters joint_trajectory.*).
-            parts['joint_trajectory'] = convert.result_to_joint_trajectory(outcome, stamp,
-                                                                           effort=True)
-            parts['published_trajectory'] = convert.result_to_joint_trajectory(
-                outcome, stamp if self._config['joint_trajectory.stamp'] == 'plan_time'
-                else None, effort=bool(self._config['joint_trajectory.effort']))
-            parts['link_poses'] = convert.result_to_link_trajectory(
-                outcome, model.root_frame, stamp, model=model)
-            parts['markers'] = markers.result_to_markers(
-                outcome, model, model.root_frame, stamp,
-                max_knots=int(self._config['markers.max_knots']))
-        return parts
 
     def _on_worker_state(self, worker):
         self._publish_status(worker.robot)
@@ -619,7 +516,7 @@ class PlannerNode(Node):
             msg.queue_length = queued
         with self._lock:
             status = self._status[robot]
-            errors = [status['last_error'], self._log_error]
+            errors = [status['last_error'], self._log.error]
             msg.last_error = ' | '.join(e for e in errors if e)
             if status['last_summary'] is not None:
                 msg.last_summary = status['last_summary']
@@ -639,12 +536,12 @@ class PlannerNode(Node):
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         now = time.monotonic()
-        log_state = 'off' if self._log is None else 'ok'
+        log_state = 'ok' if self._log.enabled else 'off'
         for robot in self._status:
             worker = getattr(self, 'workers', {}).get(robot)
             with self._lock:
                 status = dict(self._status[robot])
-                log_error = self._log_error
+                log_error = self._log.error
             array.status.append(diagnostics.robot_status(
                 f'{self.get_fully_qualified_name()}: {robot}', robot,
                 worker.health() if worker is not None else None, now,
@@ -717,10 +614,7 @@ class PlannerNode(Node):
             worker.stop()
         log = getattr(self, '_log', None)
         if log is not None:
-            with self._log_lock:
-                if not log.close():
-                    self.get_logger().error(f'MCAP log not closed cleanly: {log.last_error}')
-            self._log = None
+            log.close()
         return super().destroy_node()
 
 

@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='formulations to run (repeatable; default: per suite)')
     parser.add_argument('--timeout', type=float, default=None,
                         help='per-solve time limit in s; of CPU time for paper, robustness and '
-                        'scaling (default 240, 60, 60); of wall time (default: the robot '
+                        'scaling (default 240, 30, 15); of wall time (default: the robot '
                         'settings) otherwise')
     parser.add_argument('--arm-goals', type=int, default=None,
                         help='robustness: random arm goals (default 30)')
@@ -381,11 +381,14 @@ def run_suite(args: argparse.Namespace) -> int:
     load = os.getloadavg()[0]
     rows = comparison.run_jobs(jobs, workers, on_result=progress)
     limits = sorted({job.timeout for job in jobs})
+    cpu = sum(r.get('cpu_time_s', 0.0) for r in rows)
     machine = (f'Machine: {os.cpu_count()} cores, shared with other users while measured '
                f'(--jobs {workers}; 1-min load average {load:.1f} at the start, '
                f'{os.getloadavg()[0]:.1f} at the end): wall times are noisy, iteration counts '
                f'are exact. Per-solve limit: {", ".join(f"{t:g}" for t in limits)} s of CPU '
-               f'time (Ipopt max_cpu_time).')
+               f'time (Ipopt max_cpu_time). The jobs took {cpu / 60.0:.1f} CPU-minutes in '
+               f'all (about {cpu / 60.0 / workers:.1f} min of wall time on {workers} idle '
+               'cores).')
     if args.suite == 'paper':
         text = paper_markdown(rows, comparison, report, machine)
     elif args.suite == 'robustness':

@@ -28,6 +28,19 @@ def _save(fig, path):
     return str(path)
 
 
+def _held(times, torques):
+    """Return times and torques held on each interval, the last one drawn to the end."""
+    torques = np.asarray(torques)
+    return np.asarray(times), np.concatenate([torques, torques[-1:]])
+
+
+def _label(row):
+    """Return ``formulation (status, iterations, cost)`` of a row."""
+    cost = row.get('cost')
+    cost = 'n/a' if cost is None else f'{cost:.4g}'
+    return f'{row["formulation"]} ({row["status"]}, {row.get("iterations")} it, cost {cost})'
+
+
 def _traced(rows, problem):
     return [r for r in rows if r['problem'] == problem and isinstance(r.get('trace'), dict)]
 
@@ -54,7 +67,8 @@ def end_effector_paths(rows: List[dict], directory: pathlib.Path,
         ax.scatter([goal[0]], [goal[2]], marker='*', s=160, color='red', label='goal')
         ax.set_aspect('equal')
         ax.set_xlabel('x [m]')
-        ax.set_title(f'{row["formulation"]} ({row["status"]})')
+        ax.scatter([path[0, 0]], [path[0, 2]], marker='s', s=50, color='black', label='start')
+        ax.set_title(_label(row), fontsize='medium')
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel('z [m]')
     axes[0].legend(loc='lower left')
@@ -67,8 +81,9 @@ def _torque_axes(ax, row, joints):
     torques = np.array(row['trace']['torques'])
     times = np.array(row['trace']['times'])
     names = row['trace']['actuated_joint_names']
+    times, torques = _held(times, torques)
     for j in joints:
-        ax.step(times[:-1], torques[:, j], where='post', label=names[j])
+        ax.step(times, torques[:, j], where='post', label=names[j])
     ax.set_xlabel('time [s]')
     ax.set_ylabel('torque [N m]')
     ax.grid(True, alpha=0.3)
@@ -83,10 +98,9 @@ def elbow_torque(rows: List[dict], directory: pathlib.Path,
     fig = _figure(figsize=(7, 4))
     ax = fig.subplots()
     for row in traced:
-        torques = np.array(row['trace']['torques'])
-        times = np.array(row['trace']['times'])
-        ax.step(times[:-1], torques[:, -1], where='post', ls=STYLES.get(row['formulation'], '-'),
-                label=f'{row["formulation"]} ({row["status"]})')
+        times, torques = _held(row['trace']['times'], row['trace']['torques'])
+        ax.step(times, torques[:, -1], where='post', ls=STYLES.get(row['formulation'], '-'),
+                label=_label(row))
     ax.set_xlabel('time [s]')
     ax.set_ylabel('elbow torque [N m]')
     ax.grid(True, alpha=0.3)
@@ -103,12 +117,17 @@ def objective_history(rows: List[dict], directory: pathlib.Path) -> Optional[str
     fig = _figure(figsize=(5 * len(problems), 4))
     axes = np.atleast_1d(fig.subplots(1, len(problems)))
     for ax, problem in zip(axes, problems):
+        positive = True
         for row in _traced(rows, problem):
             it = np.array(row['trace']['iteration'])
             objective = np.array(row['trace']['objective'])
+            positive = positive and bool(np.all(objective > 0))
             ax.plot(it, objective, ls=STYLES.get(row['formulation'], '-'),
                     label=row['formulation'])
-        ax.set_yscale('symlog', linthresh=1.0)
+        if positive:
+            ax.set_yscale('log')
+        else:
+            ax.set_yscale('symlog', linthresh=1.0)
         ax.set_xlabel('iteration')
         ax.set_ylabel('objective')
         ax.set_title(PROBLEM_TITLES.get(problem, problem))
@@ -154,7 +173,7 @@ def arm_torques(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
     axes = np.atleast_1d(fig.subplots(1, len(traced), sharey=True))
     for ax, row in zip(axes, traced):
         _torque_axes(ax, row, range(np.array(row['trace']['torques']).shape[1]))
-        ax.set_title(f'{row["formulation"]} ({row["status"]})')
+        ax.set_title(_label(row), fontsize='medium')
     axes[0].legend(fontsize='small')
     fig.suptitle(f'Fig. 6: joint torques, {PROBLEM_TITLES.get(problem, problem)}')
     return _save(fig, directory / f'fig6_{problem}_torques.png')

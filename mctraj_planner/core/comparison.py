@@ -31,6 +31,7 @@ import concurrent.futures
 import dataclasses
 import os
 import statistics
+import time
 from typing import Optional
 
 from mctraj_planner.core import bench
@@ -63,10 +64,11 @@ PAPER_PROBLEMS = {
 DEFAULT_TIMEOUT = 300.0
 # Per-solve limits of each suite in s of CPU time (Ipopt's max_cpu_time: the process's CPU
 # time, so that the load of a shared machine does not decide which solves finish; the wall
-# limit is types.MAX_TIMEOUT). Chosen above the slowest solve that converges in each suite
-# (paper: the maximal limited-memory arm), so that a limit only ends solves that stall, and
-# a full run with --jobs 2 takes at most about 20-30 min on an idle 2-core machine.
-SUITE_TIMEOUTS = {'paper': 240.0, 'robustness': 60.0, 'scaling': 60.0}
+# limit is types.MAX_TIMEOUT). paper and robustness: above the slowest solve that converges
+# (the maximal limited-memory acrobot, ~60 s), so a limit ends only solves that stall;
+# scaling: its figures are per iteration, and 15 s gives the 32-link chain several. A full
+# run with --jobs 2 then takes at most about 20-30 min on an idle 2-core machine.
+SUITE_TIMEOUTS = {'paper': 240.0, 'robustness': 30.0, 'scaling': 15.0}
 # The paper's problems as published: no terminal condition; the acrobot from the paper's guess.
 PAPER_TERMINAL = 'free'
 PAPER_GUESS = {'acrobot': 'paper'}
@@ -371,11 +373,13 @@ def run_job(job):
         ``time_callbacks_s``, ``time_ipopt_s`` and ``time_per_iteration_ms``
         (solve time / iterations); with ``instrument`` the keys of
         ``bench.instrumented_split``; with ``trace`` the ``trace`` dict
-        (iterations, times, end-effector path, torques). A request the core
+        (iterations, times, end-effector path, torques); ``cpu_time_s``, this
+        process's CPU time for the whole job (every solve). A request the core
         refuses gives ``status`` = its error code and no figures; a solve
         ended by the CPU-time limit gives ``status`` ``cpu_limit``.
 
     """
+    cpu_start = time.process_time()
     planner = Planner()
     if job.urdf is not None:
         settings = {'ee_link': job.ee_link, 'ee_offset': list(job.ee_offset)}
@@ -429,6 +433,7 @@ def run_job(job):
         'time_per_iteration_ms': 1e3 * statistics.median(solve) / max(1, s.iterations),
     })
     out.update(split)
+    out['cpu_time_s'] = time.process_time() - cpu_start
     if job.trace:
         out['trace'] = {
             'iteration': [it.iteration for it in iterations],

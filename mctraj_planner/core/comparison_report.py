@@ -56,8 +56,8 @@ DIFFERENCES = (
     'Dynamics: maximal = discrete Euler-Lagrange (variational integrator) with joint '
     'constraints, torques averaged over the two intervals at a knot; minimal = implicit '
     'midpoint on pinocchio ABA, torque of the interval. Both converge at second order to the '
-    'same ODE, but the optima found differ (see the costs); discretisation and local minima '
-    'are not separated here.',
+    'same ODE, but the optima found differ (see the costs); the cross-check separates the '
+    'discretisation from local minima.',
     'Step limit: maximal bounds the turn of every body per knot by max_joint_step / 2 '
     '(against the one-step flip of the maximal DEL); minimal bounds the step of every joint '
     'by max_joint_step. Relaxing the maximal limit did not lower its arm cost (measured).',

@@ -75,8 +75,9 @@ def test_job_lists():
 
 
 def without_timings(row):
-    """Drop the fields that depend on the machine's load (every time), not on the iterates."""
-    return {k: v for k, v in row.items() if not (k.startswith('time_') or k == 'wall_time_s')}
+    """Drop the fields that depend on the machine's load (times, CPU times), not the iterates."""
+    return {k: v for k, v in row.items()
+            if not (k.startswith(('time_', 'cpu_')) or k == 'wall_time_s')}
 
 
 @pytest.mark.slow

@@ -10,7 +10,7 @@ and stops the solve within one iteration on cancel or at its deadline (or before
 an iteration as long as the last that would end past it).
 :func:`run_ipopt` sets a problem up for Ipopt (bounds, options, scaling,
 warm-start duals) and solves it once. :data:`IPOPT_STATUS` names Ipopt's
-return codes.
+return codes, :data:`IPOPT_FAILURE_CAUSES` says what the failures mean.
 """
 
 import time
@@ -30,6 +30,20 @@ IPOPT_STATUS = {
     -11: 'Invalid_Problem_Definition', -12: 'Invalid_Option', -13: 'Invalid_Number_Detected',
     -100: 'Unrecoverable_Exception', -101: 'NonIpopt_Exception_Thrown',
     -102: 'Insufficient_Memory', -199: 'Internal_Error'}
+# What an Ipopt failure means for a plan, said in the answer after the status.
+IPOPT_FAILURE_CAUSES = {
+    2: 'the constraints cannot all hold together (Ipopt converged to a point of least '
+       'infeasibility): the goal may not be reachable in this duration within the effort, '
+       'velocity and step limits',
+    -1: 'no convergence within the max_iter iterations allowed',
+    -2: 'the restoration phase found no feasible step (a constraint or its derivative may be '
+        'non-finite or degenerate near this point)',
+    3: 'the steps became too small to make progress',
+    4: 'the iterates diverged',
+    -3: 'the step computation failed (a singular KKT system)',
+    -12: 'Ipopt refused an option (its name or value; see the options asked for)',
+    -13: 'a callback returned a non-finite value at the start or in a derivative',
+}
 
 
 class IpoptAdapter:

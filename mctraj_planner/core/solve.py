@@ -338,6 +338,8 @@ def _outcome(prep, problem, stats, validation, stop_reason, status_text, z, c, b
         message = 'solve cancelled'
     else:
         message = f'Ipopt ended with {status_text} after {stats.iterations} iterations'
+        if stats.solver_status in ipopt_run.IPOPT_FAILURE_CAUSES:
+            message += ': ' + ipopt_run.IPOPT_FAILURE_CAUSES[stats.solver_status]
     if code == ErrorCode.SOLVER_FAILED:
         steps = c[problem.row_step]
         if steps.size and np.min(steps) <= STEP_ACTIVE_TOL:

@@ -469,7 +469,10 @@ class SolveLog:
             if path is not None and self._directory is not None:
                 files.fsync_directory(self._directory)
         except (OSError, McapError, ValueError) as exc:
-            where = path if path is not None else self._describe_target()
+            where = path if path is not None else (
+                self._directory if self._directory is not None else self._describe_target())
+            if isinstance(exc, FileExistsError) and path is None:
+                exc = OSError(exc.errno, 'the path exists and is not a directory')
             if stream is not None and owns:
                 try:
                     stream.close()

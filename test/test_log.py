@@ -723,13 +723,14 @@ def test_the_node_closes_its_log_on_sigterm(tmp_path, ros_context, spin_until):
     try:
         client = node.create_client(PlanTrajectory, f'{namespace}/mctraj_planner/plan')
         assert spin_until(executor, client.service_is_ready, timeout=60.0), 'no ~/plan'
-        request = PlanTrajectory.Request(robot='arm', knots=21)
+        # No time limit: a loaded machine may need more than the default's 30 s for this solve.
+        request = PlanTrajectory.Request(robot='arm', knots=21, timeout=3600.0)
         goal = mechanism.default_goal(log_samples.robot_model('arm'))
         request.goal.header.frame_id = 'world'
         request.goal.pose.position = Point(x=float(goal[0]), y=float(goal[1]),
                                            z=float(goal[2]))
         future = client.call_async(request)
-        assert spin_until(executor, future.done, timeout=120.0), 'no answer from ~/plan'
+        assert spin_until(executor, future.done, timeout=3600.0), 'no answer from ~/plan'
         response = future.result()
         assert response.success, response.message
         proc.send_signal(signal.SIGTERM)

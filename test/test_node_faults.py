@@ -28,7 +28,7 @@ from mctraj_planner.core import nlp
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode
-from mctraj_planner.log import writer as log_writer
+from mctraj_planner.log import files as log_files
 from mctraj_planner.log.reader import read_log
 import numpy as np
 from planner_doubles import HeldPlanner
@@ -278,7 +278,7 @@ def test_disk_full_mid_solve(faults, acrobot, monkeypatch):
     incomplete solve), every completed solve stays readable, and the next
     solve, with space again, is logged in a new file.
     """
-    monkeypatch.setattr(log_writer, '_open_stream',
+    monkeypatch.setattr(log_files, 'open_stream',
                         lambda path, exclusive: FullDisk(path, 'xb' if exclusive else 'wb'))
     before = faults.call(faults.request(short_goal(acrobot), **SHORT))
     assert before.success, before.message

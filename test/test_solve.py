@@ -41,7 +41,6 @@ SHORT_MOTION = (0.6, -0.4)
 CANCEL_AFTER = 3
 # Solves that must succeed get the longest time limit: a slow machine must not fail them.
 # The timeout test holds its solve at this iteration until the time limit has passed.
-TIMEOUT = 0.2
 HOLD_AT = 2
 # Tampering that validation must catch.
 TORQUE_OFFSET = 1.0  # N m on every planned torque
@@ -290,24 +289,35 @@ def test_cancel_from_another_thread(planner, short_goal):
 
 def test_timeout_ends_the_solve(planner, short_goal):
     """The solve is held at iteration 2 until its time limit has passed, then must stop there."""
+    # The time limit: far more than this machine, now, takes to reach iteration 2 of the
+    # same request (its structure and guess are cached by then, as they are below), so
+    # that the solve reaches the hold however loaded the machine is.
+    reached = []
+
+    def time_to_hold(info):
+        if info.iteration == HOLD_AT and not reached:
+            reached.append(info.elapsed)
+
+    assert planner.plan(short_request(short_goal), on_iteration=time_to_hold).success
+    timeout = round(max(1.0, 20.0 * reached[0]), 1)
     held = []
 
     def on_iteration(info):
         if info.iteration == HOLD_AT and not held:
             held.append(info.elapsed)
-            # info.elapsed counts from after the plan call began: past TIMEOUT by this
+            # info.elapsed counts from after the plan call began: past the timeout by this
             # clock, the solve's own deadline has passed too.
-            until = time.perf_counter() + TIMEOUT - info.elapsed
+            until = time.perf_counter() + timeout - info.elapsed
             while time.perf_counter() <= until:
                 threading.Event().wait(until - time.perf_counter())
 
-    result = planner.plan(short_request(short_goal, timeout=TIMEOUT), on_iteration=on_iteration)
-    print(f'timeout {TIMEOUT} s: {describe(result)}, wall {result.stats.wall_time:.3f} s '
+    result = planner.plan(short_request(short_goal, timeout=timeout), on_iteration=on_iteration)
+    print(f'timeout {timeout} s: {describe(result)}, wall {result.stats.wall_time:.3f} s '
           f'(held at iteration {HOLD_AT} from {held} s)')
     assert held, f'the solve never reached iteration {HOLD_AT}: {describe(result)}'
     assert result.code == ErrorCode.TIMEOUT and not result.success, describe(result)
     assert result.stats.iterations == HOLD_AT, describe(result)
-    assert f'time limit of {TIMEOUT:g} s' in result.message, result.message
+    assert f'time limit of {timeout:g} s' in result.message, result.message
 
 
 def test_repeat_solve_reuses_the_structure(short_goal, acrobot, monkeypatch):

@@ -31,7 +31,8 @@ float64 max_velocity_scaling
 # "exact" or "lbfgs".
 string hessian
 
-# Initial guess method ("auto", "paper", "gravity_compensation", "interpolation").
+# Initial guess method: "auto" (the robot's setting; a worker may warm-start from a close
+# previous solve), "paper", "gravity_compensation", "interpolation" or "rest_to_rest".
 string initial_guess
 
 # Gravity magnitude override along -z in m/s^2; used only if override_gravity.

@@ -351,17 +351,19 @@ def test_unknown_robot():
 
 def test_planning_settings_reuse_the_physical_model(acrobot):
     """A cost weight or the horizon changes the settings only: same pinocchio model and arrays."""
+    # Built here: the session's acrobot may have left the bounded cache since.
+    base = mechanism.MechanismModel.from_urdf(acrobot.urdf, acrobot.settings)
     settings = robot_settings.thaw(acrobot.settings)
     settings['cost']['control'] = 0.5
     settings['knots'] = 31
     planning = mechanism.MechanismModel.from_urdf(acrobot.urdf, settings)
     assert planning.settings['cost']['control'] == 0.5 and planning.settings['knots'] == 31
-    assert planning != acrobot, 'other settings, other model'
-    assert planning.pin_model is acrobot.pin_model, 'a cost weight rebuilt the pinocchio model'
-    assert planning.inertia is acrobot.inertia and planning.joint_axis is acrobot.joint_axis
+    assert planning != base, 'other settings, other model'
+    assert planning.pin_model is base.pin_model, 'a cost weight rebuilt the pinocchio model'
+    assert planning.inertia is base.inertia and planning.joint_axis is base.joint_axis
     settings['gravity'] = [0.0, 0.0, -1.0]
     lighter = mechanism.MechanismModel.from_urdf(acrobot.urdf, settings)
-    assert lighter.pin_model is not acrobot.pin_model, 'gravity is physics: a new model'
+    assert lighter.pin_model is not base.pin_model, 'gravity is physics: a new model'
     np.testing.assert_array_equal(lighter.pin_model.gravity.linear, [0.0, 0.0, -1.0])
     np.testing.assert_array_equal(acrobot.pin_model.gravity.linear, acrobot.gravity)
     np.testing.assert_array_equal(lighter.inertia, acrobot.inertia)

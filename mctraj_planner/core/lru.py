@@ -7,7 +7,8 @@ A :class:`~mctraj_planner.core.solve.Planner` keeps what it builds for a
 request in two of these, so that a worker serving varied requests for weeks
 holds a bounded amount of memory: the problem structures (and gravity
 variants of a robot), at most ``max_problems`` (default 4), and the paper
-guess's forward simulations, at most ``max_guesses`` (default 16).
+guess's forward simulations, at most ``max_guesses`` (default 16). The
+physical models of :mod:`~mctraj_planner.core.mechanism` are kept in one too.
 """
 
 import collections

@@ -46,12 +46,13 @@ from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import urdf as urdf_io
+from mctraj_planner.core.lru import LRU
 from mctraj_planner.errors import clip_text, ErrorCode, invalid, MctrajError
 import numpy as np
 import pinocchio
 
 PACKAGE_NAME = 'mctraj_planner'
-# Parsed URDFs and physical models kept per process (see _physics); the oldest are dropped.
+# Parsed URDFs and physical models kept per process (see _physics); the least used go first.
 PHYSICS_CACHE_SIZE = 64
 
 
@@ -240,19 +241,17 @@ class _Physics:
     arrays: dict
 
 
-_CACHE = {}
+_CACHE = LRU(PHYSICS_CACHE_SIZE)
 _CACHE_LOCK = threading.Lock()
 
 
 def _cached(key, build):
-    """Return ``_CACHE[key]``, building it with ``build()`` on a miss (oldest entries go)."""
+    """Return ``_CACHE[key]``, building it with ``build()`` on a miss (least used go)."""
     with _CACHE_LOCK:
         if key in _CACHE:
             return _CACHE[key]
     value = build()
     with _CACHE_LOCK:
-        while len(_CACHE) >= PHYSICS_CACHE_SIZE:
-            _CACHE.pop(next(iter(_CACHE)))
         _CACHE[key] = value
     return value
 

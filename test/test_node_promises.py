@@ -335,17 +335,18 @@ def test_a_log_write_error_is_appended_to_last_error(ros_context, spin_until, tm
     executor.add_node(node)
     executor.add_node(client)
     written = []
+    solve_log = node._log._log  # the node's SolveLog (behind its NodeLog)
 
     def failing(method):
         def write(*args, **kwargs):
             written.append(method)
-            node._log.last_error = disk_full
+            solve_log.last_error = disk_full
             return False
         return write
 
     try:
         for method in ('begin_solve', 'iteration', 'end_solve'):
-            monkeypatch.setattr(node._log, method, failing(method))
+            monkeypatch.setattr(solve_log, method, failing(method))
         assert node.workers['acrobot'].wait_ready(60.0)
         service = client.create_client(PlanTrajectory, f'{namespace}/mctraj_planner/plan')
         assert service.wait_for_service(timeout_sec=60.0)

@@ -352,6 +352,19 @@ def _suite_params(args, comparison):
     return params, base_links, base_knots
 
 
+def _machine_note(jobs, rows, workers: int, load: float) -> str:
+    """Return the line under a suite's tables: machine, load, per-solve limit, CPU used."""
+    limits = sorted({job.timeout for job in jobs})
+    cpu = sum(r.get('cpu_time_s', 0.0) for r in rows)
+    return (f'Machine: {os.cpu_count()} cores, shared with other users while measured '
+            f'(--jobs {workers}; 1-min load average {load:.1f} at the start, '
+            f'{os.getloadavg()[0]:.1f} at the end): wall times are noisy, iteration counts '
+            f'are exact. Per-solve limit: {", ".join(f"{t:g}" for t in limits)} s of CPU '
+            f'time (Ipopt max_cpu_time). The jobs took {cpu / 60.0:.1f} CPU-minutes in '
+            f'all (about {cpu / 60.0 / workers:.1f} min of wall time on {workers} idle '
+            'cores).')
+
+
 def run_suite(args: argparse.Namespace) -> int:
     """Run one comparison suite (``--suite``); see :func:`main` for the exit code."""
     from mctraj_planner.core import comparison
@@ -380,15 +393,7 @@ def run_suite(args: argparse.Namespace) -> int:
     progress.done = 0
     load = os.getloadavg()[0]
     rows = comparison.run_jobs(jobs, workers, on_result=progress)
-    limits = sorted({job.timeout for job in jobs})
-    cpu = sum(r.get('cpu_time_s', 0.0) for r in rows)
-    machine = (f'Machine: {os.cpu_count()} cores, shared with other users while measured '
-               f'(--jobs {workers}; 1-min load average {load:.1f} at the start, '
-               f'{os.getloadavg()[0]:.1f} at the end): wall times are noisy, iteration counts '
-               f'are exact. Per-solve limit: {", ".join(f"{t:g}" for t in limits)} s of CPU '
-               f'time (Ipopt max_cpu_time). The jobs took {cpu / 60.0:.1f} CPU-minutes in '
-               f'all (about {cpu / 60.0 / workers:.1f} min of wall time on {workers} idle '
-               'cores).')
+    machine = _machine_note(jobs, rows, workers, load)
     if args.suite == 'paper':
         text = paper_markdown(rows, comparison, report, machine)
     elif args.suite == 'robustness':

@@ -588,7 +588,8 @@ def test_timeout_bounds_the_set_up_of_a_big_request(harness):
     Building the structure and the guess count against the timeout and stop
     between their steps, so the core answers ``TIMEOUT`` itself, naming the
     phase (also in the log), and the watchdog never kills the worker. The
-    time to the answer is a lower bound here; its figure is in the README.
+    answer comes at the deadline or, when the core foresees that its next step
+    cannot end in time, before it; its figure is in the README.
     """
     from mctraj_planner.log.reader import read_log
     worker = harness.node.workers['arm']
@@ -602,7 +603,10 @@ def test_timeout_bounds_the_set_up_of_a_big_request(harness):
               'computing the initial guess', 'setting up Ipopt')
     assert (any(f'timeout while {phase}' in response.message for phase in phases)
             or 'stopped at its time limit of 2 s' in response.message), response.message
-    assert elapsed >= 2.0
+    if 'left for a step of about' not in response.message:
+        # It ran to the deadline; otherwise it stopped early, having measured that its
+        # next step could not end in time (on a fast machine the set-up gets further).
+        assert elapsed >= 2.0, response.message
     assert worker.pid == pid and worker.restarts == restarts, 'the watchdog killed the worker'
     solves = [solve for path in harness.node.log_paths for solve in read_log(path).solves]
     mine = [s for s in solves if s.solve_id == response.summary.solve_id]

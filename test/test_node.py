@@ -592,12 +592,20 @@ def test_timeout_bounds_the_set_up_of_a_big_request(harness):
     cannot end in time, before it; its figure is in the README.
     """
     from mctraj_planner.log.reader import read_log
+    from rclpy.parameter import Parameter
     worker = harness.node.workers['arm']
     pid, restarts = worker.pid, worker.restarts
-    sent = time.monotonic()
-    response = harness.call(plan_request('arm', default_goal(harness, 'arm'), knots=2001,
-                                         timeout=2.0))
-    elapsed = time.monotonic() - sent
+    # A step begun just in time (the first factorization of 2001 knots) may end past the
+    # deadline by seconds on a loaded machine: the watchdog's margin must not judge that.
+    margin = worker.watchdog_margin
+    assert harness.node.set_parameters([Parameter('watchdog_margin', value=600.0)])[0].successful
+    try:
+        sent = time.monotonic()
+        response = harness.call(plan_request('arm', default_goal(harness, 'arm'), knots=2001,
+                                             timeout=2.0))
+        elapsed = time.monotonic() - sent
+    finally:
+        harness.node.set_parameters([Parameter('watchdog_margin', value=margin)])
     assert response.error_code == ErrorCode.TIMEOUT, response.message
     phases = ('checking the request', 'building the problem structure (2001 knots)',
               'computing the initial guess', 'setting up Ipopt')

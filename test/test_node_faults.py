@@ -62,6 +62,9 @@ def test_an_infeasible_goal_is_answered_naming_the_cause(acrobot):
     assert result.stats.solver_status_text == 'Infeasible_Problem_Detected'
     assert 'Infeasible_Problem_Detected' in result.message
     assert 'cannot all hold together' in result.message
+    # The answer names the most violated constraint and the restoration phase it ended in.
+    assert 'largest constraint violation' in result.message, result.message
+    assert 'in the restoration phase, the last one too' in result.message, result.message
 
 
 def test_the_iteration_limit_is_answered_naming_the_cause(acrobot):
@@ -70,6 +73,7 @@ def test_the_iteration_limit_is_answered_naming_the_cause(acrobot):
     assert result.code == ErrorCode.SOLVER_FAILED and result.stats.iterations == 2
     assert 'Maximum_Iterations_Exceeded after 2 iterations' in result.message
     assert 'max_iter' in result.message
+    assert 'largest constraint violation' in result.message, result.message
 
 
 def test_a_restoration_failure_is_answered_naming_the_cause(acrobot, monkeypatch):

@@ -24,6 +24,7 @@ import argparse
 import math
 import os
 import statistics
+import time
 from typing import Any, List
 
 from mctraj_planner.cli import output
@@ -56,9 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         choices=('maximal_exact', 'maximal_lbfgs', 'minimal_lbfgs'),
                         help='formulations to run (repeatable; default: per suite)')
     parser.add_argument('--timeout', type=float, default=None,
-                        help='per-solve time limit in s; of CPU time for paper, robustness and '
-                        'scaling (default 240, 30, 15); of wall time (default: the robot '
-                        'settings) otherwise')
+                        help='per-solve time limit in s; of CPU time for paper, robustness, '
+                        'scaling and robots (default 240, 30, 15, 60); of wall time (default: '
+                        'the robot settings) otherwise')
     parser.add_argument('--arm-goals', type=int, default=None,
                         help='robustness: random arm goals (default 30)')
     parser.add_argument('--acrobot-starts', type=int, default=None,
@@ -122,57 +123,70 @@ def _warm(args: argparse.Namespace) -> int:
 
 
 def _suite(args: argparse.Namespace) -> int:
-    """Run ``mctraj bench --suite shipped|robots`` (issue 17's figures)."""
+    """Run ``mctraj bench --suite shipped`` (issue 17's figures)."""
+    from mctraj_planner.core import suite
+    from mctraj_planner.core.solve import Planner
+
+    report = suite.shipped_figures(Planner(), timeout=args.timeout or 0.0)
+    for robot, entry in report.items():
+        for key, fig in [(k, entry[k]) for k in ('rest', 'free')] + [
+                (f'rest, N={n}', f) for n, f in entry['knots'].items()]:
+            output.say(f'{robot} {key}: {fig["status"]} {fig["iterations"]} it, '
+                       f'{fig["wall_time_s"]:.2f} s, fidelity {fig["fidelity"]:.4f}, final '
+                       f'speed {fig["final_speed"]:.2e} rad/s, knots {fig["knots"]}')
+    ok = all(f['status'] == 'OK' for e in report.values()
+             for f in [e['rest'], e['free'], *e['knots'].values()])
+    if args.json:
+        output.print_json(report)
+    return output.EXIT_OK if ok else output.EXIT_FAILED
+
+
+def _robots(args: argparse.Namespace) -> int:
+    """Run ``mctraj bench --suite robots`` (issue 9); exit 0 once every goal was planned."""
     from mctraj_planner.core import suite
     from mctraj_planner.core.solve import Planner
 
     planner = Planner()
-    if args.suite == 'shipped':
-        report = suite.shipped_figures(planner, timeout=args.timeout or 0.0)
-        for robot, entry in report.items():
-            for key, fig in [(k, entry[k]) for k in ('rest', 'free')] + [
-                    (f'rest, N={n}', f) for n, f in entry['knots'].items()]:
-                output.say(f'{robot} {key}: {fig["status"]} {fig["iterations"]} it, '
-                           f'{fig["wall_time_s"]:.2f} s, fidelity {fig["fidelity"]:.4f}, final '
-                           f'speed {fig["final_speed"]:.2e} rad/s, knots {fig["knots"]}')
-        ok = all(f['status'] == 'OK' for e in report.values()
-                 for f in [e['rest'], e['free'], *e['knots'].values()])
-    else:
-        unknown = [name for name in args.arm or () if name not in suite.ARMS]
-        if unknown:
-            output.say(f'mctraj bench: error: unknown arm {unknown[0]!r} (choose from '
-                       f'{", ".join(suite.ARMS)})')
-            return output.EXIT_USAGE
-        seed = suite.SUITE_SEED if args.seed is None else args.seed
-        locked = {}
+    unknown = [name for name in args.arm or () if name not in suite.ARMS]
+    if unknown:
+        output.say(f'mctraj bench: error: unknown arm {unknown[0]!r} (choose from '
+                   f'{", ".join(suite.ARMS)})')
+        return output.EXIT_USAGE
+    seed = suite.SUITE_SEED if args.seed is None else args.seed
+    locked = {}
 
-        def progress(plan):
-            row = plan.row()
-            locked[plan.robot] = planner.robot(plan.robot).auto_locked
-            output.say(f'{row["robot"]} {row["kind"]} {row["goal"]}: {row["status"]} '
-                       f'{row["iterations"]} it, {row["wall_time_s"]:.2f} s, '
-                       f'{row["factorizations"]} factorizations, fidelity '
-                       f'{row["fidelity"]:.4f}, final speed {row["final_speed"]:.1e}'
-                       + ('' if plan.result.success else f'; {row["message"]}'))
+    def progress(plan):
+        row = plan.row()
+        locked[plan.robot] = planner.robot(plan.robot).auto_locked
+        output.say(f'{row["robot"]} {row["kind"]} {row["goal"]}: {row["status"]} '
+                   f'{row["iterations"]} it, {row["wall_time_s"]:.2f} s (CPU '
+                   f'{row["cpu_time_s"]:.2f} s), {row["factorizations"]} factorizations, '
+                   f'fidelity {row["fidelity"]:.4f}, final speed {row["final_speed"]:.1e}'
+                   + ('' if plan.result.success else f'; {row["message"]}'))
 
-        goals = suite.DEFAULT_GOALS if args.goals is None else args.goals
-        plans = suite.run(planner, args.arm, goals, seed, timeout=args.timeout or 0.0,
-                          on_plan=progress)
-        summary = suite.table(plans)
-        for line in suite.markdown(summary, locked):
-            output.say(line)
-        for name, row in summary['robots'].items():
-            for failure in row['failures']:
-                output.say(f'failed {failure}')
-        report = {'seed': seed, 'goals_per_robot': goals,
-                  'robots': {name: dict(row, auto_locked=list(locked.get(name, ())))
-                             for name, row in summary['robots'].items()},
-                  'all': summary['all'], 'plans': [p.row() for p in plans]}
-        # A failed goal is a figure of the suite: exit 0 once every goal was planned.
-        ok = True
+    goals = suite.DEFAULT_GOALS if args.goals is None else args.goals
+    cpu_limit = args.timeout or suite.SUITE_CPU_LIMIT
+    cpu_start = time.process_time()
+    plans = suite.run(planner, args.arm, goals, seed, cpu_limit=cpu_limit, on_plan=progress)
+    cpu = time.process_time() - cpu_start
+    summary = suite.table(plans)
+    for line in suite.markdown(summary, locked):
+        output.say(line)
+    for name, row in summary['robots'].items():
+        for failure in row['failures']:
+            output.say(f'failed {failure}')
+    output.say(f'{len(plans)} plans, each limited to {cpu_limit:g} s of CPU time (Ipopt '
+               f'max_cpu_time), took {cpu / 60.0:.1f} CPU-minutes in all; load average '
+               f'{os.getloadavg()[0]:.1f}')
     if args.json:
-        output.print_json(report)
-    return output.EXIT_OK if ok else output.EXIT_FAILED
+        output.print_json({
+            'seed': seed, 'goals_per_robot': goals, 'cpu_limit_s': cpu_limit,
+            'cpu_total_s': round(cpu, 1),
+            'robots': {name: dict(row, auto_locked=list(locked.get(name, ())))
+                       for name, row in summary['robots'].items()},
+            'all': summary['all'], 'plans': [p.row() for p in plans]})
+    # A failed goal is a figure of the suite.
+    return output.EXIT_OK
 
 
 def main(args: argparse.Namespace) -> int:
@@ -185,8 +199,10 @@ def main(args: argparse.Namespace) -> int:
     """
     if args.suite == 'warm':
         return _warm(args)
-    if args.suite in ('shipped', 'robots'):
+    if args.suite == 'shipped':
         return _suite(args)
+    if args.suite == 'robots':
+        return _robots(args)
     if args.suite:
         return run_suite(args)
     from mctraj_planner.core import bench

@@ -36,6 +36,7 @@ IPOPT_FAILURE_CAUSES = {
        'infeasibility): the goal may not be reachable in this duration within the effort, '
        'velocity and step limits',
     -1: 'no convergence within the max_iter iterations allowed',
+    -4: 'no convergence within the CPU time allowed (max_cpu_time)',
     -2: 'the restoration phase found no feasible step (a constraint or its derivative may be '
         'non-finite or degenerate near this point)',
     3: 'the steps became too small to make progress',
@@ -58,6 +59,9 @@ class IpoptAdapter:
         self.cpu_callbacks = 0.0
         self.iterations = 0
         self.regularised = 0
+        # Iterations in Ipopt's feasibility restoration phase, and whether the last one was.
+        self.restoration = 0
+        self.in_restoration = False
         self.stop_reason = None
         self.start = self._resumed = time.perf_counter()
         # Ipopt's time to its first iteration, then of its latest iteration (ours excluded).
@@ -106,6 +110,8 @@ class IpoptAdapter:
         self.iterations = int(iter_count)
         if regularization_size > 0:
             self.regularised += 1
+        self.in_restoration = alg_mod == 1
+        self.restoration += self.in_restoration
         now = time.perf_counter()
         if self.first_iteration is None:
             self.first_iteration = now - self.start

@@ -295,8 +295,8 @@ class Planner:
         stats.regularised_iterations = adapter.regularised
         stats.fidelity = fidelity.plan_fidelity(model, angles, prep.h, u, prep.dtheta0,
                                                 prep.terminal).figure
-        code, message = _outcome(prep, problem, stats, validation, adapter.stop_reason,
-                                 status_text, z, c, (lb, ub, cl, cu))
+        code, message = _outcome(prep, problem, stats, validation, adapter, status_text, z, c,
+                                 (lb, ub, cl, cu))
         return PlanResult(
             solve_id=request.solve_id, robot=model.name, success=code == ErrorCode.OK,
             code=code, message=message, times=np.arange(prep.knots) * prep.h,
@@ -309,15 +309,17 @@ class Planner:
                       'mult_x_u': info['mult_x_U'], 'shape': key})
 
 
-def _outcome(prep, problem, stats, validation, stop_reason, status_text, z, c, bounds):
+def _outcome(prep, problem, stats, validation, adapter, status_text, z, c, bounds):
     """
     Return the ``(code, message)`` of a finished solve.
 
-    ``stop_reason`` is the adapter's (cancel, timeout) or None; ``c`` the
+    ``adapter`` is the run's :class:`~.ipopt_run.IpoptAdapter` (its stop
+    reason: cancel, timeout, or None; its restoration iterations); ``c`` the
     constraint values and ``bounds`` the ``(lb, ub, cl, cu)`` at the solution
-    ``z``, for a failure message that names the step or URDF limits at their
-    bound.
+    ``z``, for a failure message that names the most violated constraint, the
+    restoration phase, and the step or URDF limits at their bound.
     """
+    stop_reason = adapter.stop_reason
     converged = stats.solver_status == 0
     if stop_reason is not None:
         code = stop_reason
@@ -340,6 +342,14 @@ def _outcome(prep, problem, stats, validation, stop_reason, status_text, z, c, b
         message = f'Ipopt ended with {status_text} after {stats.iterations} iterations'
         if stats.solver_status in ipopt_run.IPOPT_FAILURE_CAUSES:
             message += ': ' + ipopt_run.IPOPT_FAILURE_CAUSES[stats.solver_status]
+        worst = (checks.worst_constraint(problem, c, bounds[2], bounds[3])
+                 if isinstance(problem, nlp.TrajectoryProblem) else '')
+        if worst:
+            message += '; ' + worst
+        if adapter.restoration:
+            count = adapter.restoration
+            message += (f'; {count} iteration{"s" if count > 1 else ""} in the restoration '
+                        'phase' + (', the last one too' if adapter.in_restoration else ''))
     if code == ErrorCode.SOLVER_FAILED:
         steps = c[problem.row_step]
         if steps.size and np.min(steps) <= STEP_ACTIVE_TOL:

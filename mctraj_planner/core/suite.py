@@ -32,7 +32,7 @@ import zlib
 from mctraj_planner.core import bench
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
-from mctraj_planner.core.types import PlanRequest
+from mctraj_planner.core.types import MAX_TIMEOUT, PlanRequest
 import numpy as np
 
 SUITE_SEED = 2026
@@ -68,6 +68,10 @@ ARMS = {
 GOAL_PATTERN = ('random', 'orientation', 'boundary', 'random', 'singular',
                 'random', 'orientation', 'random', 'random', 'random')
 POOL = 200  # configurations drawn per robot, from which the boundary and singular goals come
+# Per-solve limit in s of CPU time (Ipopt's max_cpu_time, so that the load of a shared machine
+# does not decide which goals succeed; the wall limit is types.MAX_TIMEOUT). 40x the target
+# median of 1.5 s, and above max_iter (1000) iterations of the largest suite arm on an idle core.
+SUITE_CPU_LIMIT = 60.0
 
 
 def data_dir():
@@ -205,6 +209,7 @@ class SuitePlan:
                                      [round(float(g), 6) for g in self.goal.orientation]),
                 'status': r.code.name, 'iterations': r.stats.iterations,
                 'wall_time_s': round(r.stats.wall_time, 3),
+                'cpu_time_s': round(self.split['cpu_total_s'], 3),
                 'factorizations': self.split['factorizations'],
                 'n_variables': r.stats.n_variables, 'fidelity': r.stats.fidelity,
                 'position_excess': v.position_excess, 'velocity_excess': v.velocity_excess,
@@ -213,7 +218,7 @@ class SuitePlan:
 
 
 def run(planner, names=None, goals_per_robot=DEFAULT_GOALS, seed=SUITE_SEED, terminal='',
-        timeout=0.0, options=None, on_plan=None):
+        cpu_limit=SUITE_CPU_LIMIT, options=None, on_plan=None):
     """
     Plan the seeded goals of suite robots with default settings.
 
@@ -229,8 +234,9 @@ def run(planner, names=None, goals_per_robot=DEFAULT_GOALS, seed=SUITE_SEED, ter
         Seed of the goals (the same seed gives the same goals).
     terminal : str
         Request field (``''``: the settings' default, rest).
-    timeout : float
-        Request timeout (0: default).
+    cpu_limit : float
+        Per-solve limit, s of CPU time (Ipopt's ``max_cpu_time``; the
+        request's wall-time limit is :data:`~.types.MAX_TIMEOUT`).
     options : dict, optional
         Ipopt option overrides of every request (to measure a choice).
     on_plan : callable, optional
@@ -248,7 +254,8 @@ def run(planner, names=None, goals_per_robot=DEFAULT_GOALS, seed=SUITE_SEED, ter
         for i, goal in enumerate(suite_goals(model, goals_per_robot, seed)):
             request = PlanRequest(robot=name, goal_position=goal.position,
                                   goal_orientation=goal.orientation, terminal=terminal,
-                                  timeout=timeout, options=dict(options or {}),
+                                  timeout=MAX_TIMEOUT,
+                                  options={'max_cpu_time': float(cpu_limit), **(options or {})},
                                   solve_id=f'suite-{name}-{i}')
             result, split = bench.instrumented_split(planner, request)
             plans.append(SuitePlan(name, goal, result, split))
@@ -276,8 +283,9 @@ def table(plans):
     dict
         ``{'robots': {name: row}, 'all': row}``; a row has ``dof``,
         ``variables`` (median over the goals), ``auto_locked``, ``goals``,
-        ``success_rate``, ``iterations`` and ``wall_time_s`` (each
-        ``{median, p90, max}``), ``time_per_iteration_s`` (median),
+        ``success_rate``, ``iterations``, ``wall_time_s`` and ``cpu_time_s``
+        (Ipopt's CPU time, which holds under load; each ``{median, p90,
+        max}``), ``time_per_iteration_s`` (median, wall),
         ``factorizations_per_iteration`` (total over total) and ``failures``
         (``goal index: kind: message`` of each failed goal).
 
@@ -292,12 +300,13 @@ def table(plans):
 def _row(group):
     iters = [p.result.stats.iterations for p in group]
     walls = [p.result.stats.wall_time for p in group]
+    cpus = [p.split['cpu_total_s'] for p in group]
     models = {p.robot: p.result for p in group}
     row = {'goals': len(group),
            'dof': (len(next(iter(models.values())).joint_names) if len(models) == 1 else None),
            'variables': int(statistics.median(p.result.stats.n_variables for p in group)),
            'success_rate': sum(p.result.success for p in group) / len(group)}
-    for key, values in (('iterations', iters), ('wall_time_s', walls)):
+    for key, values in (('iterations', iters), ('wall_time_s', walls), ('cpu_time_s', cpus)):
         row[key] = {'median': _percentile(values, 50), 'p90': _percentile(values, 90),
                     'max': float(max(values))}
     row['time_per_iteration_s'] = float(statistics.median(
@@ -326,18 +335,20 @@ def markdown(summary, auto_locked):
 
     """
     lines = ['| robot | DOF | variables | success | iterations median / p90 / max | '
-             'wall s median / p90 / max | s/it | fact./it | locked automatically |',
-             '| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |']
+             'wall s median / p90 / max | CPU s median / p90 / max | s/it | fact./it | '
+             'locked automatically |',
+             '| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |']
     rows = list(summary['robots'].items()) + [('all', summary['all'])]
     for name, row in rows:
         if not row:
             continue
-        it, wall = row['iterations'], row['wall_time_s']
+        it, wall, cpu = row['iterations'], row['wall_time_s'], row['cpu_time_s']
         lines.append(
             f'| {name} | {row["dof"] if row["dof"] is not None else ""} | {row["variables"]} | '
             f'{100 * row["success_rate"]:.0f} % ({row["goals"]}) | '
             f'{it["median"]:.0f} / {it["p90"]:.0f} / {it["max"]:.0f} | '
             f'{wall["median"]:.2f} / {wall["p90"]:.2f} / {wall["max"]:.2f} | '
+            f'{cpu["median"]:.2f} / {cpu["p90"]:.2f} / {cpu["max"]:.2f} | '
             f'{row["time_per_iteration_s"]:.3f} | {row["factorizations_per_iteration"]:.2f} | '
             f'{", ".join(auto_locked.get(name, ())) if name != "all" else ""} |')
     return lines

@@ -6,8 +6,9 @@ Validation of a solved plan: the goal, the constraints, a forward simulation, th
 :func:`validate_plan` runs the checks a plan must pass before a solve is
 called a success (issue 4 item 7); :func:`check_limits` holds the joint
 angles, rates and torques to the URDF limits and the terminal mode (issue 17
-item 3); :func:`active_limits` names the limits at their bound, for the
-message of a failed solve.
+item 3); :func:`active_limits` names the limits at their bound and
+:func:`worst_constraint` the most violated constraint, for the message of a
+failed solve.
 """
 
 from typing import Callable
@@ -154,4 +155,61 @@ def active_limits(problem, z, c, lb, ub, cl, cu, tol=1e-6):
     at = (c[rows] <= cl[rows] + tol) | (c[rows] >= cu[rows] - tol)
     at &= cu[rows] < joint_limits.WINDING_STEP
     out += [f'{names[j]} velocity' for j in np.flatnonzero(np.any(at, axis=0))]
+    return out
+
+
+# What each constraint block of nlp.TrajectoryProblem holds, for a failure message: its rows'
+# description, what its second axis counts (bodies or joints) and the knot of its first row
+# (None: the last knot only).
+CONSTRAINT_TEXT = {
+    'del': ('dynamics (DEL residual, eq. (25))', 'body', 1),
+    'joint': ('revolute joint constraint (eq. (22))', 'joint', 2),
+    'norm': ('unit quaternion norm', 'body', 2),
+    'step': ('attitude-step limit', 'body', 1),
+    'goal': ('end-effector goal position (eq. (29))', None, None),
+    'goal_rot': ('end-effector goal attitude', None, None),
+    'angle': ('joint angle (position limits)', 'joint', 2),
+    'joint_step': ('joint step (velocity limits)', 'joint', 2),
+}
+
+
+def worst_constraint(problem, c, cl, cu):
+    """
+    Say which constraint is the most violated at the end of a failed solve.
+
+    Parameters
+    ----------
+    problem : TrajectoryProblem
+        Its ``blocks`` number the rows.
+    c, cl, cu : ndarray, shape (m,)
+        Constraint values and bounds.
+
+    Returns
+    -------
+    str
+        E.g. ``largest constraint violation 3.1e-03 in the dynamics (DEL
+        residual, eq. (25)) at knot 17, body 'link3'``; empty if every row
+        holds within the solver tolerance.
+
+    """
+    excess = np.where(np.isfinite(c), np.maximum(cl - c, c - cu), np.inf)
+    best = None
+    for block in problem.blocks:
+        rows = np.asarray(block.rows)
+        worst = np.max(excess[rows]) if rows.size else -np.inf
+        if best is None or worst > best[0]:
+            best = (worst, block, np.unravel_index(int(np.argmax(excess[rows])), rows.shape))
+    if best is None or not best[0] > MAX_VIOLATION:
+        return ''
+    worst, block, where = best
+    text, axis, first = CONSTRAINT_TEXT.get(block.name, (block.name, None, None))
+    out = (f'largest constraint violation {worst:.1e} in the {text}' if np.isfinite(worst)
+           else f'a non-finite value in the {text}')
+    if first is None:
+        return out + ' at the last knot'
+    out += f' at knot {int(where[0]) + first}'
+    if axis is not None and len(where) > 1:
+        model = problem.model
+        names = model.link_names if axis == 'body' else model.joint_names
+        out += f', {axis} {names[int(where[1])]!r}'
     return out

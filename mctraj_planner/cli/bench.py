@@ -232,6 +232,7 @@ PAPER_ROWS = (
     ('nnz(hess)', 'nnz_hess', 'd'), ('Iterations', 'iterations', 'd'), ('Cost', 'cost', 'g'),
     ('Fidelity (RNEA gap)', 'fidelity', '.3g'), ('EE error (m)', 'ee_error', '.2g'),
     ('Run time (s)', 'wall_time_s', '.3g'), ('Time/iter (ms)', 'time_per_iteration_ms', '.3g'),
+    ('CPU time (s)', 'cpu_solve_s', '.3g'), ('CPU/iter (ms)', 'cpu_per_iteration_ms', '.3g'),
     ('Callbacks (s)', 'time_callbacks_s', '.3g'), ('Ipopt (s)', 'time_ipopt_s', '.3g'),
     ('Linear solver (s)', 'time_linear_solver_s', '.3g'),
     ('Factorizations/iter', 'factorizations_per_iteration', '.3g'),
@@ -309,12 +310,13 @@ def robustness_markdown(rows: List[dict], report: Any, machine: str) -> str:
     table = [[s['set'], s['formulation'], f'{s["successes"]}/{s["count"]}',
               _cell(s['success_rate'], '%'), _cell(s['median_iterations'], '.3g'),
               _cell(s['worst_iterations'], '.3g'), _cell(s['median_time_s'], '.3g'),
-              _cell(s['worst_time_s'], '.3g')] for s in summary]
+              _cell(s['worst_time_s'], '.3g'), _cell(s['median_cpu_s'], '.3g'),
+              _cell(s['worst_cpu_s'], '.3g')] for s in summary]
     failed = [f'{r["problem"]} {r["formulation"]}: {r["status"]} ({r.get("message", "")})'
               for r in rows if not r['success']]
     text = (f'## Robustness suite, measured here\n\n{machine}\n\n'
             + _table(['set', 'formulation', 'solved', 'rate', 'median it', 'worst it',
-                      'median s', 'worst s'], table) + '\n')
+                      'median s', 'worst s', 'median CPU s', 'worst CPU s'], table) + '\n')
     if failed:
         text += '\nFailures:\n\n' + '\n'.join(f'- {line}' for line in failed) + '\n'
     return text
@@ -322,10 +324,11 @@ def robustness_markdown(rows: List[dict], report: Any, machine: str) -> str:
 
 def scaling_markdown(rows: List[dict], report: Any, machine: str, base_links: int,
                      base_knots: int) -> str:
-    """Per-shape figures and the fitted exponents of time per iteration."""
+    """Per-shape figures and the fitted exponents of CPU time per iteration."""
     table = [[r['problem'], r['formulation'], str(r['links']), str(r['knots']),
               _cell(r.get('status'), 's'), _cell(r.get('iterations'), 'd'),
-              _cell(r.get('time_per_iteration_ms'), '.3g'), _cell(r.get('time_solve_s'), '.3g'),
+              _cell(r.get('cpu_per_iteration_ms'), '.3g'), _cell(r.get('cpu_solve_s'), '.3g'),
+              _cell(r.get('time_per_iteration_ms'), '.3g'),
               _cell(r.get('factorizations_per_iteration'), '.3g'), _cell(r.get('nnz_kkt'), 'd')]
              for r in rows]
     fits = [[s['formulation'], _cell(s['exponent_knots'], '.2f'),
@@ -334,11 +337,14 @@ def scaling_markdown(rows: List[dict], report: Any, machine: str, base_links: in
             for s in report.scaling_summary(rows, base_links, base_knots)]
     return (f'## Scaling suite, measured here\n\n{machine}\n\n'
             + _table(['problem', 'formulation', 'links', 'knots', 'status', 'iterations',
-                      'ms/iter', 'solve s', 'factorizations/iter', 'nnz(KKT)'], table)
-            + f'\n\nFitted exponents p of time ~ x^p (knots at {base_links} links, links at '
-            f'N = {base_knots}; a failed solve still measures its time per iteration):\n\n'
-            + _table(['formulation', 'time/iter vs knots', 'time/iter vs links',
-                      'total vs knots', 'total vs links'], fits) + '\n')
+                      'CPU ms/iter', 'CPU solve s', 'wall ms/iter', 'factorizations/iter',
+                      'nnz(KKT)'], table)
+            + f'\n\nFitted exponents p of CPU time ~ x^p (process CPU time of the solve, '
+            'not wall time, so that the load does not enter; knots at '
+            f'{base_links} links, links at N = {base_knots}; a failed solve still measures its '
+            'time per iteration):\n\n'
+            + _table(['formulation', 'CPU/iter vs knots', 'CPU/iter vs links',
+                      'CPU total vs knots', 'CPU total vs links'], fits) + '\n')
 
 
 def _suite_params(args, comparison):

@@ -181,8 +181,8 @@ def arm_torques(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
 
 def scaling_plot(rows: List[dict], directory: pathlib.Path, base_links: int,
                  base_knots: int) -> Optional[str]:
-    """Log-log time per iteration against knots (at ``base_links``) and links (``base_knots``)."""
-    ran = [r for r in rows if 'time_per_iteration_ms' in r]
+    """Log-log CPU time per iteration against knots (at ``base_links``) and links."""
+    ran = [r for r in rows if 'cpu_per_iteration_ms' in r]
     if not ran:
         return None
     fig = _figure(figsize=(10, 4.2))
@@ -193,17 +193,17 @@ def scaling_plot(rows: List[dict], directory: pathlib.Path, base_links: int,
                                       (right, 'links', 'knots', base_knots)):
             sweep = sorted((r for r in mine if r[fixed] == other), key=lambda r: r[key])
             if sweep:
-                ax.loglog([r[key] for r in sweep], [r['time_per_iteration_ms'] for r in sweep],
+                ax.loglog([r[key] for r in sweep], [r['cpu_per_iteration_ms'] for r in sweep],
                           marker='o', ls=STYLES.get(form, '-'), label=form)
     left.set_xlabel('knots N')
     left.set_title(f'{base_links}-link chain')
     right.set_xlabel('links')
     right.set_title(f'N = {base_knots}')
     for ax in (left, right):
-        ax.set_ylabel('time per iteration [ms]')
+        ax.set_ylabel('CPU time per iteration [ms]')
         ax.grid(True, which='both', alpha=0.3)
         ax.legend()
-    fig.suptitle('Scaling: time per iteration (log-log)')
+    fig.suptitle('Scaling: CPU time per iteration (log-log)')
     return _save(fig, directory / 'scaling.png')
 
 

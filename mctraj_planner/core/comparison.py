@@ -371,7 +371,10 @@ def run_job(job):
         instrumented solve, it would only end at its status or limit again) of
         ``wall_time_s``, ``time_solve_s`` (callbacks plus Ipopt),
         ``time_callbacks_s``, ``time_ipopt_s`` and ``time_per_iteration_ms``
-        (solve time / iterations); with ``instrument`` the keys of
+        (solve time / iterations), and the same in process CPU time, which
+        holds on a loaded machine: ``cpu_solve_s`` (the Ipopt solve,
+        callbacks included: ``SolveStats.time_solve_cpu``) and
+        ``cpu_per_iteration_ms``; with ``instrument`` the keys of
         ``bench.instrumented_split``; with ``trace`` the ``trace`` dict
         (iterations, times, end-effector path, torques); ``cpu_time_s``, this
         process's CPU time for the whole job (every solve). A request the core
@@ -418,6 +421,7 @@ def run_job(job):
     first = results[0]
     s = first.stats
     solve = [r.stats.time_callbacks + r.stats.time_ipopt for r in results]
+    cpu_solve = statistics.median(r.stats.time_solve_cpu for r in results)
     out.update({
         'status': _status(first), 'success': all(r.success for r in results),
         'message': first.message, 'iterations': s.iterations, 'cost': s.cost,
@@ -431,6 +435,7 @@ def run_job(job):
         'time_callbacks_s': statistics.median(r.stats.time_callbacks for r in results),
         'time_ipopt_s': statistics.median(r.stats.time_ipopt for r in results),
         'time_per_iteration_ms': 1e3 * statistics.median(solve) / max(1, s.iterations),
+        'cpu_solve_s': cpu_solve, 'cpu_per_iteration_ms': 1e3 * cpu_solve / max(1, s.iterations),
     })
     out.update(split)
     out['cpu_time_s'] = time.process_time() - cpu_start

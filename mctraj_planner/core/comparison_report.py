@@ -105,7 +105,8 @@ def robustness_summary(rows):
         One per (set, formulation): ``set`` (``arm`` or ``acrobot``),
         ``formulation``, ``count``, ``successes``, ``success_rate``,
         ``median_iterations``, ``worst_iterations``, ``median_time_s``,
-        ``worst_time_s`` (over all solves, failed ones included).
+        ``worst_time_s`` (wall) and ``median_cpu_s``, ``worst_cpu_s`` (process
+        CPU time of the solve; over all solves, failed ones included).
 
     """
     groups = {}
@@ -116,6 +117,7 @@ def robustness_summary(rows):
         ran = [r for r in group if 'iterations' in r]
         its = [r['iterations'] for r in ran]
         times = [r['wall_time_s'] for r in ran]
+        cpu = [r['cpu_solve_s'] for r in ran]
         successes = sum(1 for r in group if r['success'])
         out.append({
             'set': robot, 'formulation': form, 'count': len(group), 'successes': successes,
@@ -123,13 +125,19 @@ def robustness_summary(rows):
             'median_iterations': statistics.median(its) if its else float('nan'),
             'worst_iterations': max(its) if its else float('nan'),
             'median_time_s': statistics.median(times) if times else float('nan'),
-            'worst_time_s': max(times) if times else float('nan')})
+            'worst_time_s': max(times) if times else float('nan'),
+            'median_cpu_s': statistics.median(cpu) if cpu else float('nan'),
+            'worst_cpu_s': max(cpu) if cpu else float('nan')})
     return out
 
 
 def scaling_summary(rows, base_links=SCALING_BASE_LINKS, base_knots=SCALING_BASE_KNOTS):
     """
-    Fitted exponents of time per iteration against knots and against links.
+    Fitted exponents of CPU time per iteration against knots and against links.
+
+    The times are process CPU times of the solves (``cpu_per_iteration_ms``,
+    ``cpu_solve_s``), not wall times: on a shared machine a solve's share of a
+    core changes during a sweep, and a wall-time fit measures that instead.
 
     Parameters
     ----------
@@ -143,7 +151,7 @@ def scaling_summary(rows, base_links=SCALING_BASE_LINKS, base_knots=SCALING_BASE
     list of dict
         One per formulation: ``formulation``, ``exponent_knots`` (at
         ``base_links``), ``exponent_links`` (at ``base_knots``), and the same
-        for the total solve time (``exponent_knots_total``,
+        for the total CPU time of the solve (``exponent_knots_total``,
         ``exponent_links_total``). Failed solves count (their time per
         iteration is still a measurement); refused ones are left out.
 
@@ -157,7 +165,7 @@ def scaling_summary(rows, base_links=SCALING_BASE_LINKS, base_knots=SCALING_BASE
         for name, sweep, key in (('knots', by_knots, 'knots'), ('links', by_links, 'links')):
             xs = [r[key] for r in sweep]
             entry[f'exponent_{name}'] = fit_exponent(xs,
-                                                     [r['time_per_iteration_ms'] for r in sweep])
-            entry[f'exponent_{name}_total'] = fit_exponent(xs, [r['time_solve_s'] for r in sweep])
+                                                     [r['cpu_per_iteration_ms'] for r in sweep])
+            entry[f'exponent_{name}_total'] = fit_exponent(xs, [r['cpu_solve_s'] for r in sweep])
         out.append(entry)
     return out

@@ -57,6 +57,8 @@ class IpoptAdapter:
         self.deadline = deadline
         self.time_callbacks = 0.0
         self.cpu_callbacks = 0.0
+        # Process CPU seconds of the Ipopt solves (callbacks included), set by run_ipopt.
+        self.cpu_solve = 0.0
         self.iterations = 0
         self.regularised = 0
         # Iterations in Ipopt's feasibility restoration phase, and whether the last one was.
@@ -157,10 +159,11 @@ def run_ipopt(problem, adapter, options, z0, warm, effort_limit):
         solve_kwargs = {'lagrange': warm['mult_g'], 'zl': warm['mult_x_l'],
                         'zu': warm['mult_x_u']}
     t_setup = time.perf_counter() - t_setup
-    t_solve = time.perf_counter()
+    t_solve, cpu = time.perf_counter(), time.process_time()
     try:
         z, info = ipopt.solve(z0, **solve_kwargs)
     finally:
         t_solve = time.perf_counter() - t_solve
+        adapter.cpu_solve += time.process_time() - cpu
         ipopt.close()
     return z, info, t_setup, t_solve

@@ -265,6 +265,7 @@ class Planner:
         stats.time_guess = t_guess
         stats.time_callbacks = adapter.time_callbacks
         stats.time_callbacks_cpu = adapter.cpu_callbacks
+        stats.time_solve_cpu = adapter.cpu_solve
         stats.time_ipopt = t_solve - adapter.time_callbacks
         stats.wall_time = time.perf_counter() - t_start
         LOG.debug('solve %s: %s in %d iterations, %.3f s', request.solve_id, result.code.name,

@@ -165,8 +165,9 @@ class SolveStats:
     kinematics, forward simulation), ``time_callbacks`` inside our Ipopt
     callbacks, ``time_ipopt`` the rest of the solve (Ipopt, MUMPS and
     cyipopt's copies); ``time_callbacks_cpu`` is the process CPU time of the
-    callbacks (robust to a loaded machine). ``regularised_iterations`` counts the iterations whose
-    KKT matrix needed an inertia correction. ``fidelity`` is the RMS gap
+    callbacks and ``time_solve_cpu`` that of the whole Ipopt solve, callbacks
+    included (both robust to a loaded machine). ``regularised_iterations``
+    counts the iterations whose KKT matrix needed an inertia correction. ``fidelity`` is the RMS gap
     between the planned torques and those pinocchio's RNEA needs for the
     planned joint trajectory, relative to the RMS planned torque
     (:mod:`mctraj_planner.core.fidelity`; nan when not computed).
@@ -179,6 +180,7 @@ class SolveStats:
     time_callbacks: float = 0.0
     time_ipopt: float = 0.0
     time_callbacks_cpu: float = 0.0
+    time_solve_cpu: float = 0.0
     n_variables: int = 0
     n_constraints: int = 0
     nnz_jac: int = 0

@@ -49,6 +49,25 @@ def test_fit_exponent_recovers_a_power_law():
         pytest.approx(1.0))
 
 
+def test_scaling_exponents_are_fitted_on_cpu_time():
+    # Wall times of a sweep that ran while the load fell (each row faster than the linear
+    # trend): the fit must follow the CPU times, which are linear in knots and links.
+    rows = []
+    for form in ('maximal_exact', 'minimal_lbfgs'):
+        for links, knots, wall in ((4, 51, 40.0), (4, 101, 30.0), (4, 201, 20.0), (2, 51, 80.0),
+                                   (8, 51, 60.0)):
+            cpu = 0.01 * links * knots
+            rows.append({'formulation': form, 'links': links, 'knots': knots, 'iterations': 10,
+                         'time_per_iteration_ms': wall, 'time_solve_s': wall / 100.0,
+                         'cpu_per_iteration_ms': cpu, 'cpu_solve_s': cpu / 100.0})
+    summary = comparison_report.scaling_summary(rows, base_links=4, base_knots=51)
+    assert [s['formulation'] for s in summary] == ['maximal_exact', 'minimal_lbfgs']
+    for s in summary:
+        for key in ('exponent_knots', 'exponent_links', 'exponent_knots_total',
+                    'exponent_links_total'):
+            assert s[key] == pytest.approx(1.0), (key, s)
+
+
 def test_job_lists():
     paper = comparison.paper_jobs()
     problems = len(comparison.PAPER_PROBLEMS)
@@ -130,6 +149,11 @@ def test_scaling_subset_pool_equals_serial():
                                    base_knots=21, timeout=SOLVE_TIMEOUT)
     serial = comparison.run_jobs(jobs, 1)
     pooled = comparison.run_jobs(jobs, 2)
+    for row in serial + pooled:
+        # The solve's process CPU time: positive, and within the whole job's CPU time.
+        assert 0.0 < row['cpu_solve_s'] <= row['cpu_time_s'], row
+        assert row['cpu_per_iteration_ms'] == pytest.approx(
+            1e3 * row['cpu_solve_s'] / row['iterations']), row
     assert [without_timings(r) for r in serial] == [without_timings(r) for r in pooled]
     summary = comparison_report.scaling_summary(serial, base_links=2, base_knots=21)
     for s in summary:

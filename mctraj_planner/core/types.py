@@ -167,10 +167,11 @@ class SolveStats:
     cyipopt's copies); ``time_callbacks_cpu`` is the process CPU time of the
     callbacks and ``time_solve_cpu`` that of the whole Ipopt solve, callbacks
     included (both robust to a loaded machine). ``regularised_iterations``
-    counts the iterations whose KKT matrix needed an inertia correction. ``fidelity`` is the RMS gap
-    between the planned torques and those pinocchio's RNEA needs for the
-    planned joint trajectory, relative to the RMS planned torque
-    (:mod:`mctraj_planner.core.fidelity`; nan when not computed).
+    counts the iterations whose KKT matrix needed an inertia correction.
+    ``fidelity`` is the RMS gap between the planned torques and those
+    pinocchio's RNEA needs for the planned joint trajectory, relative to the
+    RMS planned torque (:mod:`mctraj_planner.core.fidelity`; nan when not
+    computed).
     """
 
     iterations: int = 0

@@ -227,3 +227,61 @@ def test_problem_angles_follow_the_winding_from_the_start(chain5):
     # The same path read back from the poses alone, from the start angle.
     np.testing.assert_allclose(kinematics.joint_angles(chain5, x, reference=theta[0]), theta,
                                atol=1e-9)
+
+
+def test_active_limits_name_exactly_the_joints_at_a_bound(chain5):
+    """
+    The limits a failed solve names (``validation.active_limits``), on a built path.
+
+    joint1 ends on its lower position limit -3 and joint4 takes one step of
+    exactly its velocity bound (10 rad/s x h); the other joints move or stay
+    inside theirs: those two, and only those, are named.
+    """
+    from mctraj_planner.core import nlp
+    from mctraj_planner.core import validation
+
+    knots, h = 10, 0.05
+    problem = nlp.TrajectoryProblem(chain5, knots, h, nlp.CostWeights())
+    theta = np.zeros((knots, chain5.nj))
+    # At rest in the two start knots (the problem's parameters), then moving.
+    problem.set_parameters(kinematics.forward_kinematics(chain5, theta)[:2], np.zeros(3), 1e-4,
+                           theta_start=theta[:2], terminal='free')
+    lb, ub, cl, cu = problem.bounds(chain5.effort_limit)
+    step = cu[problem.row_joint_step][0, 3]
+    assert step == 0.5     # 10 rad/s for 0.05 s
+    theta[1:, 0] = np.linspace(0.0, lb[problem.idx_theta[2, 0]], knots - 1)   # 0.375 a step
+    theta[1:, 1] = np.linspace(0.0, 0.5 * step * (knots - 2), knots - 1)
+    theta[6:, 3] = step
+    x = kinematics.forward_kinematics(chain5, theta)
+    z = problem.pack(x, np.zeros((knots - 1, chain5.nu)), np.zeros((knots - 2, chain5.nj, 5)))
+    c = problem.constraints(z)
+    assert validation.active_limits(problem, z, c, lb, ub, cl, cu) == [
+        'joint1 position', 'joint4 velocity']
+    theta[6:, 3] = 0.5 * step
+    z = problem.pack(kinematics.forward_kinematics(chain5, theta),
+                     np.zeros((knots - 1, chain5.nu)), np.zeros((knots - 2, chain5.nj, 5)))
+    assert validation.active_limits(problem, z, problem.constraints(z), lb, ub, cl, cu) == [
+        'joint1 position']
+
+
+def test_a_failed_solve_names_its_active_velocity_limits(arm):
+    """
+    README (Executable plans): a failed solve names the limits active where it stopped.
+
+    The arm's default reach in 0.5 s at 2 % of its velocity limits cannot be
+    done; after 30 iterations Ipopt stops with the joint-step rows at their
+    bounds, and the message lists them by joint.
+    """
+    from mctraj_planner.core.solve import Planner
+    from mctraj_planner.core.types import PlanRequest
+
+    result = Planner().plan(PlanRequest(
+        robot='arm', goal_position=mechanism.default_goal(arm), knots=21, duration=0.5,
+        max_velocity_scaling=0.02, timeout=3600.0, options={'max_iter': 30}))
+    assert result.code == ErrorCode.SOLVER_FAILED, result.message
+    assert '; active limits: ' in result.message, result.message
+    named = result.message.split('; active limits: ')[1].split(', ')
+    kinds = {name.rsplit(' ', 1)[1] for name in named}
+    joints = {name.rsplit(' ', 1)[0] for name in named}
+    assert 'velocity' in kinds and kinds <= {'position', 'velocity'}, named
+    assert joints <= set(arm.joint_names), named

@@ -534,7 +534,7 @@ def test_service_calls_queue_then_busy_and_are_not_preempted(harness):
         assert not first.done(), 'BUSY must be answered at once, while the first solve runs'
         # A topic goal waits behind service calls and does not cancel them.
         sent = harness.publish_goal('arm', goal)
-        assert harness.spin_until(lambda: node.workers['arm'].state()[1] == 2, 10.0)
+        assert harness.spin_until(lambda: node.workers['arm'].state()[1] == 2, 60.0)
         release(harness.gate)
         assert harness.spin_until(lambda: first.done() and second.done(), SOLVE_WAIT)
         assert first.result().success, first.result().message
@@ -547,6 +547,35 @@ def test_service_calls_queue_then_busy_and_are_not_preempted(harness):
         node.set_parameters([Parameter('queue_depth', value=2)])
 
 
+def _held_until_past_its_limit(harness, timeout):
+    """
+    Send an arm request with ``timeout``, hold it at HOLD_AT until that limit has passed.
+
+    Returns the response and whether the solve was parked at all: on a machine
+    too slow to set up and reach HOLD_AT within the limit, the core answers
+    ``TIMEOUT`` before that (which the caller checks and then retries longer).
+    """
+    def parked_ids():
+        return [m.solve_id for m in harness.iterations.messages(sent)
+                if m.robot == 'arm' and m.iteration == HOLD_AT]
+
+    hold(harness.gate)
+    try:
+        sent = time.monotonic()
+        future = harness.call_async(plan_request('arm', default_goal(harness, 'arm'),
+                                                 timeout=timeout))
+        assert harness.spin_until(lambda: parked_ids() or future.done(), SOLVE_WAIT)
+        was_parked = bool(parked_ids())
+        if was_parked:
+            # The solve began before its iteration came in: its deadline has passed after this.
+            parked = time.monotonic()
+            assert harness.spin_until(lambda: time.monotonic() > parked + timeout, 2 * timeout)
+    finally:
+        release(harness.gate)
+    assert harness.spin_until(future.done, SOLVE_WAIT), 'no answer from ~/plan'
+    return future.result(), was_parked
+
+
 @pytest.mark.slow
 def test_timeout_is_reported(harness):
     """
@@ -554,26 +583,21 @@ def test_timeout_is_reported(harness):
 
     The solve is parked at HOLD_AT until its limit has passed (it began before
     this test saw the parked iteration), so it cannot succeed first however fast
-    the machine is. The set-up counts against the limit too (issue 10 defect 2),
-    so the limit is seconds, not a fraction: the solve reaches HOLD_AT within
-    it even on a loaded machine, and stops there.
+    the machine is. The set-up counts against the limit too (issue 10 defect 2):
+    a machine that cannot set up and reach HOLD_AT within 5 s gets its own
+    TIMEOUT before that, and the test then asks again with 4x the limit, so
+    no machine speed decides the outcome.
     """
-    timeout = 5.0
-    hold(harness.gate)
-    try:
-        sent = time.monotonic()
-        future = harness.call_async(plan_request('arm', default_goal(harness, 'arm'),
-                                                 timeout=timeout))
-        harness.parked(sent, 'arm')
-        # The solve began before its iteration came in: its deadline has passed after this.
-        parked = time.monotonic()
-        assert harness.spin_until(lambda: time.monotonic() > parked + timeout, 2 * timeout)
-    finally:
-        release(harness.gate)
-    assert harness.spin_until(future.done, SOLVE_WAIT), 'no answer from ~/plan'
-    response = future.result()
-    assert not response.success
-    assert response.error_code == ErrorCode.TIMEOUT, response.message
+    for timeout in (5.0, 20.0, 80.0, 320.0):
+        response, was_parked = _held_until_past_its_limit(harness, timeout)
+        assert not response.success
+        assert response.error_code == ErrorCode.TIMEOUT, response.message
+        if was_parked:
+            break
+        print(f'not at iteration {HOLD_AT} within {timeout:g} s: {response.message}')
+        assert response.summary.iterations < HOLD_AT, response.message
+    else:
+        pytest.fail('the arm never reached HOLD_AT within its time limit')
     assert f'time limit of {timeout:g} s' in response.message
     assert response.summary.error_code == ErrorCode.TIMEOUT
     assert response.summary.iterations == HOLD_AT
@@ -758,7 +782,7 @@ def test_start_state_from_joint_states(harness):
     explicit = PlanRequest(robot='acrobot', goal_position=np.zeros(3), start=start)
     assert node._fill_request(explicit, model).start is start
     publisher.publish(JointState())
-    assert harness.spin_until(lambda: start_of(model) is None, 5.0)
+    assert harness.spin_until(lambda: start_of(model) is None, 60.0)
     harness.client.destroy_publisher(publisher)
 
 

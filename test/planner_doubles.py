@@ -14,6 +14,9 @@ no test depends on how fast the machine solves.
 
 The worker builds the planner in its child process, so the node gets
 ``planner_spec=functools.partial(HeldPlanner, gate)`` (picklable).
+:class:`CheckingPlanner` checks requests and solves none;
+:class:`StartGatedPlanner` also makes its process die at start while a file
+says so.
 
 :data:`SOLVE_TIMEOUT` and :data:`SOLVE_WAIT` are the time limits of every test
 that runs a real solve to its end.
@@ -94,3 +97,23 @@ class CheckingPlanner(Planner):
         """Check ``request`` as the core does; raise ``SOLVER_FAILED`` if it passes."""
         self.validate(request)
         raise MctrajError(ErrorCode.SOLVER_FAILED, NOT_SOLVED)
+
+
+class StartGatedPlanner(CheckingPlanner):
+    """
+    :class:`CheckingPlanner` whose process dies while it starts as long as ``<gate>/die`` exists.
+
+    The worker builds it in its child: the child exits with code 3 before it
+    is ready while the file is there, and starts normally once it is gone.
+
+    Parameters
+    ----------
+    gate : str
+        A folder of the test's own.
+
+    """
+
+    def __init__(self, gate):
+        if (pathlib.Path(gate) / 'die').exists():
+            os._exit(3)
+        super().__init__()

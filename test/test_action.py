@@ -622,5 +622,8 @@ def test_diagnostic_levels():
     assert {kv.key: kv.value for kv in log_error.values}['log_writer'] == 'error'
     fatal = robot_status('n', 'arm', dict(healthy, alive=False, fatal='bad URDF'), now=1.0)
     assert fatal.level == DiagnosticStatus.ERROR
+    dying = robot_status('n', 'arm', dict(healthy, alive=False, start_error='exit code 3'),
+                         now=1.0)
+    assert dying.level == DiagnosticStatus.ERROR and 'exit code 3' in dying.message, dying
     waiting = robot_status('n', 'arm', None, now=1.0, waiting='waiting for robot_description')
     assert waiting.level == DiagnosticStatus.WARN and 'waiting' in waiting.message

@@ -21,6 +21,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import urdf
 import numpy as np
+from planner_doubles import SOLVE_TIMEOUT
 from planner_doubles import SOLVE_WAIT
 import pytest
 from test_node import pose_stamped
@@ -304,6 +305,75 @@ def test_restarts_wait_the_schedule_after_children_that_die_at_start(monkeypatch
     for failures, (t, restart_at, last) in zip(asked, spawns[1:DYING_RESTARTS + 1]):
         assert restart_at - last == pytest.approx(real_delay(failures), abs=1e-9)
         assert t >= restart_at, (failures, t - last)
+
+
+def test_requests_are_refused_at_once_while_the_worker_dies_at_start(tmp_path):
+    """
+    A child that dies before it is ready: waiting and new jobs get ``INTERNAL`` at once.
+
+    Jobs submitted before the worker starts wait for its first child, which
+    dies at start (``StartGatedPlanner`` while ``<gate>/die`` exists): each is
+    answered ``INTERNAL`` naming the robot and the exit, and a job submitted
+    then is refused the same way. The worker keeps retrying; once the file is
+    gone a child starts, and the next job reaches the planner (which checks it
+    and answers ``SOLVER_FAILED``: the double runs no solve).
+    """
+    import functools
+
+    from mctraj_planner.core.types import PlanRequest
+    from mctraj_planner.errors import ErrorCode
+    from mctraj_planner.errors import MctrajError
+    from mctraj_planner.ros.job_queue import Job
+    from mctraj_planner.ros.worker import RobotWorker
+    from planner_doubles import NOT_SOLVED
+    from planner_doubles import StartGatedPlanner
+
+    (tmp_path / 'die').touch()
+    answers = {}
+    answered = threading.Condition()
+
+    def on_finished(job, outcome):
+        with answered:
+            answers[job.solve_id] = outcome
+            answered.notify_all()
+
+    def job(solve_id, source='service'):
+        return Job(request=PlanRequest(robot='acrobot', goal_position=np.array([0.0, 0.0, 1.0]),
+                                       solve_id=solve_id, timeout=SOLVE_TIMEOUT), source=source)
+
+    worker = RobotWorker(mechanism.load_robot('acrobot'), on_finished, queue_depth=2,
+                         planner_spec=functools.partial(StartGatedPlanner, str(tmp_path)))
+    waiting = [job('queued-1'), job('queued-2'), job('goal-1', source='topic')]
+    for each in waiting:
+        worker.submit(each)
+    worker.start()
+    try:
+        with answered:
+            assert answered.wait_for(lambda: len(answers) == len(waiting), 90.0), answers
+        for each in waiting:
+            outcome = answers[each.solve_id]
+            assert isinstance(outcome, MctrajError), (each.solve_id, outcome)
+            assert outcome.code == ErrorCode.INTERNAL, outcome
+            assert 'solver process of acrobot is not running' in outcome.message, outcome
+            assert 'exit code 3' in outcome.message, outcome
+        assert worker.health()['start_error'].endswith('exit code 3')
+        with pytest.raises(MctrajError) as refused:
+            worker.submit(job('new-1'))
+        assert refused.value.code == ErrorCode.INTERNAL
+        assert 'exit code 3' in refused.value.message, refused.value.message
+        assert 'new-1' not in answers
+        os.remove(tmp_path / 'die')
+        assert worker.wait_ready(120.0), worker.health()
+        assert worker.health()['start_error'] == ''
+        worker.submit(job('after-1'))
+        with answered:
+            assert answered.wait_for(lambda: 'after-1' in answers, 90.0), answers
+        outcome = answers['after-1']
+        assert getattr(outcome, 'code', None) == ErrorCode.SOLVER_FAILED, outcome
+        assert outcome.message == NOT_SOLVED
+        assert worker.restarts >= 1
+    finally:
+        worker.stop()
 
 
 def test_a_log_write_error_is_appended_to_last_error(ros_context, spin_until, tmp_path,

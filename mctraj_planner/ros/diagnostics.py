@@ -7,7 +7,9 @@ The node publishes a ``DiagnosticArray`` of them at 1 Hz (as
 diagnostic_updater does). Levels an operator expects:
 
 - ERROR: the solver process cannot start (its model or planner fails to
-  build), or the MCAP log could not be written (``log_error``);
+  build), its last one died before it was ready and none has started since
+  (``start_error``: requests are refused while it retries), or the MCAP log
+  could not be written (``log_error``);
 - WARN: the robot waits for its ``robot_description``, its solver process is
   not up (being replaced), or it was restarted (a crash or a stuck solve
   killed by the watchdog) less than ``restart_warn_period`` seconds ago;
@@ -68,13 +70,17 @@ def robot_status(name, robot, health, now, restart_warn_period=DEFAULT_RESTART_W
     if health.get('fatal'):
         level = DiagnosticStatus.ERROR
         problems.append(f'solver process cannot start: {health["fatal"]}')
+    elif health.get('start_error') and not health.get('alive'):
+        level = DiagnosticStatus.ERROR
+        problems.append(f'solver process died before it was ready ({health["start_error"]}); '
+                        'retrying, requests refused')
     if log_error:
         level = DiagnosticStatus.ERROR
         problems.append(f'log write error: {log_error}')
     warnings = []
     if waiting:
         warnings.append(waiting)
-    elif not health.get('alive') and not health.get('fatal'):
+    elif not health.get('alive') and not health.get('fatal') and not health.get('start_error'):
         warnings.append('solver process starting')
     last_restart = health.get('last_restart')
     if last_restart is not None and now - last_restart < restart_warn_period:

@@ -133,6 +133,7 @@ class RobotWorker:
         self._ready = False
         self._pid = None
         self._fatal = ''
+        self._start_error = ''
         self._failures = 0
         self._restart_at = 0.0
         self._next_model = None
@@ -210,8 +211,9 @@ class RobotWorker:
             ``alive`` (the child is up and has built its planner), ``pid`` (or
             None), ``restarts``, ``last_restart`` (``time.monotonic()`` of the
             latest restart, or None), ``fatal`` (why the child cannot start;
-            '' if it can), ``current`` (running solve id; '') and
-            ``queue_length``.
+            '' if it can), ``start_error`` (how the last child died before it
+            was ready, while none has been ready since; '' otherwise),
+            ``current`` (running solve id; '') and ``queue_length``.
 
         """
         with self._lock:
@@ -220,7 +222,7 @@ class RobotWorker:
             return {
                 'alive': alive, 'pid': self._pid if alive else None,
                 'restarts': self.restarts, 'last_restart': self.last_restart,
-                'fatal': self._fatal,
+                'fatal': self._fatal, 'start_error': self._start_error,
                 'current': self._current.solve_id if self._current is not None else '',
                 'queue_length': len(self._jobs),
             }
@@ -255,8 +257,9 @@ class RobotWorker:
         ------
         MctrajError
             ``BUSY`` if a service job finds the queue full, ``INTERNAL`` if the
-            worker cannot run (its child failed to start), and ``CANCELLED``
-            if the worker is stopping. The job is not taken then.
+            worker cannot run (its child failed to start, for good or since it
+            last was ready: :meth:`_not_running`), and ``CANCELLED`` if the
+            worker is stopping. The job is not taken then.
 
         """
         superseded = None
@@ -267,6 +270,8 @@ class RobotWorker:
                 raise MctrajError(ErrorCode.INTERNAL,
                                   f'the solver process of {self.robot} cannot start: '
                                   f'{self._fatal}')
+            if self._start_error and not self._ready:
+                raise self._not_running()
             superseded = self._jobs.add(job, self._current)
         if superseded is not None:
             self._finish(superseded, MctrajError(
@@ -376,6 +381,28 @@ class RobotWorker:
     def _halt_child(self, timeout):
         worker_child.halt_child(self._process, self._conn, timeout)
 
+    def _not_running(self):
+        """
+        Return the answer of a job while the child dies before it is ready (lock held).
+
+        Returns
+        -------
+        MctrajError
+            ``INTERNAL`` naming the robot, how its last child ended, the failed
+            starts in a row and when the next one begins.
+
+        """
+        if self._process is None:
+            wait = max(0.0, self._restart_at - time.monotonic())
+            retry = f'the next start is in {wait:.1f} s'
+        else:
+            retry = 'a new one is starting'
+        return MctrajError(
+            ErrorCode.INTERNAL,
+            f'the solver process of {self.robot} is not running: it died before it was '
+            f'ready ({self._start_error}; {self._failures} failed starts in a row) and '
+            f'{retry}; requests are refused until one starts')
+
     def _restart(self, reason):
         """Replace a dead or stuck child (on the supervisor thread)."""
         worker_child.kill_child(self._process, self._conn)
@@ -472,6 +499,7 @@ class RobotWorker:
         if kind == 'ready':
             with self._lock:
                 self._ready, self._pid, self._failures = True, message[1], 0
+                self._start_error = ''
             self._notify_state()
             return
         if kind == 'fatal':
@@ -498,13 +526,22 @@ class RobotWorker:
 
     def _child_died(self):
         process = self._process
+        exit_text = worker_child.describe_exit(process.exitcode)
         with self._lock:
             job = self._current
             was_ready = self._ready
+            died_starting = not was_ready and not self._fatal
             if not was_ready:
                 self._failures += 1
-        exit_text = worker_child.describe_exit(process.exitcode)
+            if died_starting:
+                self._start_error = f'pid {process.pid}, {exit_text}'
         self._restart(exit_text)
+        if died_starting:
+            # Nothing waits for a child that cannot start: the queue is answered now.
+            with self._lock:
+                refusals = [(waiting, self._not_running()) for waiting in self._jobs.drain()]
+            for waiting, refusal in refusals:
+                self._finish(waiting, refusal, current=False)
         if job is not None:
             self._finish(job, MctrajError(
                 ErrorCode.INTERNAL, f'the solver process of {self.robot} (pid {process.pid}) '
@@ -525,7 +562,7 @@ class RobotWorker:
         """Rebuild the child with the model of :meth:`set_model` (no solve is running)."""
         with self._lock:
             self.model, self._next_model = self._next_model, None
-            self._fatal = ''
+            self._fatal = self._start_error = ''
         self._halt_child(STOP_GRACE)
         self._spawn()
 

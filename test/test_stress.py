@@ -65,6 +65,12 @@ def test_quick_stress_run_answers_everything(tmp_path):
     for stage in ('start', 'first_cycle', 'end'):
         usage = soak['usage'][stage]
         assert usage['node']['fds'] > 0 and usage['workers']['processes'] >= 2, usage
+    # Resident memory after every solve: the file has all 20, the curve runs from 10 to 20.
+    rows = (tmp_path / 'run' / 'soak_rss.csv').read_text().split()
+    assert rows[0] == 'solve,node_mb,workers_mb' and len(rows) == 21, rows
+    curve = soak['rss_curve_mb']
+    assert [solve for solve, _ in curve['workers']][::len(curve['workers']) - 1] == [10, 20]
+    assert all(mb > 0 for _, mb in curve['workers'] + curve['node']), curve
 
     rows = figures['faults']['rows']
     assert rows['worker SIGKILL mid-solve']['answer'] == 'INTERNAL', rows
@@ -95,6 +101,23 @@ def test_table_has_one_row_per_figure_and_check():
     assert '| storm | answered within 200 ms | target | missed | slowest 300 ms |' in lines
     assert '| log | no incomplete solve | answer | FAILED | a/b |' in lines
     assert report.success is False
+
+
+def test_rss_curve_samples_after_the_first_cycle_and_halves_the_growth():
+    rss = [(100.0, 300.0 + min(i, 30) * 0.5) for i in range(90)]
+    curve = stress.rss_curve(rss, first=10, points=4)
+    assert [solve for solve, _ in curve['workers']] == [10, 30, 50, 70, 90]
+    assert [mb for _, mb in curve['workers']] == [304.5, 314.5, 315.0, 315.0, 315.0]
+    # From solve 10 to the midpoint (solve 50) +10.5 MB, then nothing: it levelled off.
+    assert curve['growth_mb'] == {'first_half': 10.5, 'second_half': 0.0}
+    assert json.loads(json.dumps(curve)) == curve  # --json prints it
+    assert stress.rss_curve(rss[:10], first=10) == {}
+    report = stress.Report()
+    report.figure('soak', 'rss_curve_mb', curve)
+    lines = stress_cli.table(report.as_dict())
+    assert ('| soak | workers RSS after solve n, MB | 10: 304.5, 30: 314.5, 50: 315, 70: 315, '
+            '90: 315 |') in lines
+    assert '| soak | workers RSS growth, MB | first_half 10.5, second_half 0 |' in lines
 
 
 @pytest.mark.parametrize('argv, needle', [

@@ -102,6 +102,12 @@ def table(result: dict) -> List[str]:
                     for group in ('node', 'workers'):
                         lines.append(f'| {scenario} | {stage} {group} | '
                                      f'{_value(fields[group])} |')
+            elif name == 'rss_curve_mb' and value:
+                for group in ('workers', 'node'):
+                    curve = ', '.join(f'{solve}: {mb:g}' for solve, mb in value[group])
+                    lines.append(f'| {scenario} | {group} RSS after solve n, MB | {curve} |')
+                lines.append(f'| {scenario} | workers RSS growth, MB | '
+                             f'{_value(value["growth_mb"])} |')
             elif name not in ('usage_start',):
                 lines.append(f'| {scenario} | {name} | {_value(value)} |')
     lines += ['', '| scenario | check | kind | verdict | detail |',

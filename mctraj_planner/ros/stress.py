@@ -23,7 +23,9 @@ asked for, in this order, and stops it:
 - ``soak``: consecutive solves through the :data:`SOAK_CYCLE` of ten cheap
   problems (both robots, five knot counts of the arm, two unreachable goals and
   a tiny timeout); resident memory, open file descriptors and threads of node
-  and workers at the start, after the first cycle and at the end, and the
+  and workers at the start, after the first cycle and at the end, the
+  resident memory after every solve (``soak_rss.csv`` in the run's folder;
+  :func:`rss_curve` of it in the report: whether it levels off), and the
   drift of the solve time (first against last :data:`DRIFT_WINDOW`).
 - ``faults``: a worker killed with ``SIGKILL`` mid-solve (``ERROR_INTERNAL``,
   and the next call plans), a tiny timeout, an unreachable goal, and last
@@ -465,7 +467,7 @@ class Run:
         before, since = self.node.usage(), time.monotonic()
         usage = {'start': before}
         outcomes: Dict[str, set] = {}
-        answers = []
+        answers, rss = [], []
         for i in range(options.solves):
             label, robot, fraction, knots, timeout = SOAK_CYCLE[i % len(SOAK_CYCLE)]
             position = (UNREACHABLE[robot] if fraction is None
@@ -476,6 +478,8 @@ class Run:
             outcomes.setdefault(label, set()).add(answer.code)
             if answer.answered is None:
                 break
+            now = self.node.usage()
+            rss.append((now['node']['rss_mb'], now['workers']['rss_mb']))
             if i == len(SOAK_CYCLE) - 1:
                 usage['first_cycle'] = self.node.usage()
         usage['end'] = self.node.usage()
@@ -494,6 +498,8 @@ class Run:
                      ', '.join(f'{label}: {_name(next(iter(codes)))}'
                                for label, codes in outcomes.items()))
         self._drift(answers)
+        _write_rss(options.workdir / 'soak_rss.csv', rss)
+        report.figure('soak', 'rss_curve_mb', rss_curve(rss, len(SOAK_CYCLE)))
         warm = usage.get('first_cycle')
         if warm is not None:
             end = usage['end']
@@ -709,6 +715,50 @@ class _Prober:
         worst = max(service['max_ms'] or math.inf, parameter['max_ms'] or math.inf)
         report.check(scenario, f'answered within {LATENCY_TARGET * 1000:g} ms',
                      worst <= LATENCY_TARGET * 1000.0, f'slowest {worst:g} ms', kind='target')
+
+
+def rss_curve(rss: Sequence[Tuple[float, float]], first: int,
+              points: int = 8) -> Dict[str, object]:
+    """
+    Return the soak's resident memory at evenly spaced solves and its growth per half.
+
+    Parameters
+    ----------
+    rss : sequence of (float, float)
+        Node and workers' resident MB after each solve, in order.
+    first : int
+        Solves of the first cycle (the caches fill there; growth is counted after).
+    points : int
+        Solves sampled besides the end of the first cycle.
+
+    Returns
+    -------
+    dict
+        ``workers`` and ``node``: ``[solve, MB]`` pairs (solves counted from 1);
+        ``growth_mb``: the workers' growth from the first cycle's end to the
+        midpoint and from the midpoint to the end (a curve that levels off has a
+        second half much smaller than the first); empty before a second cycle.
+
+    """
+    if len(rss) <= first:
+        return {}
+    spaced = np.linspace(first - 1, len(rss) - 1, points + 1)
+    marks = sorted({first - 1, *(int(i) for i in spaced)})
+    middle = (first - 1 + len(rss) - 1) // 2
+    workers = [row[1] for row in rss]
+    return {
+        'workers': [[i + 1, workers[i]] for i in marks],
+        'node': [[i + 1, rss[i][0]] for i in marks],
+        'growth_mb': {'first_half': round(workers[middle] - workers[first - 1], 1),
+                      'second_half': round(workers[-1] - workers[middle], 1)},
+    }
+
+
+def _write_rss(path: pathlib.Path, rss: Sequence[Tuple[float, float]]) -> None:
+    """Write the soak's resident memory per solve (``solve,node_mb,workers_mb``)."""
+    lines = ['solve,node_mb,workers_mb']
+    lines += [f'{i + 1},{node},{workers}' for i, (node, workers) in enumerate(rss)]
+    path.write_text('\n'.join(lines) + '\n')
 
 
 def _name(code) -> str:

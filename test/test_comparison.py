@@ -139,7 +139,13 @@ def test_robustness_subset():
         (robot, form) for robot in ('arm', 'acrobot')
         for form in ('maximal_exact', 'minimal_lbfgs')}
     for s in summary:
-        assert s['count'] == 1 and 0 <= s['successes'] <= 1, s
+        mine = [r for r in rows if (r['robot'], r['formulation']) == (s['set'], s['formulation'])]
+        assert s['count'] == len(mine) == 1, s
+        assert s['successes'] == sum(bool(r['success']) for r in mine), (s, mine)
+        assert s['success_rate'] == s['successes'] / s['count'], s
+        if s['set'] == 'arm':
+            # The first seeded arm goal is reachable by construction; both formulations solve it.
+            assert s['successes'] == 1, mine
     print(summary)
 
 

@@ -59,13 +59,18 @@ def test_scaling_exponents_are_fitted_on_cpu_time():
             cpu = 0.01 * links * knots
             rows.append({'formulation': form, 'links': links, 'knots': knots, 'iterations': 10,
                          'time_per_iteration_ms': wall, 'time_solve_s': wall / 100.0,
-                         'cpu_per_iteration_ms': cpu, 'cpu_solve_s': cpu / 100.0})
+                         'cpu_per_iteration_ms': cpu, 'cpu_solve_s': cpu / 100.0,
+                         'cpu_callbacks_s': 0.2 * cpu / 100.0, 'nnz_kkt': 9 * links * knots,
+                         'cpu_linear_solver_s': 0.7 * cpu * links / 100.0})
     summary = comparison_report.scaling_summary(rows, base_links=4, base_knots=51)
     assert [s['formulation'] for s in summary] == ['maximal_exact', 'minimal_lbfgs']
     for s in summary:
-        for key in ('exponent_knots', 'exponent_links', 'exponent_knots_total',
-                    'exponent_links_total'):
-            assert s[key] == pytest.approx(1.0), (key, s)
+        for sweep in ('knots', 'links'):
+            for part in ('', '_total', '_callbacks', '_nnz_kkt'):
+                assert s[f'exponent_{sweep}{part}'] == pytest.approx(1.0), (sweep, part, s)
+        # The linear solver's part grows as links^2 here (a banded factorization).
+        assert s['exponent_knots_linear_solver'] == pytest.approx(1.0), s
+        assert s['exponent_links_linear_solver'] == pytest.approx(2.0), s
 
 
 def test_job_lists():

@@ -331,10 +331,14 @@ def scaling_markdown(rows: List[dict], report: Any, machine: str, base_links: in
               _cell(r.get('time_per_iteration_ms'), '.3g'),
               _cell(r.get('factorizations_per_iteration'), '.3g'), _cell(r.get('nnz_kkt'), 'd')]
              for r in rows]
-    fits = [[s['formulation'], _cell(s['exponent_knots'], '.2f'),
-             _cell(s['exponent_links'], '.2f'), _cell(s['exponent_knots_total'], '.2f'),
-             _cell(s['exponent_links_total'], '.2f')]
-            for s in report.scaling_summary(rows, base_links, base_knots)]
+    summary = report.scaling_summary(rows, base_links, base_knots)
+    fits = [[s['formulation']] + [_cell(s[f'exponent_{sweep}{part}'], '.2f')
+                                  for part in ('', '_total') for sweep in ('knots', 'links')]
+            for s in summary]
+    parts = [[s['formulation']] + [_cell(s[f'exponent_{sweep}_{part}'], '.2f')
+                                   for part in ('callbacks', 'linear_solver', 'nnz_kkt')
+                                   for sweep in ('knots', 'links')]
+             for s in summary]
     return (f'## Scaling suite, measured here\n\n{machine}\n\n'
             + _table(['problem', 'formulation', 'links', 'knots', 'status', 'iterations',
                       'CPU ms/iter', 'CPU solve s', 'wall ms/iter', 'factorizations/iter',
@@ -344,7 +348,12 @@ def scaling_markdown(rows: List[dict], report: Any, machine: str, base_links: in
             f'{base_links} links, links at N = {base_knots}; a failed solve still measures its '
             'time per iteration):\n\n'
             + _table(['formulation', 'CPU/iter vs knots', 'CPU/iter vs links',
-                      'CPU total vs knots', 'CPU total vs links'], fits) + '\n')
+                      'CPU total vs knots', 'CPU total vs links'], fits)
+            + "\n\nThe same per iteration for the parts of Ipopt's CPU timers (our callbacks; "
+            'the linear solver: KKT factorizations and solves), and for nnz(KKT):\n\n'
+            + _table(['formulation', 'callbacks vs knots', 'callbacks vs links',
+                      'linear solver vs knots', 'linear solver vs links', 'nnz(KKT) vs knots',
+                      'nnz(KKT) vs links'], parts) + '\n')
 
 
 def _suite_params(args, comparison):

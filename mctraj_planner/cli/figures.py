@@ -182,6 +182,9 @@ def arm_torques(rows: List[dict], directory: pathlib.Path) -> Optional[str]:
 def scaling_plot(rows: List[dict], directory: pathlib.Path, base_links: int,
                  base_knots: int) -> Optional[str]:
     """Log-log CPU time per iteration against knots (at ``base_links``) and links."""
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+    from mctraj_planner.core.comparison_report import fit_exponent
+
     ran = [r for r in rows if 'cpu_per_iteration_ms' in r]
     if not ran:
         return None
@@ -193,8 +196,13 @@ def scaling_plot(rows: List[dict], directory: pathlib.Path, base_links: int,
                                       (right, 'links', 'knots', base_knots)):
             sweep = sorted((r for r in mine if r[fixed] == other), key=lambda r: r[key])
             if sweep:
-                ax.loglog([r[key] for r in sweep], [r['cpu_per_iteration_ms'] for r in sweep],
-                          marker='o', ls=STYLES.get(form, '-'), label=form)
+                xs = [r[key] for r in sweep]
+                ys = [r['cpu_per_iteration_ms'] for r in sweep]
+                ax.loglog(xs, ys, marker='o', ls=STYLES.get(form, '-'),
+                          label=f'{form} (p = {fit_exponent(xs, ys):.2f})')
+                ax.xaxis.set_major_locator(FixedLocator(xs))
+                ax.xaxis.set_major_formatter(ScalarFormatter())
+                ax.xaxis.set_minor_formatter(NullFormatter())
     left.set_xlabel('knots N')
     left.set_title(f'{base_links}-link chain')
     right.set_xlabel('links')
@@ -203,7 +211,7 @@ def scaling_plot(rows: List[dict], directory: pathlib.Path, base_links: int,
         ax.set_ylabel('CPU time per iteration [ms]')
         ax.grid(True, which='both', alpha=0.3)
         ax.legend()
-    fig.suptitle('Scaling: CPU time per iteration (log-log)')
+    fig.suptitle('Scaling: CPU time per iteration (log-log; p: fitted exponent of time ~ x^p)')
     return _save(fig, directory / 'scaling.png')
 
 

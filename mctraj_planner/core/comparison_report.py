@@ -152,8 +152,13 @@ def scaling_summary(rows, base_links=SCALING_BASE_LINKS, base_knots=SCALING_BASE
         One per formulation: ``formulation``, ``exponent_knots`` (at
         ``base_links``), ``exponent_links`` (at ``base_knots``), and the same
         for the total CPU time of the solve (``exponent_knots_total``,
-        ``exponent_links_total``). Failed solves count (their time per
-        iteration is still a measurement); refused ones are left out.
+        ``exponent_links_total``), for the parts of the CPU time per iteration
+        that Ipopt's timers split off (``exponent_{knots,links}_callbacks``:
+        our callbacks; ``exponent_{knots,links}_linear_solver``: the KKT
+        factorizations and solves; nan without an instrumented solve) and for
+        the KKT nonzeros (``exponent_{knots,links}_nnz_kkt``). Failed solves
+        count (their time per iteration is still a measurement); refused ones
+        are left out.
 
     """
     out = []
@@ -167,5 +172,10 @@ def scaling_summary(rows, base_links=SCALING_BASE_LINKS, base_knots=SCALING_BASE
             entry[f'exponent_{name}'] = fit_exponent(xs,
                                                      [r['cpu_per_iteration_ms'] for r in sweep])
             entry[f'exponent_{name}_total'] = fit_exponent(xs, [r['cpu_solve_s'] for r in sweep])
+            for part in ('callbacks', 'linear_solver'):
+                entry[f'exponent_{name}_{part}'] = fit_exponent(xs, [
+                    r.get(f'cpu_{part}_s', float('nan')) / max(1, r['iterations'])
+                    for r in sweep])
+            entry[f'exponent_{name}_nnz_kkt'] = fit_exponent(xs, [r['nnz_kkt'] for r in sweep])
         out.append(entry)
     return out

@@ -57,6 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='concurrent service clients (default 4)')
     parser.add_argument('--solves', type=_positive(int), default=None, metavar='N',
                         help='consecutive solves of the soak (default 300; --quick 20)')
+    parser.add_argument('--vary-goals', action='store_true',
+                        help='soak: each reachable goal at a seeded random fraction of its '
+                        'motion (a new initial guess every solve, past every cache size)')
     parser.add_argument('--quick', action='store_true',
                         help='a short run of every scenario (the test command runs it)')
     parser.add_argument('--domain-id', type=int, default=None,
@@ -143,6 +146,7 @@ def main(args: argparse.Namespace) -> int:
             setattr(options, name, getattr(args, name))
     if args.only:
         options.only = args.only
+    options.vary_goals = bool(args.vary_goals)
     load = os.getloadavg()
     output.say(f'mctraj stress: {",".join(options.only)} against a planner node in '
                f'domain {domain_id} (load {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}); '
@@ -157,7 +161,8 @@ def main(args: argparse.Namespace) -> int:
     result['options'] = {'only': list(options.only), 'storm': options.storm,
                          'spread': options.spread, 'spread_time_s': options.spread_time,
                          'duration_s': options.duration, 'clients': options.clients,
-                         'solves': options.solves, 'domain_id': domain_id}
+                         'solves': options.solves, 'vary_goals': options.vary_goals,
+                         'domain_id': domain_id}
     if problem is not None:
         output.say(f'error: {problem}')
         result['success'] = False

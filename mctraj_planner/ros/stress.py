@@ -12,7 +12,8 @@ asked for, in this order, and stops it:
   deep as the storm sends them, then goals spread evenly over a few seconds
   (one in ten names an unknown frame, so it is refused). Meanwhile a service
   request (one the node refuses at once: an unknown frame) and a parameter get
-  go out back to back; their latencies are the node's responsiveness (target
+  go out back to back from a process of their own (:mod:`.stress_probe`);
+  their latencies are the node's responsiveness (target
   :data:`LATENCY_TARGET`). At the end the node must have planned the last goal
   sent: its status names that goal's solve, and the last trajectory ends
   there.
@@ -54,6 +55,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.log import reader as log_reader
 from mctraj_planner.ros import client as ros_client
+from mctraj_planner.ros import stress_probe
 from mctraj_planner.ros.stress_client import Answer
 from mctraj_planner.ros.stress_client import Harness
 from mctraj_planner.ros.stress_node import NodeProcess
@@ -100,6 +102,9 @@ class StressOptions:
         Concurrent service clients.
     solves : int
         Consecutive solves of the soak.
+    vary_goals : bool
+        Soak: each reachable goal at a random fraction of its robot's motion
+        (:meth:`Problems.random_goal`) instead of the cycle's fixed one.
     domain_id : int
         ROS domain of the node and of the run's clients.
     workdir : pathlib.Path
@@ -117,6 +122,7 @@ class StressOptions:
     duration: float = 120.0
     clients: int = 4
     solves: int = 300
+    vary_goals: bool = False
     domain_id: int = 0
     seed: int = 10
 
@@ -344,9 +350,10 @@ class Run:
         if not harness.wait_for(lambda: publisher.get_subscription_count() > 0, START_WAIT):
             report.check('storm', 'goal topic', False, 'the node does not subscribe')
             return
-        before, since = self.node.usage(), time.monotonic()
+        # The probe process starts (and its DDS discovery ends) before the storm.
         probe = _Prober(self, harness)
         probe.start()
+        before, since = self.node.usage(), time.monotonic()
         sent = []
         for position, valid in goals[:options.storm]:
             sent.append(self._publish(publisher, position, valid))
@@ -471,6 +478,7 @@ class Run:
         for i in range(options.solves):
             label, robot, fraction, knots, timeout = SOAK_CYCLE[i % len(SOAK_CYCLE)]
             position = (UNREACHABLE[robot] if fraction is None
+                        else self.problems.random_goal(robot) if options.vary_goals
                         else self.problems.goal(robot, fraction))
             answer = self._call('soak', self.problems.request(robot, position, knots, timeout),
                                 label=label)
@@ -671,40 +679,20 @@ class Run:
             self.sampler.stop()
 
 
-class _Prober:
-    """Service requests and parameter gets back to back in a thread (the storm's probes)."""
+class _Prober(stress_probe.Prober):
+    """The storm's probes (:mod:`.stress_probe`: their own process) and their figures."""
 
     def __init__(self, run: Run, harness: Harness):
-        self.run, self.harness = run, harness
-        self.service, self.parameter, self.unanswered = [], [], 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._loop, name='stress-probe', daemon=True)
-
-    def start(self):
-        self._thread.start()
-
-    def stop(self):
-        self._stop.set()
-        self._thread.join()
-
-    def _loop(self):
-        problems = self.run.problems
-        while not self._stop.is_set():
-            request = problems.request('arm', problems.goal('arm', 0.5), STORM_KNOTS,
-                                       frame=NO_FRAME)
-            answer = self.harness.call(request, client=0, wait=CALL_WAIT, label='probe')
-            if answer.answered is None:
-                self.unanswered += 1
-            else:
-                self.service.append(answer.latency)
-            latency = self.harness.get_parameter('timeout', wait=CALL_WAIT)
-            if latency is None:
-                self.unanswered += 1
-            else:
-                self.parameter.append(latency)
+        self.run = run
+        super().__init__(harness.fqn, run.options.domain_id, 'arm', NO_FRAME,
+                         run.problems.goal('arm', 0.5), STORM_KNOTS, CALL_WAIT)
 
     def report(self, scenario):
         report = self.run.report
+        if self.problem is not None:
+            report.check(scenario, 'service request and parameter get answered during the storm',
+                         False, f'the probes did not run: {self.problem}')
+            return
         service, parameter = percentiles(self.service), percentiles(self.parameter)
         report.figure(scenario, 'service_probe', {'count': len(self.service), **service})
         report.figure(scenario, 'parameter_get', {'count': len(self.parameter), **parameter})

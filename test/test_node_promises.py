@@ -251,7 +251,7 @@ class DyingPlanner:
 
 def test_restart_back_off_schedule_is_the_readme_one():
     """0 after a child that was ready; 0.5, 1, 2, 4, 8 s, then 10 s after failed starts."""
-    from mctraj_planner.ros.worker import restart_delay
+    from mctraj_planner.ros.worker_child import restart_delay
 
     assert [restart_delay(n) for n in range(9)] == [0.0, 0.5, 1.0, 2.0, 4.0, 8.0,
                                                     10.0, 10.0, 10.0]
@@ -272,23 +272,24 @@ def test_restarts_wait_the_schedule_after_children_that_die_at_start(monkeypatch
     clock reading at the restart) or later, never earlier.
     """
     from mctraj_planner.ros import worker as worker_module
+    from mctraj_planner.ros import worker_child
 
     asked, spawns = [], []
     spawned = threading.Condition()
-    real_delay, real_spawn = worker_module.restart_delay, worker_module.RobotWorker._spawn
+    real_delay, real_spawn = worker_child.restart_delay, worker_child.SolverProcess.spawn
 
     def recorded_delay(failures):
         asked.append(failures)
         return real_delay(failures)
 
-    def recorded_spawn(self):
+    def recorded_spawn(self, model):
         with spawned:
-            spawns.append((time.monotonic(), self._restart_at, self.last_restart))
+            spawns.append((time.monotonic(), self.restart_at, self.last_restart))
             spawned.notify_all()
-        real_spawn(self)
+        real_spawn(self, model)
 
-    monkeypatch.setattr(worker_module, 'restart_delay', recorded_delay)
-    monkeypatch.setattr(worker_module.RobotWorker, '_spawn', recorded_spawn)
+    monkeypatch.setattr(worker_child, 'restart_delay', recorded_delay)
+    monkeypatch.setattr(worker_child.SolverProcess, 'spawn', recorded_spawn)
     worker = worker_module.RobotWorker(mechanism.load_robot('acrobot'), lambda *args: None,
                                        planner_spec=DyingPlanner)
     worker.start()

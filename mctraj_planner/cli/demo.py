@@ -124,7 +124,7 @@ def main(args: argparse.Namespace) -> int:
 
     from mctraj_planner.core import mechanism
     from mctraj_planner.ros.client import init_context
-    from mctraj_planner.ros.node import ParameterError
+    from mctraj_planner.ros.parameters import ParameterError
     from mctraj_planner.ros.node import PlannerNode
 
     params_file = args.params_file or str(mechanism.config_dir() / 'planner.yaml')

@@ -15,66 +15,51 @@ transient local, depth 1), ``~/iterations`` (best effort, live) and
 Callbacks validate and hand off: a request becomes a core ``PlanRequest``
 (:mod:`.convert`) and goes to the robot's :class:`~.worker.RobotWorker`, whose
 separate process solves. The service callback is a coroutine that awaits the
-worker's answer, so the executor keeps spinning meanwhile.
+worker's answer, so the executor keeps spinning meanwhile. A solve's events
+go out through :class:`~.solve_outputs.SolveOutputs`; ``~/status`` and
+``/diagnostics`` are made in :mod:`.node_status`; :func:`main` runs the node
+until a signal (:mod:`.node_run`).
 """
 
 import functools
 import itertools
-import signal
 import sys
 import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
-from mctraj_msgs.msg import LinkTrajectory
 from mctraj_msgs.msg import PlannerStatus
-from mctraj_msgs.msg import SolverIteration
 from mctraj_msgs.srv import PlanTrajectory
-from mctraj_planner.core import ipopt_options
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import clip_text
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.ros import answers
 from mctraj_planner.ros import convert
-from mctraj_planner.ros import diagnostics
+from mctraj_planner.ros import node_run
+from mctraj_planner.ros import node_status
 from mctraj_planner.ros import parameters
 from mctraj_planner.ros import qos
-from mctraj_planner.ros import result_msgs
 from mctraj_planner.ros import robots
 from mctraj_planner.ros.job_queue import Job
 from mctraj_planner.ros.node_log import NodeLog
-from mctraj_planner.ros.parameters import ParameterError
 from mctraj_planner.ros.plan_action import PlanActionServer
+from mctraj_planner.ros.solve_outputs import SolveOutputs
 from mctraj_planner.ros.worker import RobotWorker
 from mctraj_planner.ros.worker_child import DEFAULT_PLANNER
-from rcl_interfaces.msg import SetParametersResult
-import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSPolicyKind
 from rclpy.qos_overriding_options import QoSOverridingOptions
-from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from trajectory_msgs.msg import JointTrajectory
-from visualization_msgs.msg import MarkerArray
 
 NODE_NAME = 'mctraj_planner'
-# Seconds between two looks at the stop flag of main() (SIGINT, SIGTERM).
-SIGNAL_POLL = 0.1
-# Most seconds main() spins at shutdown to send the answers of open requests.
-SHUTDOWN_WAIT = 10.0
-# Executor turns after the last open request was answered (action results go out in turns).
-FLUSH_SPINS = 20
 # Seconds between two /diagnostics arrays (1 Hz, as diagnostic_updater publishes).
 DIAGNOSTICS_PERIOD = 1.0
-EXIT_PARAMETERS = 2
 
 
 class PlannerNode(Node):
@@ -105,16 +90,15 @@ class PlannerNode(Node):
         self._counter = itertools.count(1)
         self._run_id = time.strftime('%Y%m%dT%H%M%S')
         self._joint_state = None
-        self._config = self._declare_parameters()
+        self._config = parameters.declare_node(self)
         self._models, self._description_topics = robots.load_models(self._config)
         self._log = NodeLog(self._config, self._models, self.get_fully_qualified_name(),
                             self.get_logger())
-        self._status = {name: {'last_error': '', 'last_summary': None, 'last_goal': None}
-                        for name in self._config['robots']}
+        self._records = node_status.RobotRecords(self._config['robots'])
 
         self._create_interfaces()
         self.add_pre_set_parameters_callback(parameters.coerce_parameters)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_on_set_parameters_callback(parameters.check_changes)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
         self._planner_spec = planner_spec
@@ -135,24 +119,7 @@ class PlannerNode(Node):
             QoSPolicyKind.DURABILITY))
         self._service_group = ReentrantCallbackGroup()
         self._input_group = MutuallyExclusiveCallbackGroup()
-        self._result_pubs = {}
-        for name in self._config['robots']:
-            self._result_pubs[name] = {
-                # A profile each: rclpy writes a publisher's qos_overrides into the
-                # profile object it is given, which would carry over to the next one.
-                'joint_trajectory': self.create_publisher(
-                    JointTrajectory, f'~/{name}/joint_trajectory', qos.profile('result'),
-                    qos_overriding_options=overridable),
-                'link_poses': self.create_publisher(
-                    LinkTrajectory, f'~/{name}/link_poses', qos.profile('result'),
-                    qos_overriding_options=overridable),
-                'markers': self.create_publisher(
-                    MarkerArray, f'~/{name}/markers', qos.profile('result'),
-                    qos_overriding_options=overridable),
-            }
-        self._iteration_pub = self.create_publisher(
-            SolverIteration, '~/iterations', qos.profile('iterations'),
-            qos_overriding_options=overridable)
+        self._outputs = SolveOutputs(self, self._log, self._config, overridable)
         self._status_pub = self.create_publisher(
             PlannerStatus, '~/status', qos.profile('status'),
             qos_overriding_options=overridable)
@@ -238,23 +205,6 @@ class PlannerNode(Node):
 
     # ----------------------------------------------------------------------- parameters
 
-    def _declare_parameters(self):
-        """Declare every parameter of the table; return their checked values."""
-        config = parameters.declare(self, parameters.SPECS)
-        for name in config['robots']:
-            config.update(parameters.declare(self, parameters.robot_specs(name)))
-        config['solver.options'] = parameters.option_items(config['solver.options'])
-        config['options'] = ipopt_options.parse(config['solver.options'], field='solver.options')
-        return config
-
-    def _on_set_parameters(self, changes):
-        for parameter in changes:
-            reason = parameters.check(parameter.name, parameter.value)
-            if reason:
-                return SetParametersResult(successful=False,
-                                           reason=f'{parameter.name}: {reason}')
-        return SetParametersResult(successful=True)
-
     def _on_parameters_set(self, changes):
         for parameter in changes:
             if parameter.name in self._config:
@@ -280,10 +230,10 @@ class PlannerNode(Node):
         return f'{robot or "unknown"}-{self._run_id}-{next(self._counter):04d}'
 
     def _model(self, robot):
-        if robot not in self._status:
+        if robot not in self._records:
             raise MctrajError(ErrorCode.UNKNOWN_ROBOT,
                               f'unknown robot {clip_text(repr(robot))}; this planner has '
-                              f'{", ".join(self._status)}', robot=robot)
+                              f'{", ".join(self._records)}', robot=robot)
         model = self._models.get(robot)
         if model is None:
             raise MctrajError(ErrorCode.BUSY, f'robot {robot!r} is {self._waiting(robot)}; '
@@ -327,8 +277,7 @@ class PlannerNode(Node):
 
     def _on_goal(self, robot, msg):
         solve_id = self.new_solve_id(robot)
-        with self._lock:
-            self._status[robot]['last_goal'] = (solve_id, msg.header.stamp)
+        self._records.set_goal(robot, solve_id, msg.header.stamp)
         try:
             model = self._model(robot)
             position, orientation = convert.goal_from_pose_stamped(
@@ -413,52 +362,20 @@ class PlannerNode(Node):
     # ----------------------------------------------------------------------- worker events
 
     def _on_started(self, job):
-        context = job.context
-        self.get_logger().info(f'solving {job.solve_id} ({job.source}) for {job.request.robot}')
-        context['request_msg'] = convert.request_to_msg(
-            job.request, job.source, stamp=context['stamp'], frame_id=context['frame_id'])
-        received = context['stamp'].sec * 1_000_000_000 + context['stamp'].nanosec
-        self._log.record(job, 'begin_solve', context['request_msg'], log_time=received)
+        self._outputs.started(job)
 
     def _on_iteration(self, job, info):
         if self._closing:
             return
-        msg = result_msgs.iteration_msg(info, job.solve_id, job.request.robot, stamp=self._now())
-        self._iteration_pub.publish(msg)
-        self._log.record(job, 'iteration', msg)
-        if job.source == 'action':
-            try:
-                PlanActionServer.feedback(job, info)
-            except Exception as exc:  # noqa: B902 - a goal handle gone at shutdown
-                self.get_logger().debug(f'no feedback for {job.solve_id}: {exc}')
-        self.get_logger().debug(f'{job.solve_id} iteration {info.iteration}: objective '
-                                f'{info.objective:.6g} inf_pr {info.inf_pr:.2e}',
-                                throttle_duration_sec=1.0)
+        self._outputs.iteration(job, info, self._now())
 
     def _on_finished(self, job, outcome):
         """Publish, log and remember one finished job (on the worker's thread)."""
         robot = job.request.robot
-        stamp = self._now()
-        try:
-            parts = answers.result_messages(job, outcome, stamp, self._config)
-        except Exception as exc:  # noqa: B902 - a conversion bug is answered, not fatal
-            error = MctrajError(ErrorCode.INTERNAL, f'the result of {job.solve_id} could not be '
-                                f'converted to messages: {type(exc).__name__}: {exc}')
-            parts = {'error': error, 'summary': result_msgs.summary_msg(
-                error, solve_id=job.solve_id, robot=robot, stamp=stamp)}
-        summary = parts['summary']
-        job.context.update(parts)
         started = job.started is not None
-        self._log.record(job, 'end_solve', parts.get('joint_trajectory'),
-                         parts.get('link_poses'), parts.get('markers'), summary)
-        if not self._closing and summary.success:
-            publishers = self._result_pubs[robot]
-            publishers['joint_trajectory'].publish(parts['published_trajectory'])
-            for key in ('link_poses', 'markers'):
-                publishers[key].publish(parts[key])
-        with self._lock:
-            if started:
-                self._status[robot]['last_summary'] = summary
+        summary = self._outputs.finished(job, outcome, self._now(), publish=not self._closing)
+        if started:
+            self._records.set_summary(robot, summary)
         if self._closing:
             return  # shutting down: the context (and with it rosout) may be gone
         preempted = summary.error_code == ErrorCode.CANCELLED and job.source == 'topic'
@@ -477,78 +394,34 @@ class PlannerNode(Node):
         self._publish_status(worker.robot)
 
     def _record_error(self, robot, solve_id, error, publish=True):
-        if robot not in self._status:
+        if robot not in self._records:
             return
-        with self._lock:
-            self._status[robot]['last_error'] = (f'{solve_id}: {error.code.name}: '
-                                                 f'{error.message}')
+        self._records.set_error(robot, solve_id, error)
         if publish:
             self._publish_status(robot)
 
     # ----------------------------------------------------------------------- status
 
     def status_msg(self, robot):
-        """
-        Return the current ``PlannerStatus`` of ``robot``.
-
-        Parameters
-        ----------
-        robot : str
-            A configured robot.
-
-        Returns
-        -------
-        mctraj_msgs.msg.PlannerStatus
-
-        """
-        msg = PlannerStatus()
-        msg.header.stamp = self._now()
-        msg.robot = robot
+        """Return the current ``PlannerStatus`` of ``robot`` (:func:`.node_status.status_msg`)."""
         worker = getattr(self, 'workers', {}).get(robot)
         waiting = self._waiting(robot)
-        if waiting:
-            msg.state, msg.state_text = PlannerStatus.STATE_WAITING, waiting
-        elif worker is not None:
-            current, queued = worker.state()
-            msg.state = PlannerStatus.STATE_SOLVING if current else PlannerStatus.STATE_IDLE
-            msg.state_text = 'solving' if current else 'idle'
-            msg.current_solve_id = current
-            msg.queue_length = queued
-        with self._lock:
-            status = self._status[robot]
-            errors = [status['last_error'], self._log.error]
-            msg.last_error = ' | '.join(e for e in errors if e)
-            if status['last_summary'] is not None:
-                msg.last_summary = status['last_summary']
-            if status['last_goal'] is not None:
-                msg.last_goal_solve_id, msg.last_goal_stamp = status['last_goal']
-        return msg
+        state = worker.state() if worker is not None and not waiting else None
+        return node_status.status_msg(robot, self._now(), self._records.get(robot), waiting,
+                                      state, self._log.error)
 
     def diagnostics_msg(self):
-        """
-        Return the ``diagnostic_msgs/DiagnosticArray`` of every robot (see :mod:`.diagnostics`).
-
-        Returns
-        -------
-        diagnostic_msgs.msg.DiagnosticArray
-
-        """
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
+        """Return the ``DiagnosticArray`` of every robot (:func:`.node_status.diagnostics_msg`)."""
+        stamp = self.get_clock().now().to_msg()
         now = time.monotonic()
-        log_state = 'ok' if self._log.enabled else 'off'
-        for robot in self._status:
-            worker = getattr(self, 'workers', {}).get(robot)
-            with self._lock:
-                status = dict(self._status[robot])
-                log_error = self._log.error
-            array.status.append(diagnostics.robot_status(
-                f'{self.get_fully_qualified_name()}: {robot}', robot,
-                worker.health() if worker is not None else None, now,
-                restart_warn_period=float(self._config['diagnostics.restart_warn_period']),
-                waiting=self._waiting(robot), last_error=status['last_error'],
-                last_summary=status['last_summary'], log_state=log_state, log_error=log_error))
-        return array
+        workers = getattr(self, 'workers', {})
+        health = {robot: workers[robot].health() if robot in workers else None
+                  for robot in self._records}
+        return node_status.diagnostics_msg(
+            self.get_fully_qualified_name(), stamp, now, self._records, health,
+            {robot: self._waiting(robot) for robot in self._records},
+            float(self._config['diagnostics.restart_warn_period']),
+            'ok' if self._log.enabled else 'off', self._log.error)
 
     def publish_diagnostics(self):
         """Publish :meth:`diagnostics_msg` on ``/diagnostics`` (the 1 Hz timer)."""
@@ -568,39 +441,22 @@ class PlannerNode(Node):
             self.get_logger().debug(f'status not published: {exc}')
 
     def _publish_all_status(self):
-        for robot in self._status:
+        for robot in self._records:
             self._publish_status(robot)
 
     # ----------------------------------------------------------------------- shutdown
 
-    def answer_open_requests(self, executor, timeout=SHUTDOWN_WAIT):
-        """
-        Stop the workers and spin ``executor`` until every open call and goal is answered.
-
-        Every solve is answered ``ERROR_CANCELLED`` ("the planner shut down");
-        the executor then sends those answers (service responses, action
-        results) before the node and the context go away.
-
-        Parameters
-        ----------
-        executor : rclpy.executors.Executor
-            The executor spinning this node.
-        timeout : float
-            Most seconds to spin for the answers.
-
-        """
+    def stop_workers(self):
+        """Stop taking work and stop the workers: every open solve is answered ``CANCELLED``."""
         self._closing = True
         for worker in getattr(self, 'workers', {}).values():
             worker.stop()
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            with self._lock:
-                open_answers = self._open_answers
-            executor.spin_once(timeout_sec=0.05)
-            if not open_answers:
-                break
-        for _ in range(FLUSH_SPINS):  # the result responses of finished action goals
-            executor.spin_once(timeout_sec=0.01)
+
+    @property
+    def open_answers(self):
+        """Return the service calls and action goals that await their answer."""
+        with self._lock:
+            return self._open_answers
 
     def opened_answer(self, delta):
         """Count a service call or action goal that awaits its answer (+1) or got it (-1)."""
@@ -609,9 +465,7 @@ class PlannerNode(Node):
 
     def destroy_node(self):
         """Stop the workers (open requests are answered), close the log, destroy the node."""
-        self._closing = True
-        for worker in getattr(self, 'workers', {}).values():
-            worker.stop()
+        self.stop_workers()
         log = getattr(self, '_log', None)
         if log is not None:
             log.close()
@@ -632,14 +486,7 @@ def _resolve(future, outcome):
 
 def main(args=None, node_factory=None):
     """
-    Run the planner node until SIGINT or SIGTERM; return the exit code.
-
-    On either signal the node stops taking work, cancels its running solves
-    (each answered ``ERROR_CANCELLED`` "the planner shut down" with the
-    iterations and time it ran, and logged so), answers every waiting request
-    the same way, spins until those answers are sent, and only then shuts
-    rclpy down (rclpy's own handlers would end the context first, and the
-    callers would never get an answer).
+    Run the planner node until SIGINT or SIGTERM; return the exit code (:func:`.node_run.run`).
 
     Parameters
     ----------
@@ -654,32 +501,7 @@ def main(args=None, node_factory=None):
         0 after a normal shutdown, 2 if a parameter or a ROS argument is invalid.
 
     """
-    try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except RuntimeError as exc:  # rclpy's RCLError: unparsable --ros-args
-        print(f'{NODE_NAME}: cannot start: bad ROS arguments: {exc}', file=sys.stderr)
-        return EXIT_PARAMETERS
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    node = None
-    try:
-        node = (node_factory or PlannerNode)()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=SIGNAL_POLL)
-        node.answer_open_requests(executor)
-    except ParameterError as exc:
-        rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {exc}')
-        return EXIT_PARAMETERS
-    except ExternalShutdownException:
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return node_run.run(node_factory or PlannerNode, NODE_NAME, args)
 
 
 if __name__ == '__main__':

@@ -425,6 +425,33 @@ def declare(node, specs) -> Dict[str, Any]:
     return values
 
 
+def declare_node(node) -> Dict[str, Any]:
+    """
+    Declare the whole table on the planner node; return the checked values by name.
+
+    The global parameters, then those of each robot named; ``options`` is the
+    parsed ``solver.options`` (:func:`~mctraj_planner.core.ipopt_options.parse`).
+    Raises :class:`ParameterError` for an override the node cannot start with.
+    """
+    config = declare(node, SPECS)
+    for name in config['robots']:
+        config.update(declare(node, robot_specs(name)))
+    config['solver.options'] = option_items(config['solver.options'])
+    config['options'] = ipopt_options.parse(config['solver.options'], field='solver.options')
+    return config
+
+
+def check_changes(changes: List[Any]) -> Any:
+    """Return the on-set answer: refused (``'<name>: <reason>'``) if :func:`check` refuses."""
+    from rcl_interfaces.msg import SetParametersResult
+
+    for parameter in changes:
+        reason = check(parameter.name, parameter.value)
+        if reason:
+            return SetParametersResult(successful=False, reason=f'{parameter.name}: {reason}')
+    return SetParametersResult(successful=True)
+
+
 def check(name: str, value: Any) -> str:
     """
     Return why ``value`` is refused for parameter ``name`` at run time, or ''.

@@ -19,14 +19,14 @@ a new topic goal also cancels a running topic-goal solve (through a
 ``multiprocessing.Event`` the core polls every iteration) once it may start;
 service solves are never cancelled by a goal. The child's side (its loop,
 the pipe protocol, starting and stopping it) is :mod:`.worker_child`'s; the
-restart back-off (:func:`restart_delay`) is the supervisor's.
+parent's handle on the child, its readiness and the restart back-off, is
+:class:`~.worker_child.SolverProcess`.
 
 This module imports no ROS package; the node passes callbacks.
 """
 
 import itertools
 import logging
-import multiprocessing
 from multiprocessing import connection
 import os
 import threading
@@ -36,43 +36,15 @@ from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.ros import worker_child
 from mctraj_planner.ros.job_queue import JobQueue
-from mctraj_planner.ros.worker_child import DEFAULT_PLANNER, STOP_GRACE
+from mctraj_planner.ros.worker_child import DEFAULT_PLANNER, SolverProcess, STOP_GRACE
 
 LOG = logging.getLogger(__name__)
 
-# Restart delays after a child died before it was ready: 0.5 s doubling up to 10 s.
-RESTART_DELAY_MIN = 0.5
-RESTART_DELAY_MAX = 10.0
 # The answer of every job the planner had when it stopped.
 SHUTDOWN = 'the planner shut down'
 # Longest single wait of the supervisor, s: a longer one (a huge request timeout) would
 # overflow the selector's C timeout; waking up early is harmless, the loop recomputes.
 _MAX_WAIT = 3600.0
-
-
-def restart_delay(failures):
-    """
-    Return the wait, s, before a new solver process after ``failures`` failed starts.
-
-    A child that dies before it is ready (``failures`` in a row) is restarted
-    after 0.5 s, then 1, 2, 4, 8 s and 10 s from then on; a child that was
-    ready (a crash during a solve, a watchdog kill) is restarted at once
-    (``failures`` 0): the README's back-off.
-
-    Parameters
-    ----------
-    failures : int
-        Children in a row that died before they were ready (>= 0).
-
-    Returns
-    -------
-    float
-
-    """
-    if failures <= 0:
-        return 0.0
-    # The exponent is capped so that a long crash loop cannot overflow the float.
-    return min(RESTART_DELAY_MAX, RESTART_DELAY_MIN * 2.0 ** min(failures - 1, 32))
 
 
 class RobotWorker:
@@ -119,27 +91,15 @@ class RobotWorker:
         self._on_iteration = on_iteration
         self._on_started = on_started
         self._on_state = on_state
-        self._planner_spec = planner_spec
-        self._context = multiprocessing.get_context('spawn')
         self._lock = threading.Lock()
+        self._child = SolverProcess(self._lock, planner_spec, self.robot)
         self._jobs = JobQueue(self.robot, queue_depth, min_goal_interval)
         self._current = None
         self._job_ids = itertools.count(1)
         self._current_job_id = 0
         self._stopping = False
-        self._process = None
-        self._conn = None
-        self._cancel = None
-        self._ready = False
-        self._pid = None
-        self._fatal = ''
-        self._start_error = ''
-        self._failures = 0
-        self._restart_at = 0.0
         self._next_model = None
         self._stop_deadline = None
-        self.restarts = 0
-        self.last_restart = None
         self._wake_r, self._wake_w = os.pipe()
         self._thread = threading.Thread(target=self._supervise, name=f'worker-{self.robot}',
                                         daemon=True)
@@ -166,40 +126,28 @@ class RobotWorker:
 
     def start(self):
         """Start the child process and the supervisor thread."""
-        self._spawn()
+        self._child.spawn(self.model)
         self._thread.start()
 
     def wait_ready(self, timeout=None):
-        """
-        Wait until the child has built its planner.
+        """Wait until the child has built its planner (:meth:`.SolverProcess.wait_ready`)."""
+        return self._child.wait_ready(timeout)
 
-        Parameters
-        ----------
-        timeout : float, optional
-            Seconds; forever if None.
+    @property
+    def restarts(self):
+        """Return how many times the child was replaced (a crash, a watchdog kill)."""
+        return self._child.restarts
 
-        Returns
-        -------
-        bool
-            True if ready.
-
-        """
-        deadline = None if timeout is None else time.monotonic() + timeout
-        while True:
-            with self._lock:
-                if self._ready:
-                    return True
-                if self._fatal:
-                    return False
-            if deadline is not None and time.monotonic() >= deadline:
-                return False
-            time.sleep(0.02)
+    @property
+    def last_restart(self):
+        """Return ``time.monotonic()`` of the latest restart, or None."""
+        return self._child.last_restart
 
     @property
     def pid(self):
         """Return the process id of the current child, or None."""
         with self._lock:
-            return self._pid if self._ready else None
+            return self._child.pid if self._child.ready else None
 
     def health(self):
         """
@@ -217,12 +165,12 @@ class RobotWorker:
 
         """
         with self._lock:
-            alive = (self._ready and self._process is not None
-                     and self._process.exitcode is None)
+            child = self._child
+            alive = child.ready and child.process is not None and child.process.exitcode is None
             return {
-                'alive': alive, 'pid': self._pid if alive else None,
-                'restarts': self.restarts, 'last_restart': self.last_restart,
-                'fatal': self._fatal, 'start_error': self._start_error,
+                'alive': alive, 'pid': child.pid if alive else None,
+                'restarts': child.restarts, 'last_restart': child.last_restart,
+                'fatal': child.fatal, 'start_error': child.start_error,
                 'current': self._current.solve_id if self._current is not None else '',
                 'queue_length': len(self._jobs),
             }
@@ -258,20 +206,20 @@ class RobotWorker:
         MctrajError
             ``BUSY`` if a service job finds the queue full, ``INTERNAL`` if the
             worker cannot run (its child failed to start, for good or since it
-            last was ready: :meth:`_not_running`), and ``CANCELLED`` if the
-            worker is stopping. The job is not taken then.
+            last was ready: :meth:`.SolverProcess.not_running`), and ``CANCELLED``
+            if the worker is stopping. The job is not taken then.
 
         """
         superseded = None
         with self._lock:
             if self._stopping:
                 raise MctrajError(ErrorCode.CANCELLED, SHUTDOWN)
-            if self._fatal:
+            if self._child.fatal:
                 raise MctrajError(ErrorCode.INTERNAL,
                                   f'the solver process of {self.robot} cannot start: '
-                                  f'{self._fatal}')
-            if self._start_error and not self._ready:
-                raise self._not_running()
+                                  f'{self._child.fatal}')
+            if self._child.start_error and not self._child.ready:
+                raise self._child.not_running()
             superseded = self._jobs.add(job, self._current)
         if superseded is not None:
             self._finish(superseded, MctrajError(
@@ -305,7 +253,7 @@ class RobotWorker:
             if self._current is job:
                 if not job.cancel_reason:
                     job.cancel_reason = reason
-                    self._cancel.set()
+                    self._child.cancel.set()
                 return True
             if not self._jobs.remove(job):
                 return False
@@ -351,12 +299,12 @@ class RobotWorker:
             self._stop_deadline = time.monotonic() + timeout
             if self._current is not None and not self._current.cancel_reason:
                 self._current.cancel_reason = SHUTDOWN
-            if self._cancel is not None:
-                self._cancel.set()
+            if self._child.cancel is not None:
+                self._child.cancel.set()
         self._wake()
         if self._thread.is_alive():
             self._thread.join(timeout + 1.0)
-        self._halt_child(timeout)
+        self._child.halt(timeout)
         with self._lock:
             jobs = [job for job in (self._current, *self._jobs.drain()) if job is not None]
             self._current = None
@@ -367,52 +315,6 @@ class RobotWorker:
                 os.close(fd)
             except OSError:
                 pass
-
-    # ----------------------------------------------------------------------- child
-
-    def _spawn(self):
-        process, parent_conn, cancel = worker_child.start_child(
-            self._context, self.model, self._planner_spec, self.robot)
-        with self._lock:
-            self._process, self._conn, self._cancel = process, parent_conn, cancel
-            self._ready = False
-            self._pid = process.pid
-
-    def _halt_child(self, timeout):
-        worker_child.halt_child(self._process, self._conn, timeout)
-
-    def _not_running(self):
-        """
-        Return the answer of a job while the child dies before it is ready (lock held).
-
-        Returns
-        -------
-        MctrajError
-            ``INTERNAL`` naming the robot, how its last child ended, the failed
-            starts in a row and when the next one begins.
-
-        """
-        if self._process is None:
-            wait = max(0.0, self._restart_at - time.monotonic())
-            retry = f'the next start is in {wait:.1f} s'
-        else:
-            retry = 'a new one is starting'
-        return MctrajError(
-            ErrorCode.INTERNAL,
-            f'the solver process of {self.robot} is not running: it died before it was '
-            f'ready ({self._start_error}; {self._failures} failed starts in a row) and '
-            f'{retry}; requests are refused until one starts')
-
-    def _restart(self, reason):
-        """Replace a dead or stuck child (on the supervisor thread)."""
-        worker_child.kill_child(self._process, self._conn)
-        with self._lock:
-            self._process = self._conn = None
-            self._ready = False
-            now = time.monotonic()
-            self._restart_at = now + restart_delay(self._failures)
-            self.restarts += 1
-            self.last_restart = now
 
     # ----------------------------------------------------------------------- supervisor
 
@@ -449,7 +351,7 @@ class RobotWorker:
         now = time.monotonic()
         started = None
         with self._lock:
-            if self._stopping or not self._ready:
+            if self._stopping or not self._child.ready:
                 return None
             goal = self._jobs.goal
             goal_wait = self._jobs.goal_wait(now)
@@ -458,18 +360,18 @@ class RobotWorker:
                 if (goal is not None and goal_wait == 0.0 and running.source == 'topic'
                         and not running.cancel_reason):
                     running.cancel_reason = f'preempted by goal {goal.solve_id}'
-                    self._cancel.set()
+                    self._child.cancel.set()
                 # Wake up when a coalesced goal falls due; else the pipe wakes us.
                 return goal_wait or None
             job = self._jobs.take(now)
             if job is None:
                 return goal_wait
-            self._cancel.clear()
+            self._child.cancel.clear()
             self._current = started = job
             job.started = now
             self._current_job_id = next(self._job_ids)
             try:
-                self._conn.send(('solve', self._current_job_id, job.request))
+                self._child.conn.send(('solve', self._current_job_id, job.request))
             except (OSError, ValueError):
                 pass  # the sentinel reports the dead child next
         self._call(self._on_started, started)
@@ -486,7 +388,7 @@ class RobotWorker:
             overrun = time.monotonic() - job.started - limit
         if overrun < 0.0:
             return -overrun
-        self._restart('watchdog')
+        self._child.restart()
         self._finish(job, MctrajError(
             ErrorCode.TIMEOUT, f'solve {job.solve_id} of {self.robot} ran '
             f'{limit:.1f} s, past its timeout of {job.request.timeout or self.default_timeout:g} '
@@ -498,13 +400,13 @@ class RobotWorker:
         kind = message[0]
         if kind == 'ready':
             with self._lock:
-                self._ready, self._pid, self._failures = True, message[1], 0
-                self._start_error = ''
+                self._child.ready, self._child.pid, self._child.failures = True, message[1], 0
+                self._child.start_error = ''
             self._notify_state()
             return
         if kind == 'fatal':
             with self._lock:
-                self._fatal = message[1]
+                self._child.fatal = message[1]
             return
         job_id = message[1]
         with self._lock:
@@ -525,21 +427,22 @@ class RobotWorker:
             self._finish(job, MctrajError(code, text))
 
     def _child_died(self):
-        process = self._process
+        process = self._child.process
         exit_text = worker_child.describe_exit(process.exitcode)
         with self._lock:
             job = self._current
-            was_ready = self._ready
-            died_starting = not was_ready and not self._fatal
+            was_ready = self._child.ready
+            died_starting = not was_ready and not self._child.fatal
             if not was_ready:
-                self._failures += 1
+                self._child.failures += 1
             if died_starting:
-                self._start_error = f'pid {process.pid}, {exit_text}'
-        self._restart(exit_text)
+                self._child.start_error = f'pid {process.pid}, {exit_text}'
+        self._child.restart()
         if died_starting:
             # Nothing waits for a child that cannot start: the queue is answered now.
             with self._lock:
-                refusals = [(waiting, self._not_running()) for waiting in self._jobs.drain()]
+                refusals = [(waiting, self._child.not_running())
+                            for waiting in self._jobs.drain()]
             for waiting, refusal in refusals:
                 self._finish(waiting, refusal, current=False)
         if job is not None:
@@ -552,7 +455,7 @@ class RobotWorker:
         """After a fatal start-up error, answer everything that waits."""
         with self._lock:
             jobs = self._jobs.drain()
-            fatal = self._fatal
+            fatal = self._child.fatal
         for job in jobs:
             self._finish(job, MctrajError(
                 ErrorCode.INTERNAL, f'the solver process of {self.robot} cannot start: {fatal}'),
@@ -562,14 +465,15 @@ class RobotWorker:
         """Rebuild the child with the model of :meth:`set_model` (no solve is running)."""
         with self._lock:
             self.model, self._next_model = self._next_model, None
-            self._fatal = self._start_error = ''
-        self._halt_child(STOP_GRACE)
-        self._spawn()
+            self._child.fatal = self._child.start_error = ''
+        self._child.halt(STOP_GRACE)
+        self._child.spawn(self.model)
 
     def _supervise(self):
+        child = self._child
         while True:
             with self._lock:
-                if self._stopping and (self._current is None or self._process is None
+                if self._stopping and (self._current is None or child.process is None
                                        or time.monotonic() >= self._stop_deadline):
                     return
                 if self._stopping:
@@ -581,36 +485,36 @@ class RobotWorker:
             if swap:
                 self._swap_model()
             with self._lock:
-                fatal = self._fatal
-                need_spawn = self._process is None and time.monotonic() >= self._restart_at
-                spawn_wait = max(0.0, self._restart_at - time.monotonic())
+                fatal = child.fatal
+                need_spawn = child.process is None and time.monotonic() >= child.restart_at
+                spawn_wait = max(0.0, child.restart_at - time.monotonic())
             if fatal:
                 self._fail_open_jobs()
                 self._wait([self._wake_r], None)
                 continue
             if need_spawn:
-                self._spawn()
+                child.spawn(self.model)
             waits = [self._dispatch(), self._watchdog()]
-            if self._process is None:
+            if child.process is None:
                 waits.append(spawn_wait)
                 handles = [self._wake_r]
             else:
-                handles = [self._conn, self._process.sentinel, self._wake_r]
+                handles = [child.conn, child.process.sentinel, self._wake_r]
             if self._stopping:
                 waits.append(max(0.0, self._stop_deadline - time.monotonic()))
             pending = [w for w in waits if w is not None]
             ready = self._wait(handles, min(pending) if pending else None)
-            if self._process is None:
+            if child.process is None:
                 continue
-            if self._conn in ready:
+            if child.conn in ready:
                 try:
-                    while self._conn.poll():
-                        self._handle(self._conn.recv())
+                    while child.conn.poll():
+                        self._handle(child.conn.recv())
                 except (EOFError, OSError):
                     pass
-            if self._process is not None and self._process.sentinel in ready:
-                self._process.join(0.1)
-                if self._process.exitcode is not None:
+            if child.process is not None and child.process.sentinel in ready:
+                child.process.join(0.1)
+                if child.process.exitcode is not None:
                     self._child_died()
 
     def _wait(self, handles, timeout):

@@ -6,15 +6,19 @@ A robot's solver process: the child's loop, its pipe protocol, starting and stop
 The child is made with the ``spawn`` start method (forking a process that has
 initialised rclpy and DDS is unsafe). :func:`serve` is its whole life: build
 the planner, then answer one ``('solve', job_id, PlanRequest)`` at a time
-with its iterations and its result. :func:`start_child`, :func:`halt_child`
-and :func:`kill_child` are the parent's side.
+with its iterations and its result. :class:`SolverProcess` is the parent's
+side: the process, its pipe and cancel event, its readiness and the restart
+back-off (:func:`restart_delay`), over :func:`start_child`,
+:func:`halt_child` and :func:`kill_child`.
 
 This module imports no ROS package.
 """
 
 import importlib
+import multiprocessing
 import os
 import signal
+import time
 import traceback
 
 from mctraj_planner.core.warm import WarmStarts
@@ -24,6 +28,9 @@ from mctraj_planner.errors import MctrajError
 DEFAULT_PLANNER = 'mctraj_planner.core.solve:Planner'
 # A child that must stop gets this long to exit before it is killed.
 STOP_GRACE = 2.0
+# Restart delays after a child died before it was ready: 0.5 s doubling up to 10 s.
+RESTART_DELAY_MIN = 0.5
+RESTART_DELAY_MAX = 10.0
 
 
 def _load(spec):
@@ -178,3 +185,142 @@ def kill_child(process, conn):
         process.join(STOP_GRACE)
     if conn is not None:
         conn.close()
+
+
+def restart_delay(failures):
+    """
+    Return the wait, s, before a new solver process after ``failures`` failed starts.
+
+    A child that dies before it is ready (``failures`` in a row) is restarted
+    after 0.5 s, then 1, 2, 4, 8 s and 10 s from then on; a child that was
+    ready (a crash during a solve, a watchdog kill) is restarted at once
+    (``failures`` 0): the README's back-off.
+
+    Parameters
+    ----------
+    failures : int
+        Children in a row that died before they were ready (>= 0).
+
+    Returns
+    -------
+    float
+
+    """
+    if failures <= 0:
+        return 0.0
+    # The exponent is capped so that a long crash loop cannot overflow the float.
+    return min(RESTART_DELAY_MAX, RESTART_DELAY_MIN * 2.0 ** min(failures - 1, 32))
+
+
+class SolverProcess:
+    """
+    The parent's handle on the solver process of one robot.
+
+    Its attributes are guarded by ``lock``, the worker's own (which also
+    guards the worker's jobs), and read under it: ``process``, ``conn`` and
+    ``cancel`` (None between a death and the next :meth:`spawn`), ``ready``
+    (the child has built its planner), ``pid``, ``fatal`` (why the child cannot
+    start; ''), ``start_error`` (how the last child died before it was ready,
+    while none has been ready since; ''), ``failures`` (children in a row that
+    died before they were ready), ``restart_at`` (``time.monotonic()`` from which the next child may
+    start), ``restarts`` and ``last_restart`` (``time.monotonic()`` of the latest).
+
+    Parameters
+    ----------
+    lock : threading.Lock
+        The lock that guards this handle.
+    planner_spec : str or callable
+        The planner class the child builds (``'module:Class'``).
+    robot : str
+        The robot's name, for the process name.
+
+    """
+
+    def __init__(self, lock, planner_spec, robot):
+        self._lock = lock
+        self._planner_spec = planner_spec
+        self._robot = robot
+        self._context = multiprocessing.get_context('spawn')
+        self.process = None
+        self.conn = None
+        self.cancel = None
+        self.ready = False
+        self.pid = None
+        self.fatal = ''
+        self.start_error = ''
+        self.failures = 0
+        self.restart_at = 0.0
+        self.restarts = 0
+        self.last_restart = None
+
+    def spawn(self, model):
+        """Start a new child for ``model`` (not ready until it says so)."""
+        process, parent_conn, cancel = start_child(
+            self._context, model, self._planner_spec, self._robot)
+        with self._lock:
+            self.process, self.conn, self.cancel = process, parent_conn, cancel
+            self.ready = False
+            self.pid = process.pid
+
+    def halt(self, timeout):
+        """Ask the child to stop; kill it if it has not within ``timeout`` s."""
+        halt_child(self.process, self.conn, timeout)
+
+    def not_running(self):
+        """
+        Return the answer of a job while the child dies before it is ready (lock held).
+
+        Returns
+        -------
+        MctrajError
+            ``INTERNAL`` naming the robot, how its last child ended, the failed
+            starts in a row and when the next one begins.
+
+        """
+        if self.process is None:
+            wait = max(0.0, self.restart_at - time.monotonic())
+            retry = f'the next start is in {wait:.1f} s'
+        else:
+            retry = 'a new one is starting'
+        return MctrajError(
+            ErrorCode.INTERNAL,
+            f'the solver process of {self._robot} is not running: it died before it was '
+            f'ready ({self.start_error}; {self.failures} failed starts in a row) and '
+            f'{retry}; requests are refused until one starts')
+
+    def restart(self):
+        """Kill a dead or stuck child; the next may start after :func:`restart_delay`."""
+        kill_child(self.process, self.conn)
+        with self._lock:
+            self.process = self.conn = None
+            self.ready = False
+            now = time.monotonic()
+            self.restart_at = now + restart_delay(self.failures)
+            self.restarts += 1
+            self.last_restart = now
+
+    def wait_ready(self, timeout=None):
+        """
+        Wait until the child has built its planner.
+
+        Parameters
+        ----------
+        timeout : float, optional
+            Seconds; forever if None.
+
+        Returns
+        -------
+        bool
+            True if ready; False at the timeout or if the child cannot start.
+
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            with self._lock:
+                if self.ready:
+                    return True
+                if self.fatal:
+                    return False
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
+            time.sleep(0.02)

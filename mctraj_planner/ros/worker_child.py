@@ -222,8 +222,9 @@ class SolverProcess:
     (the child has built its planner), ``pid``, ``fatal`` (why the child cannot
     start; ''), ``start_error`` (how the last child died before it was ready,
     while none has been ready since; ''), ``failures`` (children in a row that
-    died before they were ready), ``restart_at`` (``time.monotonic()`` from which the next child may
-    start), ``restarts`` and ``last_restart`` (``time.monotonic()`` of the latest).
+    died before they were ready), ``restart_at`` (``time.monotonic()`` from
+    which the next child may start), ``restarts`` and ``last_restart``
+    (``time.monotonic()`` of the latest).
 
     Parameters
     ----------

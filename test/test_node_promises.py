@@ -6,7 +6,7 @@ README promises of the node not checked elsewhere (issue 13), against one real n
 The node plans the arm on 21 knots (real solves in its worker) under a
 namespace of this process, with the parameters the promises are about:
 ``qos_overrides`` for the arm's ``joint_trajectory``, ``status_rate`` 4 Hz,
-``constrain_goal_orientation`` true, ``max_goal_rate`` 1 Hz and
+``constrain_goal_orientation`` true, ``max_goal_rate`` 0.25 Hz and
 ``log.enabled`` false.
 """
 
@@ -33,7 +33,9 @@ pytestmark = pytest.mark.ros
 NAMESPACE = f'/promises_test_{os.getpid()}'
 NODE = f'{NAMESPACE}/mctraj_planner'
 STATUS_RATE = 4.0
-MAX_GOAL_RATE = 1.0
+# Slow enough that the burst's three goals, sent once the first goal's solve is seen to
+# run, always arrive within 1 / MAX_GOAL_RATE of its start, however loaded the machine.
+MAX_GOAL_RATE = 0.25
 # Goals of the burst: end-effector positions of these arm angles (degrees), all reachable.
 BURST_ANGLES = ([10, 40, 70, -50, 60, 20], [20, 30, 80, -60, 70, 30],
                 [-10, 35, 75, -55, 65, 25], [15, 45, 85, -65, 75, 35])
@@ -214,7 +216,7 @@ def test_goals_faster_than_max_goal_rate_are_coalesced(promises):
     # A goal that started a solve less than 1 / max_goal_rate ago (another test's) would
     # hold back the first goal too: wait until the last start is older.
     last = max(solve_starts(promises.status.messages()).values(), default=0.0)
-    assert promises.spin_until(lambda: time.time() > last + 1.0 / MAX_GOAL_RATE, 10.0)
+    assert promises.spin_until(lambda: time.time() > last + 1.0 / MAX_GOAL_RATE, 60.0)
     goals = [kinematics.end_effector_position(
         model, kinematics.forward_kinematics(model, np.deg2rad(angles)))
         for angles in BURST_ANGLES]

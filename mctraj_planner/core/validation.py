@@ -26,6 +26,13 @@ import numpy as np
 MAX_VIOLATION = 1e-6
 SIM_CHECK_TOL = 1e-2
 SIM_CHECK_FRACTION = 0.25
+# The rollout of the check restarts from the plan's own poses every SIM_SEGMENT_TIME s (the
+# variational integrator's: it starts from any two knots). An open-loop arm holding a pose
+# against gravity diverges exponentially: on the Kinova of the robot suite (issue 9), with its
+# 7.4 s horizon, a rollout of a converged plan grew from 1e-14 rad to 6e-2 rad over its first
+# quarter, about 30x every 0.22 s, so no plan, however exact, passed the check there. A segment
+# of 0.5 s amplifies about 2000x; the shipped robots' quarters (0.25 s, 0.5 s) are one segment.
+SIM_SEGMENT_TIME = 0.5
 # Limits hold beyond the solver's tolerance: the angle rows meet constr_viol_tol (1e-6), i.e.
 # the angle read from the attitudes is within 2e-6 rad of the bounded angle variable; ten times
 # that is the slack of plan validation (rad, per interval for velocities, relative for efforts).
@@ -60,9 +67,7 @@ def validate_plan(model: mechanism.MechanismModel, prep: Prepared, x: np.ndarray
         failures.append(f'a joint moves {step:.3f} rad between two knots (limit {max_step} rad)')
     k = max(3, int(np.ceil(SIM_CHECK_FRACTION * (prep.knots - 1))) + 1)
     try:
-        xs, _ = simulator(model, x[0], x[1], u[:k - 1], prep.h)
-        sim_error = float(np.max(np.abs(kinematics.joint_angles(model, xs, reference=prep.theta0)
-                                        - angles[:k])))
+        sim_error = _rollout_error(model, x, u, angles, prep.h, k, simulator)
     except MctrajError as exc:
         sim_error = float('inf')
         failures.append(f'forward simulation of the plan failed: {exc.message}')
@@ -76,6 +81,31 @@ def validate_plan(model: mechanism.MechanismModel, prep: Prepared, x: np.ndarray
                       position_excess=limits['position'], velocity_excess=limits['velocity'],
                       effort_excess=limits['effort'], final_speed=limits['final_speed'],
                       failures=failures)
+
+
+def _rollout_error(model, x, u, angles, h, k, simulator):
+    """
+    Largest joint-angle gap between the plan and the simulation of its torques over knots 0..k-1.
+
+    The variational integrator (:func:`simulate.simulate`) restarts from the
+    plan's poses at two consecutive knots every :data:`SIM_SEGMENT_TIME` s, so
+    that the check measures the plan's dynamics, not the open-loop instability
+    of a pose held against gravity; another formulation's simulator (the
+    minimal one starts only from its problem's start) rolls out in one piece.
+    """
+    if simulator is simulate.simulate:
+        step = max(2, int(SIM_SEGMENT_TIME / h + 1e-9))
+    else:
+        step = k - 1
+    error = 0.0
+    for first in range(0, k - 1, step):
+        last = min(first + step, k - 1)
+        if last - first < 2 and first > 0:
+            break  # one interval from the plan's own two knots: nothing simulated
+        xs, _ = simulator(model, x[first], x[first + 1], u[first:last], h)
+        gap = kinematics.joint_angles(model, xs, reference=angles[first]) - angles[first:last + 1]
+        error = max(error, float(np.max(np.abs(gap))))
+    return error
 
 
 def _worst(excess, names, what, unit, tol):

@@ -455,6 +455,32 @@ def test_validate_plan_flags_tampered_plans(planner, short_result, short_goal, a
     assert not violated.ok and any('violation' in f for f in violated.failures), violated
 
 
+def test_the_simulation_check_restarts_from_the_plan_and_still_flags_tampered_torques(
+        planner, short_result, short_goal, acrobot, monkeypatch):
+    # Segments of two intervals: the rollout restarts from the plan's poses at knots 0, 2, ...
+    r = short_result
+    prep = planner._prepare(short_request(short_goal))
+    monkeypatch.setattr(validation, 'SIM_SEGMENT_TIME', 2.0 * prep.h)
+    calls = []
+    simulate_once = validation.simulate.simulate
+
+    def simulator(model, x0, x1, u, h):
+        calls.append((x0, len(u)))
+        return simulate_once(model, x0, x1, u, h)
+
+    monkeypatch.setattr(validation.simulate, 'simulate', simulator)
+    x, u, angles = r.link_poses, r.torques, r.joint_positions
+    clean = validation.validate_plan(acrobot, prep, x, u, angles, r.stats.max_violation,
+                                     simulator)
+    assert clean.ok and clean.sim_error <= validation.SIM_CHECK_TOL, clean
+    starts = [int(np.flatnonzero([np.array_equal(xk, x0) for xk in x])[0]) for x0, _ in calls]
+    assert len(calls) >= 2 and starts == [2 * i for i in range(len(calls))], starts
+    assert all(n == 2 for _, n in calls), calls
+    tampered = validation.validate_plan(acrobot, prep, x, u + TORQUE_OFFSET, angles,
+                                        r.stats.max_violation, simulator)
+    assert not tampered.ok and tampered.sim_error > validation.SIM_CHECK_TOL, tampered
+
+
 # --------------------------------------------------------------------------- README promises
 
 # The request limits as the README states them ("Answers"): knots 0 or in [3, 2001],

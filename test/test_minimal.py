@@ -131,7 +131,7 @@ def test_gradient_against_central_differences(case):
 
 def test_pose_jacobians_against_central_differences(chain5, rng):
     theta = rng.uniform(-1.0, 1.0, (1, chain5.nj))
-    _, dr, dq, _, _ = minimal.pose_jacobians(chain5, theta)
+    _, dr, dq, _, _ = kinematics.pose_jacobians(chain5, theta)
     numeric = numdiff.approx_jacobian(
         lambda t: kinematics.forward_kinematics(chain5, t[None])[0].ravel(), theta[0])
     numeric = numeric.reshape(chain5.nb, 7, chain5.nj)

@@ -18,7 +18,7 @@ import subprocess
 import sys
 
 from mctraj_planner.cli import stress as stress_cli
-from mctraj_planner.ros import stress
+from mctraj_planner.ros import stress_report
 import pytest
 
 
@@ -88,7 +88,7 @@ def test_quick_stress_run_answers_everything(tmp_path):
 
 
 def test_table_has_one_row_per_figure_and_check():
-    report = stress.Report()
+    report = stress_report.Report()
     report.figure('storm', 'goals', {'burst': 3, 'spread': 1})
     report.figure('faults', 'rows', {'worker SIGKILL mid-solve': {'answer': 'INTERNAL'}})
     report.check('storm', 'last goal planned', True, 'x-1: done')
@@ -105,14 +105,14 @@ def test_table_has_one_row_per_figure_and_check():
 
 def test_rss_curve_samples_after_the_first_cycle_and_halves_the_growth():
     rss = [(100.0, 300.0 + min(i, 30) * 0.5) for i in range(90)]
-    curve = stress.rss_curve(rss, first=10, points=4)
+    curve = stress_report.rss_curve(rss, first=10, points=4)
     assert [solve for solve, _ in curve['workers']] == [10, 30, 50, 70, 90]
     assert [mb for _, mb in curve['workers']] == [304.5, 314.5, 315.0, 315.0, 315.0]
     # From solve 10 to the midpoint (solve 50) +10.5 MB, then nothing: it levelled off.
     assert curve['growth_mb'] == {'first_half': 10.5, 'second_half': 0.0}
     assert json.loads(json.dumps(curve)) == curve  # --json prints it
-    assert stress.rss_curve(rss[:10], first=10) == {}
-    report = stress.Report()
+    assert stress_report.rss_curve(rss[:10], first=10) == {}
+    report = stress_report.Report()
     report.figure('soak', 'rss_curve_mb', curve)
     lines = stress_cli.table(report.as_dict())
     assert ('| soak | workers RSS after solve n, MB | 10: 304.5, 30: 314.5, 50: 315, 70: 315, '

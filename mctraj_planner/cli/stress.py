@@ -87,7 +87,7 @@ def table(result: dict) -> List[str]:
     Parameters
     ----------
     result : dict
-        :meth:`~mctraj_planner.ros.stress.Report.as_dict` of the run.
+        :meth:`~mctraj_planner.ros.stress_report.Report.as_dict` of the run.
 
     Returns
     -------

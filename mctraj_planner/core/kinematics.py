@@ -5,9 +5,10 @@ Kinematics of the maximal-coordinate model: joint angles <-> link poses.
 
 Forward kinematics (joint angles to the body poses the NLP works with), the
 joint angles and rates of a pose trajectory, the end-effector path, the URDF
-link frames of the body poses, and pinocchio's forward kinematics as the
-reference. Batched over leading axes (knots); poses are ``(..., nb, 7)``,
-quaternions scalar first.
+link frames of the body poses, pinocchio's forward kinematics as the
+reference, and the derivatives of the body poses in the joint angles (the
+chain rule of the minimal-coordinate problem, :mod:`.minimal`). Batched over
+leading axes (knots); poses are ``(..., nb, 7)``, quaternions scalar first.
 """
 
 from typing import Optional
@@ -219,3 +220,96 @@ def link_frame_poses(model, poses: ArrayLike) -> np.ndarray:
     offsets = np.asarray(model.joint_p2)[np.argsort(model.joint_child)]
     poses[..., :3] = pose_ops.transform_point(poses, offsets)
     return poses
+
+
+# --------------------------------------------------------------------------- d x / d theta
+
+
+def ancestors(model):
+    """
+    Return ``anc[j, b]``: joint j moves body b (j is on b's path to the root).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+
+    Returns
+    -------
+    ndarray of bool, shape (nj, nb)
+
+    """
+    anc = np.zeros((model.nj, model.nb), dtype=bool)
+    joint_of = {int(c): j for j, c in enumerate(model.joint_child)}
+    for b in range(model.nb):
+        body = b
+        while body >= 0:
+            j = joint_of[body]
+            anc[j, b] = True
+            body = int(model.joint_parent[j])
+    return anc
+
+
+def pose_jacobians(model, theta, anc=None):
+    """
+    Link poses and their derivatives with respect to the joint angles.
+
+    For a joint j moving body b, with ``w_j = A(q_child(j)) a_j`` the joint
+    axis and ``p_j`` the joint point in the planning frame,
+    ``d r_b / d theta_j = w_j x (r_b - p_j)`` and
+    ``d q_b / d theta_j = 1/2 [0; w_j] (x) q_b``; zero for other joints.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    theta : ndarray, shape (K, nj)
+        Joint angles at K knots.
+    anc : ndarray of bool, shape (nj, nb), optional
+        :func:`ancestors` of the model (computed if None).
+
+    Returns
+    -------
+    x : ndarray, shape (K, nb, 7)
+        Body poses (:func:`forward_kinematics`).
+    dr_dtheta : ndarray, shape (K, nb, 3, nj)
+    dq_dtheta : ndarray, shape (K, nb, 4, nj)
+    axis_w : ndarray, shape (K, nj, 3)
+        Joint axes in the planning frame.
+    point_w : ndarray, shape (K, nj, 3)
+        Joint points in the planning frame.
+
+    """
+    anc = ancestors(model) if anc is None else anc
+    x = forward_kinematics(model, theta)
+    r, q = x[..., :3], x[..., 3:]
+    q_child = q[:, model.joint_child]
+    axis_w = quaternion.rotate(q_child, model.joint_axis)
+    point_w = r[:, model.joint_child] + quaternion.rotate(q_child, model.joint_p2)
+    lever = r[:, None, :, :] - point_w[:, :, None, :]
+    dr = quaternion.cross(axis_w[:, :, None, :], lever) * anc[None, :, :, None]
+    dq = 0.5 * quaternion.mul(quaternion.pure(axis_w)[:, :, None, :], q[:, None, :, :])
+    dq = dq * anc[None, :, :, None]
+    return x, np.moveaxis(dr, 1, -1), np.moveaxis(dq, 1, -1), axis_w, point_w
+
+
+def point_jacobian(model, point, body, axis_w, point_w, anc):
+    """
+    Return ``d p / d theta`` of a point fixed to ``body``; shape (K, 3, nj).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    point : ndarray, shape (K, 3)
+        The point in the planning frame.
+    body : int
+        The body carrying it.
+    axis_w, point_w : ndarray, shape (K, nj, 3)
+        From :func:`pose_jacobians`.
+    anc : ndarray of bool, shape (nj, nb)
+        From :func:`ancestors`.
+
+    """
+    d = quaternion.cross(axis_w, point[:, None, :] - point_w) * anc[None, :, body, None]
+    return np.swapaxes(d, -1, -2)

@@ -40,7 +40,7 @@ poses of the forward kinematics ``x(theta)`` (:func:`kinematics.forward_kinemati
 knots k = 2..N-1, the link midpoint velocity terms over every interval, and
 ``1/2 w_u |u_k|^2``. It is the one implementation of the cost terms
 (:class:`.costs.PoseObjective`, :data:`.costs.COSTS`); the gradient in the
-poses is chained through ``d x / d theta`` (:func:`pose_jacobians`). On the
+poses is chained through ``d x / d theta`` (:func:`.kinematics.pose_jacobians`). On the
 same trajectory both formulations give the same value (``test_minimal``
 checks it).
 
@@ -67,96 +67,6 @@ INF = 1e19
 COORDINATES = ('maximal', 'minimal')
 NEWTON_TOL = 1e-12
 NEWTON_MAX_ITER = 30
-
-
-def ancestors(model):
-    """
-    Return ``anc[j, b]``: joint j moves body b (j is on b's path to the root).
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-
-    Returns
-    -------
-    ndarray of bool, shape (nj, nb)
-
-    """
-    anc = np.zeros((model.nj, model.nb), dtype=bool)
-    joint_of = {int(c): j for j, c in enumerate(model.joint_child)}
-    for b in range(model.nb):
-        body = b
-        while body >= 0:
-            j = joint_of[body]
-            anc[j, b] = True
-            body = int(model.joint_parent[j])
-    return anc
-
-
-def pose_jacobians(model, theta, anc=None):
-    """
-    Link poses and their derivatives with respect to the joint angles.
-
-    For a joint j moving body b, with ``w_j = A(q_child(j)) a_j`` the joint
-    axis and ``p_j`` the joint point in the planning frame,
-    ``d r_b / d theta_j = w_j x (r_b - p_j)`` and
-    ``d q_b / d theta_j = 1/2 [0; w_j] (x) q_b``; zero for other joints.
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-    theta : ndarray, shape (K, nj)
-        Joint angles at K knots.
-    anc : ndarray of bool, shape (nj, nb), optional
-        :func:`ancestors` of the model (computed if None).
-
-    Returns
-    -------
-    x : ndarray, shape (K, nb, 7)
-        Body poses (:func:`kinematics.forward_kinematics`).
-    dr_dtheta : ndarray, shape (K, nb, 3, nj)
-    dq_dtheta : ndarray, shape (K, nb, 4, nj)
-    axis_w : ndarray, shape (K, nj, 3)
-        Joint axes in the planning frame.
-    point_w : ndarray, shape (K, nj, 3)
-        Joint points in the planning frame.
-
-    """
-    anc = ancestors(model) if anc is None else anc
-    x = kinematics.forward_kinematics(model, theta)
-    r, q = x[..., :3], x[..., 3:]
-    q_child = q[:, model.joint_child]
-    axis_w = quat.rotate(q_child, model.joint_axis)
-    point_w = r[:, model.joint_child] + quat.rotate(q_child, model.joint_p2)
-    lever = r[:, None, :, :] - point_w[:, :, None, :]
-    dr = quat.cross(axis_w[:, :, None, :], lever) * anc[None, :, :, None]
-    dq = 0.5 * quat.mul(quat.pure(axis_w)[:, :, None, :], q[:, None, :, :])
-    dq = dq * anc[None, :, :, None]
-    return x, np.moveaxis(dr, 1, -1), np.moveaxis(dq, 1, -1), axis_w, point_w
-
-
-def point_jacobian(model, point, body, axis_w, point_w, anc):
-    """
-    Return ``d p / d theta`` of a point fixed to ``body``; shape (K, 3, nj).
-
-    Parameters
-    ----------
-    model : MechanismModel
-        The robot.
-    point : ndarray, shape (K, 3)
-        The point in the planning frame.
-    body : int
-        The body carrying it.
-    axis_w, point_w : ndarray, shape (K, nj, 3)
-        From :func:`pose_jacobians`.
-    anc : ndarray of bool, shape (nj, nb)
-        From :func:`ancestors`.
-
-    """
-    d = quat.cross(axis_w, point[:, None, :] - point_w) * anc[None, :, body, None]
-    return np.swapaxes(d, -1, -2)
 
 
 class MinimalProblem(PoseObjective):
@@ -188,7 +98,7 @@ class MinimalProblem(PoseObjective):
         n = self.knots
         nj, nu = model.nj, model.nu
         self.nb, self.nj, self.nu = model.nb, nj, nu
-        self.anc = ancestors(model)
+        self.anc = kinematics.ancestors(model)
         self.act = np.asarray(model.actuated, dtype=np.int64)
         # Variable index maps; -1 marks the fixed start knot.
         ns = (n - 1) * 2 * nj
@@ -415,7 +325,7 @@ class MinimalProblem(PoseObjective):
         key = z.tobytes()
         if key != self._cache_key:
             theta, omega, u = self.unpack_states(z)
-            x, dr, dq, axis_w, point_w = pose_jacobians(self.model, theta, self.anc)
+            x, dr, dq, axis_w, point_w = kinematics.pose_jacobians(self.model, theta, self.anc)
             self._st = {'theta': theta, 'omega': omega, 'u': u, 'x': x, 'dr': dr, 'dq': dq,
                         'axis_w': axis_w, 'point_w': point_w}
             self._cache_key = key
@@ -505,8 +415,8 @@ class MinimalProblem(PoseObjective):
         mdl = self.model
         blocks = self.dynamics_jacobian(z)
         ee = self._ee(st)[-1:]
-        goal = point_jacobian(mdl, ee, mdl.ee_body, st['axis_w'][-1:], st['point_w'][-1:],
-                              self.anc)[0]
+        goal = kinematics.point_jacobian(mdl, ee, mdl.ee_body, st['axis_w'][-1:],
+                                         st['point_w'][-1:], self.anc)[0]
         if self.orientation_goal:
             rot = quat.lmat(quat.conj(self.goal_orientation))[1:] @ st['dq'][-1, mdl.ee_body]
             goal = np.vstack([goal, rot])

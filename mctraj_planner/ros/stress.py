@@ -38,6 +38,10 @@ start (any answer but ``BUSY``) must be there, complete, with the same error
 code. Each scenario returns figures and checks; a check of kind ``answer``
 is a guarantee (it fails the run), one of kind ``target`` is a goal that a
 loaded machine may miss (reported only).
+
+This module is the run itself and reads top to bottom: the plumbing, then one
+method per scenario in the order above. The problems are
+:mod:`.stress_problems`'s, the report and the log check :mod:`.stress_report`'s.
 """
 
 import dataclasses
@@ -48,18 +52,25 @@ import signal
 import statistics
 import threading
 import time
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Tuple
 
-from mctraj_planner.core import kinematics
-from mctraj_planner.core import mechanism
 from mctraj_planner.errors import ErrorCode
-from mctraj_planner.log import reader as log_reader
 from mctraj_planner.ros import client as ros_client
 from mctraj_planner.ros import stress_probe
 from mctraj_planner.ros.stress_client import Answer
 from mctraj_planner.ros.stress_client import Harness
 from mctraj_planner.ros.stress_node import NodeProcess
 from mctraj_planner.ros.stress_node import UsageSampler
+from mctraj_planner.ros.stress_problems import Problems
+from mctraj_planner.ros.stress_problems import SOAK_CYCLE
+from mctraj_planner.ros.stress_problems import UNREACHABLE
+from mctraj_planner.ros.stress_report import check_logs
+from mctraj_planner.ros.stress_report import code_counts
+from mctraj_planner.ros.stress_report import error_name
+from mctraj_planner.ros.stress_report import percentiles
+from mctraj_planner.ros.stress_report import Report
+from mctraj_planner.ros.stress_report import rss_curve
+from mctraj_planner.ros.stress_report import write_rss
 import numpy as np
 
 SCENARIOS = ('storm', 'concurrency', 'soak', 'faults')
@@ -131,138 +142,6 @@ def quick_options(workdir: pathlib.Path, domain_id: int = 0) -> StressOptions:
     """Return the short run of the test command (every scenario, small counts)."""
     return StressOptions(workdir=pathlib.Path(workdir), storm=50, spread=5, spread_time=1.0,
                          duration=3.0, clients=4, solves=20, domain_id=domain_id)
-
-
-@dataclasses.dataclass
-class Check:
-    """One verdict of a scenario: ``kind`` ``answer`` (a guarantee) or ``target``."""
-
-    scenario: str
-    name: str
-    ok: bool
-    detail: str
-    kind: str = 'answer'
-
-
-class Report:
-    """The figures (scenario -> name -> value) and checks of a run."""
-
-    def __init__(self):
-        self.figures: Dict[str, Dict[str, object]] = {}
-        self.checks: List[Check] = []
-
-    def figure(self, scenario: str, name: str, value) -> None:
-        """Record one figure."""
-        self.figures.setdefault(scenario, {})[name] = value
-
-    def check(self, scenario: str, name: str, ok: bool, detail: str,
-              kind: str = 'answer') -> None:
-        """Record one check."""
-        self.checks.append(Check(scenario, name, bool(ok), detail, kind))
-
-    @property
-    def success(self) -> bool:
-        """Tell whether every guarantee held (targets do not count)."""
-        return all(c.ok for c in self.checks if c.kind == 'answer')
-
-    def as_dict(self) -> dict:
-        """Return the JSON form: ``success``, ``figures``, ``checks``."""
-        return {'success': self.success, 'figures': self.figures,
-                'checks': [dataclasses.asdict(c) for c in self.checks]}
-
-
-# --------------------------------------------------------------------------- problems
-
-
-def percentiles(values: Sequence[float]) -> Dict[str, Optional[float]]:
-    """Return p50, p90, p99 and max of ``values`` in ms (None if empty)."""
-    if not values:
-        return dict.fromkeys(('p50_ms', 'p90_ms', 'p99_ms', 'max_ms'))
-    ordered = np.sort(np.asarray(values, dtype=float)) * 1000.0
-    return {'p50_ms': round(float(np.percentile(ordered, 50)), 1),
-            'p90_ms': round(float(np.percentile(ordered, 90)), 1),
-            'p99_ms': round(float(np.percentile(ordered, 99)), 1),
-            'max_ms': round(float(ordered[-1]), 1)}
-
-
-def _reach(model, fraction: float, angles_deg: Sequence[float]) -> List[float]:
-    """Return the end-effector position at ``fraction`` of the joint angles (degrees)."""
-    theta = np.deg2rad(np.asarray(angles_deg, dtype=float)) * fraction
-    poses = kinematics.forward_kinematics(model, theta + _start_angles(model))
-    return [float(v) for v in kinematics.end_effector_position(model, poses)]
-
-
-def _start_angles(model) -> np.ndarray:
-    start = model.settings.get('start') or {}
-    return np.array([float(start.get(name, 0.0)) for name in model.joint_names])
-
-
-class Problems:
-    """
-    The cheap problems of the run: goals by forward kinematics of joint angles.
-
-    Arm goals are the end-effector positions at a fraction (at most 0.3) of
-    the arm's default goal angles, reached at rest; acrobot goals at small
-    swings from hanging down, with a free final velocity (at rest, an acrobot
-    with one motor can hold only configurations with its centre of mass below
-    the pivot). Few knots suffice for both. Unreachable goals lie far outside
-    either robot.
-    """
-
-    ARM_ANGLES = (0.0, 45.0, 90.0, -70.0, 90.0, 45.0)
-    ACROBOT_ANGLES = (16.0, 12.0)
-
-    def __init__(self, seed: int):
-        self.models = {name: mechanism.load_robot(name) for name in ('acrobot', 'arm')}
-        self.rng = np.random.default_rng(seed)
-
-    def frame(self, robot: str) -> str:
-        """Return the planning frame of ``robot``."""
-        return self.models[robot].root_frame
-
-    def goal(self, robot: str, fraction: float) -> List[float]:
-        """Return a reachable goal of ``robot`` at ``fraction`` of its motion."""
-        angles = self.ARM_ANGLES if robot == 'arm' else self.ACROBOT_ANGLES
-        return _reach(self.models[robot], fraction, angles)
-
-    # Range of the random fractions of the motion per robot.
-    FRACTIONS = {'arm': (0.1, 0.3), 'acrobot': (0.5, 1.0)}
-
-    def random_goal(self, robot: str) -> List[float]:
-        """Return a reachable goal at a random fraction in :data:`FRACTIONS`."""
-        return self.goal(robot, float(self.rng.uniform(*self.FRACTIONS[robot])))
-
-    def request(self, robot: str, position: Sequence[float], knots: int,
-                timeout: float = 0.0, frame: Optional[str] = None):
-        """Return a ``PlanTrajectory.Request`` (duration: the robot's default)."""
-        goal = ros_client.pose_stamped(self.frame(robot) if frame is None else frame, position)
-        return ros_client.plan_request(robot, goal, False, 0.0, knots, timeout,
-                                       terminal='free' if robot == 'acrobot' else '')
-
-    def end_point(self, robot: str, joint_names: Sequence[str],
-                  positions: Sequence[float]) -> List[float]:
-        """Return the end-effector position of a trajectory's final joint angles."""
-        model = self.models[robot]
-        by_name = dict(zip(joint_names, positions))
-        theta = np.array([by_name.get(name, 0.0) for name in model.joint_names])
-        return [float(v) for v in kinematics.end_effector_position(
-            model, kinematics.forward_kinematics(model, theta))]
-
-
-# Soak: (label, robot, fraction of the motion or None for unreachable, knots, timeout).
-SOAK_CYCLE = (
-    ('arm 21 knots', 'arm', 0.2, 21, 0.0),
-    ('acrobot 31 knots', 'acrobot', 0.6, 31, 0.0),
-    ('arm 15 knots', 'arm', 0.3, 15, 0.0),
-    ('acrobot 41 knots', 'acrobot', 1.0, 41, 0.0),
-    ('arm 25 knots', 'arm', 0.15, 25, 0.0),
-    ('arm unreachable', 'arm', None, 21, 0.0),
-    ('arm 11 knots', 'arm', 0.3, 11, 0.0),
-    ('acrobot tiny timeout', 'acrobot', 1.0, 31, 0.01),
-    ('arm 31 knots', 'arm', 0.15, 31, 0.0),
-    ('acrobot unreachable', 'acrobot', None, 21, 0.0),
-)
-UNREACHABLE = {'arm': (5.0, 0.0, 0.0), 'acrobot': (0.0, 0.0, 3.0)}
 
 
 # --------------------------------------------------------------------------- scenarios
@@ -451,7 +330,7 @@ class Run:
         self._usage_figures('concurrency', before, since)
         flat = [a for per in answers for a in per]
         hung = [a for a in flat if a.answered is None]
-        codes = _code_counts(flat)
+        codes = code_counts(flat)
         report.figure('concurrency', 'calls', len(flat))
         report.figure('concurrency', 'calls_per_s', round(len(flat) / elapsed, 2))
         report.figure('concurrency', 'answers', codes)
@@ -493,20 +372,20 @@ class Run:
         usage['end'] = self.node.usage()
         self._usage_figures('soak', before, since)
         report.figure('soak', 'solves', len(answers))
-        report.figure('soak', 'answers', _code_counts(answers))
+        report.figure('soak', 'answers', code_counts(answers))
         report.figure('soak', 'usage', {
             stage: {'node': value['node'], 'workers': value['workers'],
                     'total_rss_mb': value['total_rss_mb']} for stage, value in usage.items()})
         report.check('soak', 'every call answered', all(a.answered is not None for a in answers),
                      f'{sum(a.answered is not None for a in answers)} of {len(answers)}')
-        mixed = {label: sorted(_name(c) for c in codes) for label, codes in outcomes.items()
+        mixed = {label: sorted(error_name(c) for c in codes) for label, codes in outcomes.items()
                  if len(codes) > 1}
         report.check('soak', 'each problem answers the same way every time', not mixed,
                      f'differing: {mixed}' if mixed else
-                     ', '.join(f'{label}: {_name(next(iter(codes)))}'
+                     ', '.join(f'{label}: {error_name(next(iter(codes)))}'
                                for label, codes in outcomes.items()))
         self._drift(answers)
-        _write_rss(options.workdir / 'soak_rss.csv', rss)
+        write_rss(options.workdir / 'soak_rss.csv', rss)
         report.figure('soak', 'rss_curve_mb', rss_curve(rss, len(SOAK_CYCLE)))
         warm = usage.get('first_cycle')
         if warm is not None:
@@ -574,7 +453,7 @@ class Run:
         ok = answer.code == int(expected)
         if expected == ErrorCode.CANCELLED and answer.response is not None:
             ok = ok and 'the planner shut down' in answer.response.message
-        return {'expected': expected.name, 'answer': _name(answer.code), 'ok': ok,
+        return {'expected': expected.name, 'answer': error_name(answer.code), 'ok': ok,
                 'message': '' if answer.response is None else answer.response.message[:160],
                 'answer_ms': None if answer.answered is None or since is None
                 else round((answer.answered - since) * 1000.0, 1)}
@@ -629,43 +508,10 @@ class Run:
         thread.join()
         return holder[0], signalled if iterating is not None else None
 
-    # ----------------------------------------------------------------------- log
-
     def check_log(self) -> None:
-        """After the node exited: every started solve is in its logs, complete, same code."""
-        report = self.report
-        files = sorted((self.options.workdir / 'logs').glob('*.mcap'))
-        solves = {}
-        for solve in log_reader.iter_solves(files):
-            solves[solve.solve_id] = solve
-        incomplete = [sid for sid, s in solves.items() if not s.complete]
-        started = [(scenario, a) for scenario, a in self.answers
-                   if a.response is not None and a.code != ErrorCode.BUSY]
-        missing = [a.solve_id for _, a in started if a.solve_id not in solves]
-        differing = [a.solve_id for _, a in started if a.solve_id in solves
-                     and solves[a.solve_id].complete
-                     and int(solves[a.solve_id].summary.error_code) != a.code]
-        sources = {}
-        for solve in solves.values():
-            source = solve.request.source if solve.request is not None else '?'
-            sources[source] = sources.get(source, 0) + 1
-        report.figure('log', 'files', len(files))
-        report.figure('log', 'solves', len(solves))
-        report.figure('log', 'solves_by_source', sources)
-        report.figure('log', 'incomplete', len(incomplete))
-        report.check('log', 'every started call is logged with its answer',
-                     not missing and not differing,
-                     f'{len(started)} calls started a solve; missing {missing[:5]}, '
-                     f'different code {differing[:5]}')
-        report.check('log', 'no incomplete solve', not incomplete, f'incomplete: {incomplete[:5]}')
-        if 'faults' in self.options.only:
-            cancelled = [a for s, a in self.answers if s == 'faults' and a.label == 'SIGTERM']
-            logged = solves.get(cancelled[0].solve_id) if cancelled else None
-            ok = logged is not None and logged.complete and logged.summary.iterations > 0
-            report.check('log', 'the solve stopped by SIGTERM is logged with its iterations',
-                         ok, 'not logged' if logged is None else
-                         f'{logged.summary.iterations} iterations, '
-                         f'{logged.summary.wall_time:.2f} s')
+        """After the node exited: every started solve is in its logs (:func:`.check_logs`)."""
+        check_logs(self.report, self.options.workdir / 'logs', self.answers,
+                   'faults' in self.options.only)
 
     # ----------------------------------------------------------------------- run
 
@@ -703,66 +549,6 @@ class _Prober(stress_probe.Prober):
         worst = max(service['max_ms'] or math.inf, parameter['max_ms'] or math.inf)
         report.check(scenario, f'answered within {LATENCY_TARGET * 1000:g} ms',
                      worst <= LATENCY_TARGET * 1000.0, f'slowest {worst:g} ms', kind='target')
-
-
-def rss_curve(rss: Sequence[Tuple[float, float]], first: int,
-              points: int = 8) -> Dict[str, object]:
-    """
-    Return the soak's resident memory at evenly spaced solves and its growth per half.
-
-    Parameters
-    ----------
-    rss : sequence of (float, float)
-        Node and workers' resident MB after each solve, in order.
-    first : int
-        Solves of the first cycle (the caches fill there; growth is counted after).
-    points : int
-        Solves sampled besides the end of the first cycle.
-
-    Returns
-    -------
-    dict
-        ``workers`` and ``node``: ``[solve, MB]`` pairs (solves counted from 1);
-        ``growth_mb``: the workers' growth from the first cycle's end to the
-        midpoint and from the midpoint to the end (a curve that levels off has a
-        second half much smaller than the first); empty before a second cycle.
-
-    """
-    if len(rss) <= first:
-        return {}
-    spaced = np.linspace(first - 1, len(rss) - 1, points + 1)
-    marks = sorted({first - 1, *(int(i) for i in spaced)})
-    middle = (first - 1 + len(rss) - 1) // 2
-    workers = [row[1] for row in rss]
-    return {
-        'workers': [[i + 1, workers[i]] for i in marks],
-        'node': [[i + 1, rss[i][0]] for i in marks],
-        'growth_mb': {'first_half': round(workers[middle] - workers[first - 1], 1),
-                      'second_half': round(workers[-1] - workers[middle], 1)},
-    }
-
-
-def _write_rss(path: pathlib.Path, rss: Sequence[Tuple[float, float]]) -> None:
-    """Write the soak's resident memory per solve (``solve,node_mb,workers_mb``)."""
-    lines = ['solve,node_mb,workers_mb']
-    lines += [f'{i + 1},{node},{workers}' for i, (node, workers) in enumerate(rss)]
-    path.write_text('\n'.join(lines) + '\n')
-
-
-def _name(code) -> str:
-    if code is None:
-        return 'NO_ANSWER'
-    try:
-        return ErrorCode(code).name
-    except ValueError:
-        return f'ERROR_{code}'
-
-
-def _code_counts(answers) -> Dict[str, int]:
-    counts = {}
-    for answer in answers:
-        counts[_name(answer.code)] = counts.get(_name(answer.code), 0) + 1
-    return counts
 
 
 def run(options: StressOptions) -> Tuple[Report, Optional[str]]:

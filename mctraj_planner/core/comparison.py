@@ -391,38 +391,60 @@ def run_job(job):
     out.pop('urdf')
     out['coordinates'], out['hessian'] = FORMULATIONS[job.formulation]
     iterations = []
-    results = []
-    warm = None
     try:
-        split = {}
-        if job.warm_from:
-            warm = planner.plan(_request(job, planner, formulation=job.warm_from))
-            out.update(warm_from_status=warm.code.name.lower(),
-                       warm_from_iterations=warm.stats.iterations, warm_from_cost=warm.stats.cost)
-        if job.instrument and job.repeat <= 1 and not job.trace:
-            # One solve gives every figure (its timings include Ipopt's output file).
-            result, split = bench.instrumented_split(planner,
-                                                     _request(job, planner, warm_start=warm))
-            results.append(result)
-        else:
-            for i in range(max(1, job.repeat)):
-                results.append(planner.plan(
-                    _request(job, planner, warm_start=warm),
-                    on_iteration=iterations.append if i == 0 else None))
-                if not results[0].success:
-                    # A failed solve repeats identically (to its limit): one run measures it.
-                    break
-            if job.instrument and results[0].success:
-                split = bench.instrumented_split(planner,
-                                                 _request(job, planner, warm_start=warm))[1]
+        results, split = _solves(job, planner, out, iterations)
     except MctrajError as exc:
         out.update({'status': exc.code.name.lower(), 'success': False, 'message': exc.message})
         return out
+    out.update(_figures(results))
+    out.update(split)
+    out['cpu_time_s'] = time.process_time() - cpu_start
+    if job.trace:
+        out['trace'] = _trace(job, results[0], iterations)
+    return out
+
+
+def _solves(job, planner, out, iterations):
+    """
+    Run the solves of one job (:func:`run_job`); return ``(results, split)``.
+
+    The warm-start solve first (its figures go into ``out``), then one
+    instrumented solve, or ``job.repeat`` timed ones (the first one's
+    iterations appended to ``iterations``) and an instrumented one after a
+    success; a failed solve is not repeated. ``split`` holds the keys of
+    ``bench.instrumented_split`` (empty without ``instrument``).
+    """
+    split = {}
+    results = []
+    warm = None
+    if job.warm_from:
+        warm = planner.plan(_request(job, planner, formulation=job.warm_from))
+        out.update(warm_from_status=warm.code.name.lower(),
+                   warm_from_iterations=warm.stats.iterations, warm_from_cost=warm.stats.cost)
+    if job.instrument and job.repeat <= 1 and not job.trace:
+        # One solve gives every figure (its timings include Ipopt's output file).
+        result, split = bench.instrumented_split(planner,
+                                                 _request(job, planner, warm_start=warm))
+        return [result], split
+    for i in range(max(1, job.repeat)):
+        results.append(planner.plan(
+            _request(job, planner, warm_start=warm),
+            on_iteration=iterations.append if i == 0 else None))
+        if not results[0].success:
+            # A failed solve repeats identically (to its limit): one run measures it.
+            break
+    if job.instrument and results[0].success:
+        split = bench.instrumented_split(planner, _request(job, planner, warm_start=warm))[1]
+    return results, split
+
+
+def _figures(results):
+    """Return the row figures of a job's solves (:func:`run_job`): the first's, medians."""
     first = results[0]
     s = first.stats
     solve = [r.stats.time_callbacks + r.stats.time_ipopt for r in results]
     cpu_solve = statistics.median(r.stats.time_solve_cpu for r in results)
-    out.update({
+    return {
         'status': _status(first), 'success': all(r.success for r in results),
         'message': first.message, 'iterations': s.iterations, 'cost': s.cost,
         'ee_error': s.ee_error, 'max_violation': s.max_violation, 'fidelity': s.fidelity,
@@ -436,21 +458,21 @@ def run_job(job):
         'time_ipopt_s': statistics.median(r.stats.time_ipopt for r in results),
         'time_per_iteration_ms': 1e3 * statistics.median(solve) / max(1, s.iterations),
         'cpu_solve_s': cpu_solve, 'cpu_per_iteration_ms': 1e3 * cpu_solve / max(1, s.iterations),
-    })
-    out.update(split)
-    out['cpu_time_s'] = time.process_time() - cpu_start
-    if job.trace:
-        out['trace'] = {
-            'iteration': [it.iteration for it in iterations],
-            'objective': [it.objective for it in iterations],
-            'inf_pr': [it.inf_pr for it in iterations],
-            'inf_du': [it.inf_du for it in iterations],
-            'restoration': [it.restoration for it in iterations],
-            'times': first.times.tolist(), 'ee_positions': first.ee_positions.tolist(),
-            'torques': first.torques.tolist(),
-            'actuated_joint_names': list(first.actuated_joint_names),
-            'goal': list(job.goal)}
-    return out
+    }
+
+
+def _trace(job, first, iterations):
+    """Return the ``trace`` of a job (:func:`run_job`): its iterations and its plan."""
+    return {
+        'iteration': [it.iteration for it in iterations],
+        'objective': [it.objective for it in iterations],
+        'inf_pr': [it.inf_pr for it in iterations],
+        'inf_du': [it.inf_du for it in iterations],
+        'restoration': [it.restoration for it in iterations],
+        'times': first.times.tolist(), 'ee_positions': first.ee_positions.tolist(),
+        'torques': first.torques.tolist(),
+        'actuated_joint_names': list(first.actuated_joint_names),
+        'goal': list(job.goal)}
 
 
 def default_jobs_count():

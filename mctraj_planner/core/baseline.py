@@ -11,11 +11,17 @@ convert to pinocchio configurations only through
 :func:`urdf.to_pinocchio_q`.
 """
 
+from typing import Optional, Tuple, TYPE_CHECKING
+
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import urdf
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
+from numpy.typing import ArrayLike
 import pinocchio
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
 STEP_COUNT_TOLERANCE = 1e-9
 IK_TOLERANCE = 1e-10
@@ -45,7 +51,9 @@ def _torque_function(model, torques):
     return lambda t: constant
 
 
-def simulate_minimal(model, theta0, dtheta0, torques, duration, h):
+def simulate_minimal(model: 'MechanismModel', theta0: ArrayLike, dtheta0: ArrayLike,
+                     torques: ArrayLike, duration: float,
+                     h: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Integrate the joint-space dynamics (pinocchio ABA) with classic RK4.
 
@@ -100,7 +108,7 @@ def simulate_minimal(model, theta0, dtheta0, torques, duration, h):
     return times, theta, dtheta
 
 
-def energy_minimal(model, theta, dtheta):
+def energy_minimal(model: 'MechanismModel', theta: ArrayLike, dtheta: ArrayLike) -> np.ndarray:
     """
     Total mechanical energy (kinetic + potential) from pinocchio.
 
@@ -132,7 +140,7 @@ def energy_minimal(model, theta, dtheta):
     return out.reshape(theta.shape[:-1])
 
 
-def static_torques(model, theta):
+def static_torques(model: 'MechanismModel', theta: ArrayLike) -> np.ndarray:
     """
     Joint torques holding the robot at rest against gravity (RNEA, v = a = 0).
 
@@ -174,8 +182,10 @@ def _ee_error_and_jacobian(model, data, theta, target, target_rotation):
     return np.concatenate([error, rotation_error]), np.vstack([jac_point, jac_rotation])
 
 
-def inverse_kinematics(model, target, q_init, orientation=None, tol=IK_TOLERANCE,
-                       max_iter=IK_MAX_ITERATIONS, damping=IK_DAMPING, max_step=IK_MAX_STEP):
+def inverse_kinematics(model: 'MechanismModel', target: ArrayLike, q_init: ArrayLike,
+                       orientation: Optional[ArrayLike] = None, tol: float = IK_TOLERANCE,
+                       max_iter: int = IK_MAX_ITERATIONS, damping: float = IK_DAMPING,
+                       max_step: float = IK_MAX_STEP) -> Tuple[np.ndarray, float]:
     """
     End-effector inverse kinematics by damped least squares.
 

@@ -20,9 +20,15 @@ connects parent body ``joint_parent[j]`` (-1 = the fixed world) to child
 ``joint_child[j]``; ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)``.
 """
 
+from typing import Tuple, TYPE_CHECKING
+
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import H, T
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
 WORLD_POSE = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 WORLD_POSE.setflags(write=False)
@@ -40,7 +46,7 @@ def _mt(m):
 # Discrete Lagrangian, eqs. (26), (27), (35b) with docs/method.md §7-§11.
 # --------------------------------------------------------------------------
 
-def relative_attitude(q1, q2):
+def relative_attitude(q1: ArrayLike, q2: ArrayLike) -> np.ndarray:
     """
     ``psi = q1* (x) q2``; the midpoint angular velocity is ``(2/h) vec(psi)``.
 
@@ -49,7 +55,8 @@ def relative_attitude(q1, q2):
     return quat.mul(quat.conj(q1), q2)
 
 
-def discrete_lagrangian(model, x1, x2, h):
+def discrete_lagrangian(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike,
+                        h: float) -> np.ndarray:
     """
     Midpoint discrete Lagrangian, eq. (35b) with docs/method.md §7-§10; (..., nb).
 
@@ -65,7 +72,7 @@ def discrete_lagrangian(model, x1, x2, h):
     return h * (kin - pot)
 
 
-def dlt1(model, x1, x2, h):
+def dlt1(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike, h: float) -> np.ndarray:
     """
     ``D1 L_d(x1, x2)`` mapped by ``G(x1)^T``, eq. (26) with docs/method.md §7-§11.
 
@@ -94,7 +101,7 @@ def dlt1(model, x1, x2, h):
     return _dlt(model, x1, x2, h, -1.0)
 
 
-def dlt2(model, x1, x2, h):
+def dlt2(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike, h: float) -> np.ndarray:
     """``D2 L_d(x1, x2)`` mapped by ``G(x2)^T``, eq. (27); ``(2/h)(s J u - u x J u)``."""
     return _dlt(model, x1, x2, h, 1.0)
 
@@ -123,7 +130,8 @@ def _dlt_rot_dpsi(model, psi, h, sign):
     return (2.0 / h) * out
 
 
-def dlt_jacobians(model, x1, x2, h):
+def dlt_jacobians(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike,
+                  h: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """
     Jacobians of dlt1 and dlt2 in x1 and x2 (raw 7-vectors).
 
@@ -150,7 +158,8 @@ def dlt_jacobians(model, x1, x2, h):
     return tuple(blocks)
 
 
-def psi_chain_hessian(q1, q2, grad_psi, hess_psi):
+def psi_chain_hessian(q1: ArrayLike, q2: ArrayLike, grad_psi: ArrayLike,
+                      hess_psi: ArrayLike) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian in (q1, q2) of ``g(psi(q1, q2))`` from g's psi-derivatives.
 
@@ -171,7 +180,8 @@ def psi_chain_hessian(q1, q2, grad_psi, hess_psi):
     return h11, h12, h22
 
 
-def dlt_hessian(model, x1, x2, h, mu1, mu2):
+def dlt_hessian(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike, h: float, mu1: ArrayLike,
+                mu2: ArrayLike) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian of ``mu1 . dlt1(x1, x2) + mu2 . dlt2(x1, x2)`` in the attitudes.
 
@@ -221,7 +231,7 @@ def dlt_hessian(model, x1, x2, h, mu1, mu2):
 # Revolute joints, eq. (22) with docs/method.md §5 and the joint-frame offset q0.
 # --------------------------------------------------------------------------
 
-def parent_child_poses(model, x):
+def parent_child_poses(model: 'MechanismModel', x: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
     """
     Gather parent and child poses per joint; the world is the identity pose.
 
@@ -265,7 +275,7 @@ def _wrench_terms(model, xp, xc, lam):
     return qp, qc, lp, ell, psi, psi_j
 
 
-def joint_constraint(model, xp, xc):
+def joint_constraint(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike) -> np.ndarray:
     """
     Revolute joint constraint, eq. (22) with docs/method.md §5; (..., nj, 5).
 
@@ -280,7 +290,8 @@ def joint_constraint(model, xp, xc):
     return np.concatenate([pos, rot], axis=-1)
 
 
-def joint_constraint_jacobians(model, xp, xc):
+def joint_constraint_jacobians(model: 'MechanismModel', xp: ArrayLike,
+                               xc: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
     """
     Jacobians of :func:`joint_constraint`; each (..., nj, 5, 7).
 
@@ -301,7 +312,8 @@ def joint_constraint_jacobians(model, xp, xc):
     return dp, dc
 
 
-def joint_constraint_hessian(model, xp, xc, mu):
+def joint_constraint_hessian(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike,
+                             mu: ArrayLike) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian of ``mu . joint_constraint`` in the attitudes.
 
@@ -329,7 +341,8 @@ def joint_constraint_hessian(model, xp, xc, mu):
     return hpp, np.broadcast_to(hpc, hpp.shape), hcc
 
 
-def joint_wrench(model, xp, xc, lam):
+def joint_wrench(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike,
+                 lam: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
     """
     Reaction wrenches ``G(x)^T Dc(x)^T lambda`` on parent and child (docs/method.md §12).
 
@@ -363,7 +376,8 @@ def joint_wrench(model, xp, xc, lam):
             np.concatenate([-lp, tc], axis=-1))
 
 
-def joint_wrench_jacobians(model, xp, xc, lam):
+def joint_wrench_jacobians(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike,
+                           lam: ArrayLike) -> Tuple[np.ndarray, ...]:
     """
     Jacobians of :func:`joint_wrench` in q_p, q_c (as 7-columns) and lambda.
 
@@ -408,7 +422,9 @@ def joint_wrench_jacobians(model, xp, xc, lam):
     return wp_dxp, wp_dxc, wc_dxp, wc_dxc, wp_dlam, wc_dlam
 
 
-def joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c):
+def joint_wrench_hessian(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike, lam: ArrayLike,
+                         mu_p: ArrayLike,
+                         mu_c: ArrayLike) -> Tuple[np.ndarray, ...]:
     """
     Hessian of ``mu_p . wp + mu_c . wc`` (see :func:`joint_wrench`).
 
@@ -466,7 +482,7 @@ def joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c):
 # Actuation, eqs. (23)-(24) with docs/method.md §6, and the DEL residual, eq. (25)/(41).
 # --------------------------------------------------------------------------
 
-def actuation_matrix(model):
+def actuation_matrix(model: 'MechanismModel') -> np.ndarray:
     """
     Map of actuated joint torques to body wrenches; shape (nb, 6, nu).
 
@@ -488,20 +504,21 @@ def actuation_matrix(model):
     return b
 
 
-def incidence(model):
+def incidence(model: 'MechanismModel') -> Tuple[np.ndarray, np.ndarray]:
     """Body-joint incidence ``(S_parent, S_child)``, each (nb, nj) of 0/1 (world dropped)."""
     bodies = np.arange(model.nb)[:, None]
     return ((bodies == model.joint_parent).astype(float),
             (bodies == model.joint_child).astype(float))
 
 
-def body_wrench(model, wp, wc):
+def body_wrench(model: 'MechanismModel', wp: ArrayLike, wc: ArrayLike) -> np.ndarray:
     """Sum joint wrenches (..., nj, 6) onto bodies; (..., nb, 6)."""
     sp, sc = incidence(model)
     return np.einsum('bj,...jk->...bk', sp, wp) + np.einsum('bj,...jk->...bk', sc, wc)
 
 
-def del_residual(model, x, u, lam, h):
+def del_residual(model: 'MechanismModel', x: ArrayLike, u: ArrayLike, lam: ArrayLike,
+                 h: float) -> np.ndarray:
     """
     Discrete Euler-Lagrange residual, eq. (25)/(41) with docs/method.md §12-§13.
 
@@ -534,6 +551,6 @@ def del_residual(model, x, u, lam, h):
     return d2 + d1 + 0.5 * h * bu + h * body_wrench(model, wp, wc)
 
 
-def unit_norm(q):
+def unit_norm(q: ArrayLike) -> np.ndarray:
     """Unit-norm constraint ``q^T q - 1``; (...,)."""
     return np.sum(q * q, axis=-1) - 1.0

@@ -14,12 +14,13 @@ leading axes.
 
 from mctraj_planner.core import quaternion
 import numpy as np
+from numpy.typing import ArrayLike
 
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 IDENTITY.setflags(write=False)
 
 
-def compose(x1, x2):
+def compose(x1: ArrayLike, x2: ArrayLike) -> np.ndarray:
     """
     Pose composition as the paper defines it, eq. (13) (docs/method.md §2).
 
@@ -40,7 +41,7 @@ def compose(x1, x2):
                            quaternion.mul(x1[..., 3:], x2[..., 3:])], axis=-1)
 
 
-def error_jacobian(x):
+def error_jacobian(x: ArrayLike) -> np.ndarray:
     """
     Error-state Jacobian ``G(x) = blkdiag(I3, 1/2 L(q) H)``, eq. (16) (docs/method.md §3).
 
@@ -63,7 +64,7 @@ def error_jacobian(x):
     return out
 
 
-def integrate(x, dx):
+def integrate(x: ArrayLike, dx: ArrayLike) -> np.ndarray:
     """
     Retraction ``[r + dr; q (x) cayley(dphi)]`` (the Newton/solver update).
 
@@ -85,7 +86,7 @@ def integrate(x, dx):
                            quaternion.mul(x[..., 3:], quaternion.cayley(dx[..., 3:]))], axis=-1)
 
 
-def difference(x1, x2):
+def difference(x1: ArrayLike, x2: ArrayLike) -> np.ndarray:
     """
     Inverse of :func:`integrate`: dx with ``integrate(x1, dx) = x2``.
 
@@ -108,7 +109,7 @@ def difference(x1, x2):
     return np.concatenate([x2[..., :3] - x1[..., :3], quaternion.cayley_inv(dq)], axis=-1)
 
 
-def transform_point(x, p):
+def transform_point(x: ArrayLike, p: ArrayLike) -> np.ndarray:
     """
     Express a point given in the pose's frame in the outer frame.
 

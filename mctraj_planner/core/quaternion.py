@@ -17,6 +17,7 @@ derivatives along ``q (x) cayley(phi)``.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 H = np.vstack([np.zeros((1, 3)), np.eye(3)])
 H.setflags(write=False)
@@ -57,22 +58,22 @@ def _linear_map(v, basis, n):
     return (v.reshape(-1, v.shape[-1]) @ basis).reshape(v.shape[:-1] + (n, n))
 
 
-def skew(v):
+def skew(v: ArrayLike) -> np.ndarray:
     """Return ``[v]x`` with ``[v]x w = v x w``; shape (..., 3, 3)."""
     return _linear_map(v, _SKEW_BASIS, 3)
 
 
-def lmat(q):
+def lmat(q: ArrayLike) -> np.ndarray:
     """Left-multiplication matrix L(q), eq. (4): ``L(q) p = q (x) p``; (..., 4, 4)."""
     return _linear_map(q, _L_BASIS, 4)
 
 
-def rmat(q):
+def rmat(q: ArrayLike) -> np.ndarray:
     """Right-multiplication matrix R(q), eq. (5) (docs/method.md §1): ``R(q) p = p (x) q``."""
     return _linear_map(q, _R_BASIS, 4)
 
 
-def cross(a, b):
+def cross(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     """
     Return ``a x b`` for 3-vectors broadcast over leading axes; (..., 3).
 
@@ -88,7 +89,7 @@ def cross(a, b):
     return out
 
 
-def mul(p, q):
+def mul(p: ArrayLike, q: ArrayLike) -> np.ndarray:
     """
     Return the Hamilton product ``p (x) q``, eq. (3); shape (..., 4).
 
@@ -99,18 +100,18 @@ def mul(p, q):
     return (outer.reshape(-1, 16) @ _PRODUCT).reshape(outer.shape[:-1])
 
 
-def conj(q):
+def conj(q: ArrayLike) -> np.ndarray:
     """Conjugate ``q* = T q``; shape (..., 4)."""
     return np.asarray(q, dtype=float) * _CONJ
 
 
-def pure(v):
+def pure(v: ArrayLike) -> np.ndarray:
     """Embed a 3-vector as the pure quaternion ``H v = [0; v]``; (..., 4)."""
     v = np.asarray(v, dtype=float)
     return np.concatenate([np.zeros(v.shape[:-1] + (1,)), v], axis=-1)
 
 
-def rotmat(q):
+def rotmat(q: ArrayLike) -> np.ndarray:
     """
     Rotation matrix ``A(q) = H^T L(q) R(q)^T H``, eq. (5); (..., 3, 3).
 
@@ -122,12 +123,12 @@ def rotmat(q):
     return (outer.reshape(-1, 16) @ _ROTMAT).reshape(q.shape[:-1] + (3, 3))
 
 
-def rotate(q, p):
+def rotate(q: ArrayLike, p: ArrayLike) -> np.ndarray:
     """``A(q) p`` (the vector part of ``q (x) [0; p] (x) q*``); (..., 3)."""
     return np.einsum('...ij,...j->...i', rotmat(q), p)
 
 
-def drotate_dq(q, p):
+def drotate_dq(q: ArrayLike, p: ArrayLike) -> np.ndarray:
     """
     Jacobian of ``A(q) p`` with respect to the 4-vector q; (..., 3, 4).
 
@@ -138,7 +139,7 @@ def drotate_dq(q, p):
     return m[..., 1:, :]
 
 
-def rotate_hess(p, w):
+def rotate_hess(p: ArrayLike, w: ArrayLike) -> np.ndarray:
     """
     Hessian in q of ``w^T A(q) p``; (..., 4, 4), constant in q.
 
@@ -149,7 +150,7 @@ def rotate_hess(p, w):
     return s + np.swapaxes(s, -1, -2)
 
 
-def product_cross_hess(w):
+def product_cross_hess(w: ArrayLike) -> np.ndarray:
     """
     Mixed Hessian of ``w^T (a (x) b)``: ``d2/da db^T = L(w) T``; (..., 4, 4).
 
@@ -158,7 +159,7 @@ def product_cross_hess(w):
     return lmat(w) @ T
 
 
-def cayley(phi):
+def cayley(phi: ArrayLike) -> np.ndarray:
     """
     Scaled Cayley map ``[1; phi/2] / sqrt(1 + |phi|^2/4)``; (..., 4).
 
@@ -170,18 +171,18 @@ def cayley(phi):
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
-def cayley_inv(q):
+def cayley_inv(q: ArrayLike) -> np.ndarray:
     """Inverse scaled Cayley map ``phi = 2 v / s``; (..., 3)."""
     q = np.asarray(q, dtype=float)
     return 2.0 * q[..., 1:] / q[..., :1]
 
 
-def attitude_jacobian(q):
+def attitude_jacobian(q: ArrayLike) -> np.ndarray:
     """``G(q) = 1/2 L(q) H``, the attitude part of G(x) (docs/method.md §3); (..., 4, 3)."""
     return 0.5 * lmat(q)[..., :, 1:]
 
 
-def attitude_jacobian_t_grad(b):
+def attitude_jacobian_t_grad(b: ArrayLike) -> np.ndarray:
     """
     ``d(G(q)^T b)/dq = 1/2 H^T R(b) T``, the attitude part of grad G; (..., 3, 4).
 
@@ -190,14 +191,14 @@ def attitude_jacobian_t_grad(b):
     return 0.5 * (rmat(b) @ T)[..., 1:, :]
 
 
-def axis_angle(axis, angle):
+def axis_angle(axis: ArrayLike, angle: ArrayLike) -> np.ndarray:
     """Return the unit quaternion of a rotation by ``angle`` about ``axis``; (..., 4)."""
     axis = np.asarray(axis, dtype=float)
     half = 0.5 * np.asarray(angle, dtype=float)[..., None]
     return np.concatenate([np.cos(half), np.sin(half) * axis], axis=-1)
 
 
-def from_rotmat(m):
+def from_rotmat(m: ArrayLike) -> np.ndarray:
     """Return the unit quaternion (scalar first, s >= 0) of rotation matrices; (..., 4)."""
     m = np.asarray(m, dtype=float)
     tr = np.trace(m, axis1=-2, axis2=-1)

@@ -10,11 +10,17 @@ attitude update is ``q (x) cayley(dphi)``, so quaternions stay unit without
 projection.
 """
 
+from typing import Callable, Optional, Tuple, TYPE_CHECKING
+
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import pose
 from mctraj_planner.core.deadline import CHECK_EVERY
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
 NEWTON_TOL = 1e-12
 NEWTON_MAX_ITER = 25
@@ -32,7 +38,9 @@ def _scatter_rows(model, blocks_p, blocks_c):
     return out.reshape(6 * nb, nj * k)
 
 
-def step(model, x0, x1, u0, u1, h, lam_guess=None, x2_guess=None):
+def step(model: 'MechanismModel', x0: ArrayLike, x1: ArrayLike, u0: ArrayLike, u1: ArrayLike,
+         h: float, lam_guess: Optional[ArrayLike] = None,
+         x2_guess: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray]:
     """
     One variational-integrator step.
 
@@ -114,7 +122,8 @@ def _check_step_inputs(h, *arrays):
         raise MctrajError(ErrorCode.INVALID_REQUEST, 'simulation inputs must be finite')
 
 
-def simulate(model, x0, x1, u, h, check=None):
+def simulate(model: 'MechanismModel', x0: ArrayLike, x1: ArrayLike, u: ArrayLike, h: float,
+             check: Optional[Callable[[], None]] = None) -> Tuple[np.ndarray, np.ndarray]:
     """
     Roll the variational integrator forward.
 
@@ -176,7 +185,7 @@ def _reaction_matrix(model, x):
     return np.concatenate([b, w.reshape(batch + (6 * model.nb, 5 * model.nj))], axis=-1)
 
 
-def gravity_compensation(model, x):
+def gravity_compensation(model: 'MechanismModel', x: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
     """
     Torques and joint forces that hold the poses x at rest; least squares.
 
@@ -204,7 +213,8 @@ def gravity_compensation(model, x):
     return sol[:model.nu], sol[model.nu:].reshape(model.nj, 5)
 
 
-def inverse_dynamics(model, x, h):
+def inverse_dynamics(model: 'MechanismModel', x: ArrayLike,
+                     h: float) -> Tuple[np.ndarray, np.ndarray]:
     """
     Torques and joint forces under which the poses x satisfy the DEL; least squares.
 

@@ -44,7 +44,8 @@ SUBPROCESS_TIMEOUT = 120.0
 
 REQUIRED_KEYS = ('robot', 'status', 'success', 'iterations', 'wall_time_s', 'cost', 'ee_error',
                  'max_violation', 'n_variables', 'n_constraints', 'nnz_jac', 'nnz_hess')
-BENCH_KEYS = ('median_wall_time_s', 'factorizations_per_iteration', 'time_cyipopt_copies_s',
+BENCH_KEYS = ('median_wall_time_s', 'factorizations_per_iteration',
+              'inertia_corrections_per_iteration', 'time_cyipopt_copies_s',
               'cpu_total_s', 'cpu_callbacks_fraction', 'cpu_copies_fraction',
               'cpu_linear_solver_fraction', 'cpu_ipopt_other_fraction')
 
@@ -240,6 +241,11 @@ def test_bench_json(capsys):
         assert isinstance(entry[key], float) and math.isfinite(entry[key]), f'{key} {entry[key]}'
     assert entry['success'] and entry['median_wall_time_s'] > 0.0, entry
     assert entry['factorizations_per_iteration'] >= 1.0, entry
+    # Every rejected trial factorization (wrong inertia, singular) is one of the factorizations,
+    # and every iteration keeps one: the rest.
+    corrections = entry['inertia_corrections'] + entry['singular_corrections']
+    assert entry['factorizations'] - corrections >= entry['iterations'], entry
+    assert f'{entry["inertia_corrections_per_iteration"]:.2f} inertia corrections/it' in err, err
     assert 0.0 < entry['cpu_callbacks_fraction'] < 1.0, entry
     assert 0.0 < entry['cpu_linear_solver_fraction'] < 1.0, entry
     print(f'bench arm: {entry["iterations"]} iterations, median wall '

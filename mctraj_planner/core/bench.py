@@ -22,6 +22,9 @@ from mctraj_planner.core.types import PlanResult
 BENCH_PROBLEMS = {'acrobot': ('acrobot', None), 'arm': ('arm', None), 'arm_nograv': ('arm', 0.0)}
 
 _FACTORIZATIONS = re.compile(r'Number of trial factorizations performed:\s+(\d+)')
+# A trial factorization Ipopt rejects (ESymSolverStatus: 1 singular, 2 wrong inertia) and
+# repeats with a larger perturbation (delta_w, delta_c): the corrections.
+_REJECTED = re.compile(r'^Factorization failed with retval = ([12])\s*$', re.MULTILINE)
 _TIMER_CPU = re.compile(
     r'^\s*(\S[^.:]*?)\.*:\s+([-\d.e+]+)\s+\(sys:\s+([-\d.e+]+)\s+wall:')
 _TIMER = re.compile(
@@ -67,7 +70,12 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
         The wall time Ipopt spent in function evaluations (our callbacks plus
         cyipopt's value copies), in the linear solver, the rest, and the
         number of factorizations (from Ipopt's detailed output, which this
-        solve writes to a temporary file).
+        solve writes to a temporary file), with the trial factorizations
+        Ipopt rejected and redid: ``inertia_corrections`` (wrong inertia: the
+        Hessian is not positive definite on the constraints' null space, so
+        Ipopt adds ``delta_w I``; Ipopt tries ``delta_w = 0`` first in every
+        iteration, so each such iteration costs at least two) and
+        ``singular_corrections`` (a singular matrix).
 
     """
     with tempfile.TemporaryDirectory() as tmp:
@@ -87,12 +95,17 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
         if m:
             cpu[m.group(1).strip()] = float(m.group(2)) + float(m.group(3))
     factorizations = sum(int(n) for n in _FACTORIZATIONS.findall(text))
+    rejected = _REJECTED.findall(text)
+    iterations = max(result.stats.iterations, 1)
     evals = timers.get('Function Evaluations', float('nan'))
     # MUMPS runs inside the augmented-system solves (its factorization timer stays 0).
     linear = timers.get('StdAugSystemSolverMultiSolve', float('nan'))
     return result, {
         'factorizations': factorizations,
-        'factorizations_per_iteration': factorizations / max(result.stats.iterations, 1),
+        'factorizations_per_iteration': factorizations / iterations,
+        'inertia_corrections': rejected.count('2'),
+        'inertia_corrections_per_iteration': rejected.count('2') / iterations,
+        'singular_corrections': rejected.count('1'),
         'time_function_evaluations_s': evals,
         'time_cyipopt_copies_s': evals - result.stats.time_callbacks,
         'time_linear_solver_s': linear,

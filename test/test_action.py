@@ -21,6 +21,8 @@ import time
 
 from mctraj_planner.core import mechanism
 from mctraj_planner.errors import ErrorCode
+import node_harness
+from node_harness import NodeHarness
 from planner_doubles import HeldPlanner
 from planner_doubles import hold
 from planner_doubles import HOLD_AT
@@ -56,12 +58,7 @@ class Client:
         assert self.action.wait_for_server(timeout_sec=30.0), 'no ~/plan action server'
 
     def spin_until(self, predicate, timeout=30.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() >= deadline:
-                return bool(predicate())
-            self.executor.spin_once(timeout_sec=0.05)
-        return True
+        return node_harness.spin_until(self.executor, predicate, timeout)
 
     def send(self, robot, xyz, **fields):
         """Send a goal; return (goal handle, feedback list of (time, msg))."""
@@ -90,24 +87,11 @@ class Client:
         self.node.destroy_node()
 
 
-class Planner:
+class Planner(NodeHarness):
     """The in-process node spun in a thread."""
 
     def __init__(self, context, node):
-        import threading
-
-        from rclpy.executors import SingleThreadedExecutor
-
-        self.node = node
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
-
-    def close(self):
-        self.executor.shutdown()
-        self.thread.join(10.0)
-        self.node.destroy_node()
+        super().__init__(context, node)
 
 
 @pytest.fixture(scope='module')
@@ -459,10 +443,7 @@ def test_robot_from_a_robot_description_topic(ros_context, tmp_path):
     executor.add_node(publisher_node)
 
     def spin_until(predicate, timeout=60.0):
-        deadline = time.monotonic() + timeout
-        while not predicate() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        return bool(predicate())
+        return node_harness.spin_until(executor, predicate, timeout)
 
     def call(**fields):
         future = service.call_async(PlanTrajectory.Request(
@@ -561,10 +542,7 @@ def test_diagnostics_show_a_worker_restart_as_warn_then_ok(ros_context):
         qos.profile('diagnostics'))
 
     def spin_until(predicate, timeout=30.0):
-        deadline = time.monotonic() + timeout
-        while not predicate() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        return bool(predicate())
+        return node_harness.spin_until(executor, predicate, timeout)
 
     def latest(since):
         mine = [s for t, s in received if t > since]

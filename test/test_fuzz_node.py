@@ -14,7 +14,6 @@ message; after the goals and parameter sets the node still answers.
 
 import os
 import pathlib
-import threading
 
 from hypothesis import given
 from hypothesis import HealthCheck
@@ -22,6 +21,7 @@ from hypothesis import settings
 from hypothesis import strategies as st
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.errors import ErrorCode
+from node_harness import NodeHarness
 from planner_doubles import CheckingPlanner
 from planner_doubles import NOT_SOLVED
 import pytest
@@ -41,31 +41,23 @@ THROUGH_NODE = settings(max_examples=150, deadline=None, derandomize=True,
                                                HealthCheck.data_too_large])
 
 
-class Node:
+class Node(NodeHarness):
     """The in-process node with checking workers, and a client node."""
 
     def __init__(self, context, log_dir):
-        import rclpy
         from geometry_msgs.msg import PoseStamped
         from mctraj_msgs.srv import PlanTrajectory
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
 
         from mctraj_planner.ros.node import PlannerNode
 
-        self.node = PlannerNode(
+        node = PlannerNode(
             planner_spec=CheckingPlanner, context=context, namespace=NAMESPACE,
             cli_args=['--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml')],
             parameter_overrides=[Parameter('log_directory', value=str(log_dir))])
-        for worker in self.node.workers.values():
+        for worker in node.workers.values():
             assert worker.wait_ready(60.0), f'worker of {worker.robot} did not start'
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
-        self.client = rclpy.create_node('fuzz_client', context=context)
-        self.client_executor = SingleThreadedExecutor(context=context)
-        self.client_executor.add_node(self.client)
+        super().__init__(context, node, 'fuzz_client')
         self.plan = self.client.create_client(PlanTrajectory, f'{NODE}/plan')
         self.goals = {robot: self.client.create_publisher(PoseStamped, f'{NODE}/{robot}/goal',
                                                           100)
@@ -77,12 +69,6 @@ class Node:
         self.client_executor.spin_until_future_complete(future, timeout_sec=timeout)
         assert future.done(), 'no answer from ~/plan'
         return future.result()
-
-    def close(self):
-        self.executor.shutdown()
-        self.thread.join(10.0)
-        self.client.destroy_node()
-        self.node.destroy_node()
 
 
 @pytest.fixture(scope='module')

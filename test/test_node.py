@@ -26,6 +26,8 @@ from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode
+from node_harness import NodeHarness
+from node_harness import Recorder
 import numpy as np
 from planner_doubles import HeldPlanner
 from planner_doubles import hold
@@ -60,25 +62,7 @@ def write_arm21(folder):
     return path
 
 
-class Recorder:
-    """Keep every message of a topic with its arrival time (monotonic)."""
-
-    def __init__(self, node, msg_type, topic, qos):
-        self.items = []
-        self.lock = threading.Lock()
-        self.subscription = node.create_subscription(msg_type, topic, self._take, qos)
-
-    def _take(self, msg):
-        with self.lock:
-            self.items.append((time.monotonic(), msg))
-
-    def messages(self, since=-math.inf):
-        """Return the messages that arrived after ``since``."""
-        with self.lock:
-            return [msg for t, msg in self.items if t > since]
-
-
-class Harness:
+class Harness(NodeHarness):
     """The in-process node, its executor thread and a client node."""
 
     def __init__(self, context, node, log_dir):
@@ -86,23 +70,13 @@ class Harness:
         from mctraj_msgs.msg import PlannerStatus
         from mctraj_msgs.msg import SolverIteration
         from mctraj_msgs.srv import PlanTrajectory
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy
         from rclpy.qos import QoSProfile
         from rclpy.qos import ReliabilityPolicy
         from trajectory_msgs.msg import JointTrajectory
 
-        self.context = context
-        self.node = node
+        super().__init__(context, node, 'test_client')
         self.log_dir = log_dir
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
-        self.client = rclpy.create_node('test_client', context=context)
-        self.client_executor = SingleThreadedExecutor(context=context)
-        self.client_executor.add_node(self.client)
         self.result_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.plan = self.client.create_client(PlanTrajectory, f'{NODE}/plan')
@@ -121,15 +95,6 @@ class Harness:
         assert self.plan.wait_for_service(timeout_sec=60.0), 'no ~/plan service'
         assert self.spin_until(lambda: all(p.get_subscription_count() > 0
                                            for p in self.goals.values()))
-
-    def spin_until(self, predicate, timeout=60.0):
-        """Spin the client until ``predicate()`` holds; return its last value."""
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() >= deadline:
-                return bool(predicate())
-            self.client_executor.spin_once(timeout_sec=0.05)
-        return True
 
     def call_async(self, request):
         return self.plan.call_async(request)
@@ -156,12 +121,6 @@ class Harness:
             current, queued = self.node.workers[robot].state()
             return not current and not queued
         assert self.spin_until(idle, timeout), f'{robot} did not become idle'
-
-    def close(self):
-        self.executor.shutdown()
-        self.thread.join(10.0)
-        self.client.destroy_node()
-        self.node.destroy_node()
 
 
 def pose_stamped(xyz, frame='world', q_xyzw=(0.0, 0.0, 0.0, 1.0)):

@@ -30,6 +30,8 @@ from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.log import files as log_files
 from mctraj_planner.log.reader import read_log
+from node_harness import NodeHarness
+from node_harness import Recorder
 import numpy as np
 from planner_doubles import HeldPlanner
 from planner_doubles import hold
@@ -122,39 +124,24 @@ class FullDisk:
         return getattr(self._file, name)
 
 
-class Faults:
+class Faults(NodeHarness):
     """The in-process node (acrobot, a log file per solve), its executor and a client."""
+
+    SPIN_TIMEOUT = 90.0
 
     def __init__(self, context, node, log_dir, gate):
         from mctraj_msgs.msg import SolverIteration
         from mctraj_msgs.srv import PlanTrajectory
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile
         from rclpy.qos import ReliabilityPolicy
-        from test_node import Recorder
 
-        self.node, self.log_dir, self.gate = node, log_dir, gate
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
-        self.client = rclpy.create_node('faults_client', context=context)
-        self.client_executor = SingleThreadedExecutor(context=context)
-        self.client_executor.add_node(self.client)
+        super().__init__(context, node, 'faults_client')
+        self.log_dir, self.gate = log_dir, gate
         self.plan = self.client.create_client(PlanTrajectory, f'{NODE}/plan')
         self.iterations = Recorder(self.client, SolverIteration, f'{NODE}/iterations',
                                    QoSProfile(depth=200,
                                               reliability=ReliabilityPolicy.BEST_EFFORT))
         assert self.plan.wait_for_service(timeout_sec=30.0), 'no ~/plan service'
-
-    def spin_until(self, predicate, timeout=90.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() >= deadline:
-                return bool(predicate())
-            self.client_executor.spin_once(timeout_sec=0.05)
-        return True
 
     def request(self, goal, **fields):
         from test_node import plan_request
@@ -177,12 +164,6 @@ class Faults:
         array = self.node.diagnostics_msg()
         values = {item.key: item.value for item in array.status[0].values}
         return values.get('log_writer')
-
-    def close(self):
-        self.executor.shutdown()
-        self.thread.join(10.0)
-        self.client.destroy_node()
-        self.node.destroy_node()
 
 
 @pytest.fixture(scope='module')

@@ -20,12 +20,13 @@ from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import urdf
+from node_harness import NodeHarness
+from node_harness import Recorder
 import numpy as np
 from planner_doubles import SOLVE_TIMEOUT
 from planner_doubles import SOLVE_WAIT
 import pytest
 from test_node import pose_stamped
-from test_node import Recorder
 from test_node import write_arm21
 
 pytestmark = pytest.mark.ros
@@ -54,28 +55,22 @@ def solve_starts(statuses):
     return started
 
 
-class Promises:
+class Promises(NodeHarness):
     """The node, its executor thread and a client node with recorders."""
+
+    SPIN_TIMEOUT = 30.0
 
     def __init__(self, context, node, log_dir):
         from geometry_msgs.msg import PoseStamped
         from mctraj_msgs.msg import PlannerStatus
         from mctraj_msgs.msg import SolverIteration
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy
         from rclpy.qos import QoSProfile
         from rclpy.qos import ReliabilityPolicy
         from trajectory_msgs.msg import JointTrajectory
 
-        self.node, self.log_dir = node, log_dir
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
-        self.client = rclpy.create_node('promises_client', context=context)
-        self.client_executor = SingleThreadedExecutor(context=context)
-        self.client_executor.add_node(self.client)
+        super().__init__(context, node, 'promises_client')
+        self.log_dir = log_dir
         self.status = Recorder(self.client, PlannerStatus, f'{NODE}/status', QoSProfile(depth=50))
         self.iterations = Recorder(self.client, SolverIteration, f'{NODE}/iterations',
                                    QoSProfile(depth=500,
@@ -88,24 +83,9 @@ class Promises:
         assert self.spin_until(lambda: self.goal.get_subscription_count() > 0
                                and self.trajectories.subscription.get_publisher_count() > 0)
 
-    def spin_until(self, predicate, timeout=30.0):
-        """Spin the client until ``predicate()`` holds; return whether it does."""
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() >= deadline:
-                return bool(predicate())
-            self.client_executor.spin_once(timeout_sec=0.05)
-        return True
-
     def idle(self):
         current, queued = self.node.workers['arm'].state()
         return not current and not queued
-
-    def close(self):
-        self.executor.shutdown()
-        self.thread.join(10.0)
-        self.client.destroy_node()
-        self.node.destroy_node()
 
 
 @pytest.fixture(scope='module')

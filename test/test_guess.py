@@ -23,7 +23,8 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import simulate
 from mctraj_planner.core import suite
 from mctraj_planner.core.solve import Planner
-from mctraj_planner.core.types import AUTO_LIMIT_FRACTION, AUTO_MIN_DURATION, PlanRequest
+from mctraj_planner.core.types import AUTO_EFFORT_ROOM, AUTO_LIMIT_FRACTION
+from mctraj_planner.core.types import AUTO_MIN_DURATION, PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 import pytest
@@ -205,6 +206,33 @@ def test_horizon_of_no_motion_and_given_values(arms):
     near = horizon.choose_horizon(model, start, start + 1.0)
     slow = horizon.choose_horizon(model, start, start + 1.0, scaling=0.25)
     assert far[0] > near[0] and slow[0] > near[0], (far, near, slow)
+
+
+def test_the_effort_rule_leaves_room_where_gravity_takes_most_of_a_limit():
+    # chain5's first suite goal: along the quintic, gravity alone takes 81 % of an effort limit,
+    # so 0.8 x the limit left nothing for the motion and the rule asked for 24 s.
+    model = suite.load_arm('chain5')
+    goal = suite.suite_goals(model, 1)[0]
+    start = model.start_positions
+    travel = goal.theta - start
+    s, ds, dds = horizon.quintic(np.linspace(0.0, 1.0, horizon.EFFORT_SAMPLES))
+    theta = start + s[:, None] * travel
+    zero = np.zeros_like(theta)
+    gravity = fidelity.rnea_torques(model, theta, zero, zero)[:, model.actuated]
+    limit = model.effort_limit
+    assert np.max(np.abs(gravity) / limit) > AUTO_LIMIT_FRACTION - AUTO_EFFORT_ROOM
+    moving = horizon.effort_time(model, start, travel)
+    assert moving < 3.0, f'{moving:.3g} s'
+    # At that moving time the quintic's torques stay within the full limits where gravity
+    # alone is within 0.8 x them, and the rule is tight at one sample and joint.
+    tau = fidelity.rnea_torques(model, theta, ds[:, None] * travel / moving,
+                                dds[:, None] * travel / moving ** 2)[:, model.actuated]
+    within = np.abs(gravity) < AUTO_LIMIT_FRACTION * limit
+    assert np.all(np.abs(tau[within]) <= np.broadcast_to(limit, tau.shape)[within] * (1 + 1e-9))
+    dynamic = np.abs(tau - gravity)
+    room = np.maximum(AUTO_LIMIT_FRACTION * limit - np.sign(tau - gravity) * gravity,
+                      AUTO_EFFORT_ROOM * limit)
+    assert np.max(dynamic / room) == pytest.approx(1.0)
 
 
 def test_a_goal_reached_only_outside_the_joint_limits_is_unreachable():

@@ -34,7 +34,7 @@ import math
 from typing import Tuple
 
 from mctraj_planner.core import fidelity
-from mctraj_planner.core.types import AUTO_KNOT_INTERVAL, AUTO_LIMIT_FRACTION
+from mctraj_planner.core.types import AUTO_EFFORT_ROOM, AUTO_KNOT_INTERVAL, AUTO_LIMIT_FRACTION
 from mctraj_planner.core.types import AUTO_MAX_KNOTS, AUTO_MIN_DURATION, AUTO_MIN_KNOTS
 from mctraj_planner.core.types import MAX_DURATION
 import numpy as np
@@ -113,6 +113,9 @@ def effort_time(model, theta_start: np.ndarray, travel: np.ndarray) -> float:
                                    dds[:, None] * travel)[:, model.actuated] - gravity
     # |g + d y| <= L with y = 1/a^2 > 0: y <= (L - g)/d for d > 0, (L + g)/|d| for d < 0.
     room = np.where(moving > 0.0, limit - gravity, limit + gravity)
+    # Where gravity alone takes (nearly) all of that, the motion still has the margin up to the
+    # full limit and other paths than the quintic: at least AUTO_EFFORT_ROOM of the limit.
+    room = np.maximum(room, AUTO_EFFORT_ROOM * np.asarray(model.effort_limit, dtype=float))
     usable = np.isfinite(limit) & (np.abs(moving) > 0.0) & (room > 0.0)
     if not np.any(usable):
         return 0.0

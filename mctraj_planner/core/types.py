@@ -29,6 +29,11 @@ MAX_DURATION = 60.0
 # AUTO_LIMIT_FRACTION of a velocity or effort limit, moves for at least AUTO_MIN_DURATION s,
 # with knot intervals of about AUTO_KNOT_INTERVAL s and AUTO_MIN_KNOTS..AUTO_MAX_KNOTS knots.
 AUTO_LIMIT_FRACTION = 0.8
+# The effort rule leaves the inertial torques at least this fraction of each effort limit where
+# gravity alone takes (nearly) AUTO_LIMIT_FRACTION of it (core/horizon.py): 1 - that fraction,
+# the margin up to the full limit. Without it a pose whose gravity torque is just inside
+# 0.8 x the limit asked for 18-24 s (chain5 in the robot suite, issue 9).
+AUTO_EFFORT_ROOM = 0.2
 AUTO_MIN_DURATION = 1.0
 AUTO_KNOT_INTERVAL = 0.04
 AUTO_MIN_KNOTS = 21

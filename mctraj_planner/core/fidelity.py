@@ -24,10 +24,15 @@ plan satisfies its own discrete dynamics to ``constr_viol_tol``.
 """
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 from mctraj_planner.core import joint_limits
 from mctraj_planner.core import urdf
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 import pinocchio
 
 
@@ -60,7 +65,8 @@ class Fidelity:
     tau_plan: np.ndarray
 
 
-def rnea_torques(model, theta, velocities, accelerations):
+def rnea_torques(model: 'MechanismModel', theta: ArrayLike, velocities: ArrayLike,
+                 accelerations: ArrayLike) -> np.ndarray:
     """
     Joint torques that continuous rigid-body dynamics need; (K, nj).
 
@@ -80,7 +86,7 @@ def rnea_torques(model, theta, velocities, accelerations):
                      for k in range(q.shape[0])]).reshape(q.shape[0], model.nj)
 
 
-def planned_knot_torques(model, torques):
+def planned_knot_torques(model: 'MechanismModel', torques: ArrayLike) -> np.ndarray:
     """
     Planned joint torques at the interior knots, ``(u_{k-1} + u_k) / 2``; (N-2, nj).
 
@@ -98,7 +104,8 @@ def planned_knot_torques(model, torques):
     return out
 
 
-def plan_fidelity(model, theta, h, torques, start_velocity, terminal):
+def plan_fidelity(model: 'MechanismModel', theta: ArrayLike, h: float, torques: ArrayLike,
+                  start_velocity: ArrayLike, terminal: str) -> 'Fidelity':
     """
     Compute the fidelity figure of a plan.
 

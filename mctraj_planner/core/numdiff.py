@@ -8,8 +8,11 @@ Step sizes follow scipy.optimize's ``approx_derivative``: relative step
 scipy's ``check_derivative``: relative where ``|J| > 1``, absolute elsewhere.
 """
 
+from typing import Callable, Optional
+
 from mctraj_planner.core import quaternion
 import numpy as np
+from numpy.typing import ArrayLike
 
 EPS = np.finfo(float).eps
 
@@ -23,7 +26,8 @@ class NumDiffError(AssertionError):
         super().__init__(f'{what}: error {error:.3e} exceeds threshold {threshold:.1e}')
 
 
-def approx_jacobian(fun, x, rel_step=None):
+def approx_jacobian(fun: Callable[[np.ndarray], ArrayLike], x: ArrayLike,
+                    rel_step: Optional[float] = None) -> np.ndarray:
     """
     Central-difference Jacobian of ``fun`` at the flat vector x.
 
@@ -52,7 +56,8 @@ def approx_jacobian(fun, x, rel_step=None):
     return np.stack(cols, axis=-1)
 
 
-def approx_tangent_jacobian(fun, poses, rel_step=None):
+def approx_tangent_jacobian(fun: Callable[[np.ndarray], ArrayLike], poses: ArrayLike,
+                            rel_step: Optional[float] = None) -> np.ndarray:
     """
     Central differences of ``fun`` along the error state of poses.
 
@@ -86,7 +91,7 @@ def approx_tangent_jacobian(fun, poses, rel_step=None):
     return approx_jacobian(plus, np.zeros(6 * nb), rel_step=rel_step)
 
 
-def derivative_error(analytic, numeric):
+def derivative_error(analytic: ArrayLike, numeric: ArrayLike) -> float:
     """
     Return scipy's ``check_derivative`` metric: max of relative/absolute error.
 
@@ -110,7 +115,8 @@ def derivative_error(analytic, numeric):
     return float(err.max())
 
 
-def assert_derivative(what, analytic, numeric, threshold=1e-6):
+def assert_derivative(what: str, analytic: ArrayLike, numeric: ArrayLike,
+                      threshold: float = 1e-6) -> float:
     """
     Raise :class:`NumDiffError` if the error metric exceeds ``threshold``.
 

@@ -152,6 +152,13 @@ def test_the_ci_subset_prints_the_table_and_json(capsys):
         assert row['factorizations_per_iteration'] >= 1.0
         assert len(row['failures']) == sum(p['status'] != 'OK' for p in mine)
         assert f'| {name} | {row["dof"]} | {row["variables"]} |' in err
+    # Each solve is limited by CPU time (--timeout), and the table gives Ipopt's CPU time.
+    assert report['cpu_limit_s'] == 3600 and report['cpu_total_s'] > 0
+    for name, row in report['robots'].items():
+        cpu = sorted(p['cpu_time_s'] for p in plans if p['robot'] == name)
+        assert row['cpu_time_s']['max'] == pytest.approx(cpu[-1], abs=1e-3)
+        assert 0 < cpu[0] and row['cpu_time_s']['median'] == pytest.approx(
+            cpu[len(cpu) // 2], abs=1e-3)
     assert report['robots']['so101']['auto_locked'] == ['gripper']
     assert report['robots']['so101']['dof'] == 5
     for plan in plans:

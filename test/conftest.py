@@ -52,15 +52,10 @@ def ros_context():
     ``SingleThreadedExecutor(context=ctx)``), so tests never share the global
     context.
     """
-    import rclpy
-    from rclpy.context import Context
+    from node_harness import own_context
 
-    context = Context()
-    rclpy.init(context=context)
-    try:
+    with own_context() as context:
         yield context
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 @pytest.fixture

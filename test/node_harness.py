@@ -10,12 +10,55 @@ messages of a topic with their arrival times. :func:`spin_until` is the one
 wait on a condition (never a fixed sleep): it spins an executor in slices of
 50 ms until the condition holds or its cap runs out. Each test module gives
 its nodes a namespace of its own process and its client node a name of its
-own.
+own. :func:`own_context` and :func:`start_planner_node` are the one way a test
+sets up a context and a planner node with its parameters.
 """
 
+import contextlib
 import math
 import threading
 import time
+
+
+@contextlib.contextmanager
+def own_context():
+    """Yield a fresh, initialised rclpy Context of the caller's own; shut it down after."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def start_planner_node(context, namespace, overrides, **kwargs):
+    """
+    Return a ``PlannerNode`` with these parameters once every worker of it is ready.
+
+    Parameters
+    ----------
+    context : rclpy.context.Context
+        The test's context.
+    namespace : str
+        A namespace of the test's process.
+    overrides : dict
+        Parameter name -> value, in order.
+    **kwargs
+        Passed on to ``PlannerNode`` (``planner_spec``, ``cli_args``).
+
+    """
+    from rclpy.parameter import Parameter
+
+    from mctraj_planner.ros.node import PlannerNode
+
+    node = PlannerNode(context=context, namespace=namespace, parameter_overrides=[
+        Parameter(name, value=value) for name, value in overrides.items()], **kwargs)
+    for worker in node.workers.values():
+        assert worker.wait_ready(60.0), f'worker of {worker.robot} did not start'
+    return node
 
 
 def spin_until(executor, predicate, timeout):

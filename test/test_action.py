@@ -96,35 +96,24 @@ class Planner(NodeHarness):
 
 @pytest.fixture(scope='module')
 def setup(tmp_path_factory):
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.parameter import Parameter
-
-    from mctraj_planner.ros.node import PlannerNode
-
     folder = tmp_path_factory.mktemp('action')
     gate = folder / 'gate'
     gate.mkdir()
-    context = Context()
-    rclpy.init(context=context)
-    node = PlannerNode(
-        planner_spec=functools.partial(HeldPlanner, str(gate)), context=context,
-        namespace=NAMESPACE, parameter_overrides=[
-            Parameter('log.enabled', value=False),
-            Parameter('robots.arm.settings', value=str(write_arm21(folder))),
-            # Plans must not fail for a slow (shared) machine: the longest time limit.
-            Parameter('timeout', value=3600.0)])
-    for worker in node.workers.values():
-        assert worker.wait_ready(60.0)
-    planner = Planner(context, node)
-    client = Client(context, NODE)
-    try:
-        yield planner.node, client, gate
-    finally:
-        release(gate)
-        client.close()
-        planner.close()
-        rclpy.try_shutdown(context=context)
+    with node_harness.own_context() as context:
+        node = node_harness.start_planner_node(
+            context, NAMESPACE, {
+                'log.enabled': False, 'robots.arm.settings': str(write_arm21(folder)),
+                # Plans must not fail for a slow (shared) machine: the longest time limit.
+                'timeout': 3600.0},
+            planner_spec=functools.partial(HeldPlanner, str(gate)))
+        planner = Planner(context, node)
+        client = Client(context, NODE)
+        try:
+            yield planner.node, client, gate
+        finally:
+            release(gate)
+            client.close()
+            planner.close()
 
 
 def arm_goal(node):

@@ -13,11 +13,13 @@ documented summary keys (:data:`test_cli.SUMMARY_KEYS`).
 import json
 import os
 import pathlib
-import threading
 
 from mctraj_planner import cli
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
+from node_harness import NodeHarness
+from node_harness import own_context
+from node_harness import start_planner_node
 import numpy as np
 from planner_doubles import SOLVE_TIMEOUT
 import pytest
@@ -53,35 +55,19 @@ def write_short_acrobot(folder):
 
 @pytest.fixture(scope='module')
 def planner(tmp_path_factory):
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
-
-    from mctraj_planner.ros.node import PlannerNode
-
     folder = tmp_path_factory.mktemp('cli')
-    context = Context()
-    rclpy.init(context=context)
-    node = PlannerNode(context=context, namespace=NAMESPACE, parameter_overrides=[
-        Parameter('log_directory', value=str(folder / 'logs')),
-        Parameter('robots.arm.settings', value=str(write_arm21(folder))),
-        Parameter('robots.acrobot.settings', value=str(write_short_acrobot(folder))),
-        # Plans must not fail for a slow (shared) machine: the longest time limit.
-        Parameter('timeout', value=SOLVE_TIMEOUT)])
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
-        for worker in node.workers.values():
-            assert worker.wait_ready(60.0)
-        yield node
-    finally:
-        executor.shutdown()
-        thread.join(10.0)
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+    with own_context() as context:
+        node = start_planner_node(context, NAMESPACE, {
+            'log_directory': str(folder / 'logs'),
+            'robots.arm.settings': str(write_arm21(folder)),
+            'robots.acrobot.settings': str(write_short_acrobot(folder)),
+            # Plans must not fail for a slow (shared) machine: the longest time limit.
+            'timeout': SOLVE_TIMEOUT})
+        harness = NodeHarness(context, node)
+        try:
+            yield node
+        finally:
+            harness.close()
 
 
 def run(capsys, *argv):

@@ -22,6 +22,8 @@ from hypothesis import strategies as st
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.errors import ErrorCode
 from node_harness import NodeHarness
+from node_harness import own_context
+from node_harness import start_planner_node
 from planner_doubles import CheckingPlanner
 from planner_doubles import NOT_SOLVED
 import pytest
@@ -47,16 +49,10 @@ class Node(NodeHarness):
     def __init__(self, context, log_dir):
         from geometry_msgs.msg import PoseStamped
         from mctraj_msgs.srv import PlanTrajectory
-        from rclpy.parameter import Parameter
 
-        from mctraj_planner.ros.node import PlannerNode
-
-        node = PlannerNode(
-            planner_spec=CheckingPlanner, context=context, namespace=NAMESPACE,
-            cli_args=['--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml')],
-            parameter_overrides=[Parameter('log_directory', value=str(log_dir))])
-        for worker in node.workers.values():
-            assert worker.wait_ready(60.0), f'worker of {worker.robot} did not start'
+        node = start_planner_node(
+            context, NAMESPACE, {'log_directory': str(log_dir)}, planner_spec=CheckingPlanner,
+            cli_args=['--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml')])
         super().__init__(context, node, 'fuzz_client')
         self.plan = self.client.create_client(PlanTrajectory, f'{NODE}/plan')
         self.goals = {robot: self.client.create_publisher(PoseStamped, f'{NODE}/{robot}/goal',
@@ -73,17 +69,12 @@ class Node(NodeHarness):
 
 @pytest.fixture(scope='module')
 def running(tmp_path_factory):
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context)
-    node = Node(context, tmp_path_factory.mktemp('logs'))
-    try:
-        yield node
-    finally:
-        node.close()
-        rclpy.try_shutdown(context=context)
+    with own_context() as context:
+        node = Node(context, tmp_path_factory.mktemp('logs'))
+        try:
+            yield node
+        finally:
+            node.close()
 
 
 @pytest.fixture(scope='module')

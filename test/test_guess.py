@@ -119,14 +119,18 @@ def test_rest_to_rest_profile_starts_and_ends_at_rest():
         assert np.all(np.diff(s) >= 0.0), 'monotone'
 
 
+def _interpolated(model, seed):
+    """Return a seeded goal, its resolved request, the interpolated angles and their poses."""
+    goal = suite.random_goals(model, 1, seed=seed)[0]
+    prep = _prepared(Planner([model]), model.name, goal)
+    theta = guess.interpolated_angles(prep)
+    return goal, prep, theta, kinematics.forward_kinematics(model, theta)
+
+
 @pytest.mark.parametrize('name', ARMS)
 def test_interpolation_guess_reaches_the_goal_at_rest(arms, name):
     model = arms[name]
-    planner = Planner([model])
-    goal = suite.random_goals(model, 1, seed=11)[0]
-    prep = _prepared(planner, name, goal)
-    theta = guess.interpolated_angles(prep)
-    x = kinematics.forward_kinematics(model, theta)
+    goal, prep, theta, x = _interpolated(model, 11)
     np.testing.assert_allclose(theta[0], prep.theta0)
     np.testing.assert_allclose(theta[-1], prep.theta_goal)
     np.testing.assert_array_equal(x[-1], x[-2])
@@ -137,11 +141,7 @@ def test_interpolation_guess_reaches_the_goal_at_rest(arms, name):
 @pytest.mark.parametrize('name', ARMS)
 def test_guess_torques_match_rnea_and_the_del_residual_is_small(arms, name):
     model = arms[name]
-    planner = Planner([model])
-    goal = suite.random_goals(model, 1, seed=12)[0]
-    prep = _prepared(planner, name, goal)
-    theta = guess.interpolated_angles(prep)
-    x = kinematics.forward_kinematics(model, theta)
+    _, prep, theta, x = _interpolated(model, 12)
     u, lam = simulate.inverse_dynamics(model, x, prep.h)
     assert u.shape == (prep.knots - 1, model.nu) and lam.shape == (prep.knots - 2, model.nj, 5)
     # Continuous-time RNEA on the same joint path (central-difference rates, as the

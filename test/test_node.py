@@ -27,7 +27,9 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode
 from node_harness import NodeHarness
+from node_harness import own_context
 from node_harness import Recorder
+from node_harness import start_planner_node
 import numpy as np
 from planner_doubles import HeldPlanner
 from planner_doubles import hold
@@ -146,33 +148,21 @@ def arm21(tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def harness(tmp_path_factory, arm21):
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.parameter import Parameter
-
-    from mctraj_planner.ros.node import PlannerNode
-
-    context = Context()
-    rclpy.init(context=context)
     log_dir = tmp_path_factory.mktemp('logs')
     gate = tmp_path_factory.mktemp('gate')
-    node = PlannerNode(
-        planner_spec=functools.partial(HeldPlanner, str(gate)),
-        context=context, namespace=NAMESPACE,
-        cli_args=['--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml')],
-        parameter_overrides=[Parameter('log_directory', value=str(log_dir)),
-                             Parameter('robots.arm.settings', value=str(arm21)),
-                             # Plans must not fail for a slow (shared) machine.
-                             Parameter('timeout', value=SOLVE_TIMEOUT)])
-    for worker in node.workers.values():
-        assert worker.wait_ready(60.0), f'worker of {worker.robot} did not start'
-    harness = Harness(context, node, log_dir)
-    harness.gate = gate
-    try:
-        yield harness
-    finally:
-        harness.close()
-        rclpy.try_shutdown(context=context)
+    with own_context() as context:
+        node = start_planner_node(
+            context, NAMESPACE, {'log_directory': str(log_dir), 'robots.arm.settings': str(arm21),
+                                 # Plans must not fail for a slow (shared) machine.
+                                 'timeout': SOLVE_TIMEOUT},
+            planner_spec=functools.partial(HeldPlanner, str(gate)),
+            cli_args=['--ros-args', '--params-file', str(ROOT / 'config' / 'planner.yaml')])
+        harness = Harness(context, node, log_dir)
+        harness.gate = gate
+        try:
+            yield harness
+        finally:
+            harness.close()
 
 
 @pytest.fixture(scope='module')

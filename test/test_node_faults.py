@@ -31,7 +31,9 @@ from mctraj_planner.errors import ErrorCode
 from mctraj_planner.log import files as log_files
 from mctraj_planner.log.reader import read_log
 from node_harness import NodeHarness
+from node_harness import own_context
 from node_harness import Recorder
+from node_harness import start_planner_node
 import numpy as np
 from planner_doubles import HeldPlanner
 from planner_doubles import hold
@@ -168,36 +170,24 @@ class Faults(NodeHarness):
 
 @pytest.fixture(scope='module')
 def faults(tmp_path_factory):
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.parameter import Parameter
-
-    from mctraj_planner.ros.node import PlannerNode
-
     folder = tmp_path_factory.mktemp('faults')
     log_dir = folder / 'logs'
     gate = folder / 'gate'
     gate.mkdir()
-    context = Context()
-    rclpy.init(context=context)
-    node = PlannerNode(
-        planner_spec=functools.partial(HeldPlanner, str(gate)), context=context,
-        namespace=NAMESPACE, parameter_overrides=[
-            Parameter('robots', value=['acrobot']),
-            Parameter('log_directory', value=str(log_dir)),
-            # A new file for every solve: a fault of the directory shows at the next solve.
-            Parameter('log.max_solves', value=1),
-            # Plans must not fail for a slow (shared) machine: the longest time limit.
-            Parameter('timeout', value=3600.0)])
-    try:
-        assert node.workers['acrobot'].wait_ready(60.0), 'the acrobot worker did not start'
+    with own_context() as context:
+        node = start_planner_node(
+            context, NAMESPACE, {
+                'robots': ['acrobot'], 'log_directory': str(log_dir),
+                # A new file for every solve: a fault of the directory shows at the next solve.
+                'log.max_solves': 1,
+                # Plans must not fail for a slow (shared) machine: the longest time limit.
+                'timeout': 3600.0},
+            planner_spec=functools.partial(HeldPlanner, str(gate)))
         harness = Faults(context, node, log_dir, gate)
         try:
             yield harness
         finally:
             harness.close()
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 def logged(paths):

@@ -21,7 +21,9 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion
 from mctraj_planner.core import urdf
 from node_harness import NodeHarness
+from node_harness import own_context
 from node_harness import Recorder
+from node_harness import start_planner_node
 import numpy as np
 from planner_doubles import SOLVE_TIMEOUT
 from planner_doubles import SOLVE_WAIT
@@ -90,37 +92,23 @@ class Promises(NodeHarness):
 
 @pytest.fixture(scope='module')
 def promises(tmp_path_factory):
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.parameter import Parameter
-
-    from mctraj_planner.ros.node import PlannerNode
-
     folder = tmp_path_factory.mktemp('promises')
     log_dir = folder / 'logs'
-    context = Context()
-    rclpy.init(context=context)
     overrides = f'qos_overrides.{NODE}/arm/joint_trajectory.publisher'
-    node = PlannerNode(context=context, namespace=NAMESPACE, parameter_overrides=[
-        Parameter('robots', value=['arm']),
-        Parameter('robots.arm.settings', value=str(write_arm21(folder))),
-        Parameter('log.enabled', value=False), Parameter('log_directory', value=str(log_dir)),
-        Parameter(f'{overrides}.durability', value='volatile'),
-        Parameter(f'{overrides}.depth', value=3),
-        Parameter('status_rate', value=STATUS_RATE),
-        Parameter('constrain_goal_orientation', value=True),
-        Parameter('max_goal_rate', value=MAX_GOAL_RATE),
-        # Plans must not fail for a slow (shared) machine: the longest time limit.
-        Parameter('timeout', value=3600.0)])
-    try:
-        assert node.workers['arm'].wait_ready(60.0), 'the arm worker did not start'
+    with own_context() as context:
+        node = start_planner_node(context, NAMESPACE, {
+            'robots': ['arm'], 'robots.arm.settings': str(write_arm21(folder)),
+            'log.enabled': False, 'log_directory': str(log_dir),
+            f'{overrides}.durability': 'volatile', f'{overrides}.depth': 3,
+            'status_rate': STATUS_RATE, 'constrain_goal_orientation': True,
+            'max_goal_rate': MAX_GOAL_RATE,
+            # Plans must not fail for a slow (shared) machine: the longest time limit.
+            'timeout': 3600.0})
         harness = Promises(context, node, log_dir)
         try:
             yield harness
         finally:
             harness.close()
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 def test_qos_overrides_change_only_the_named_publisher(promises):

@@ -5,6 +5,7 @@
 import types
 
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import joints
 from mctraj_planner.core import numdiff
 from mctraj_planner.core import quaternion as quat
 import numpy as np
@@ -116,16 +117,16 @@ def _joint_args(model, rng):
 
 def test_joint_constraint_jacobians_and_hessian(model, rng):
     xp, xc = _joint_args(model, rng)
-    dp, dc = dynamics.joint_constraint_jacobians(model, xp, xc)
+    dp, dc = joints.joint_constraint_jacobians(model, xp, xc)
     mu = rng.normal(size=(model.nj, 5))
-    hpp, hpc, hcc = dynamics.joint_constraint_hessian(model, xp, xc, mu)
+    hpp, hpc, hcc = joints.joint_constraint_hessian(model, xp, xc, mu)
     for j in range(model.nj):
         def c(z, j=j):
             yp = xp.copy()
             yc = xc.copy()
             yp[j] = z[:7]
             yc[j] = z[7:]
-            return dynamics.joint_constraint(model, yp, yc)[j]
+            return joints.joint_constraint(model, yp, yc)[j]
         z = np.concatenate([xp[j], xc[j]])
         num = numdiff.approx_jacobian(c, z)
         numdiff.assert_derivative(f'joint {j} jacobian', np.hstack([dp[j], dc[j]]), num, TOL)
@@ -135,7 +136,7 @@ def test_joint_constraint_jacobians_and_hessian(model, rng):
             yc = xc.copy()
             yp[j, 3:] = w[:4]
             yc[j, 3:] = w[4:]
-            a, b = dynamics.joint_constraint_jacobians(model, yp, yc)
+            a, b = joints.joint_constraint_jacobians(model, yp, yc)
             return np.concatenate([mu[j] @ a[j][:, 3:], mu[j] @ b[j][:, 3:]])
         dense = np.block([[hpp[j], hpc[j]], [hpc[j].T, hcc[j]]])
         _flat_grad_check(f'joint {j} hessian', grad, np.concatenate([xp[j, 3:], xc[j, 3:]]),
@@ -147,8 +148,8 @@ def test_joint_wrench_is_gt_dct_lambda(model, rng):
     xp[:, 3:] /= np.linalg.norm(xp[:, 3:], axis=-1, keepdims=True)
     xc[:, 3:] /= np.linalg.norm(xc[:, 3:], axis=-1, keepdims=True)
     lam = rng.normal(size=(model.nj, 5))
-    wp, wc = dynamics.joint_wrench(model, xp, xc, lam)
-    dp, dc = dynamics.joint_constraint_jacobians(model, xp, xc)
+    wp, wc = joints.joint_wrench(model, xp, xc, lam)
+    dp, dc = joints.joint_constraint_jacobians(model, xp, xc)
     for x, d, w, name in ((xp, dp, wp, 'parent'), (xc, dc, wc, 'child')):
         g = np.zeros((model.nj, 7, 6))
         g[:, :3, :3] = np.eye(3)
@@ -160,10 +161,10 @@ def test_joint_wrench_is_gt_dct_lambda(model, rng):
 def test_joint_wrench_jacobians_and_hessian(model, rng):
     xp, xc = _joint_args(model, rng)
     lam = rng.normal(size=(model.nj, 5))
-    jac = dynamics.joint_wrench_jacobians(model, xp, xc, lam)
+    jac = joints.joint_wrench_jacobians(model, xp, xc, lam)
     mu_p = rng.normal(size=(model.nj, 6))
     mu_c = rng.normal(size=(model.nj, 6))
-    hpp, hpc, hcc, hlp, hlc = dynamics.joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c)
+    hpp, hpc, hcc, hlp, hlc = joints.joint_wrench_hessian(model, xp, xc, lam, mu_p, mu_c)
     for j in range(model.nj):
         def unpack(z, j=j):
             yp = xp.copy()
@@ -176,7 +177,7 @@ def test_joint_wrench_jacobians_and_hessian(model, rng):
 
         def w(z, j=j):
             yp, yc, lm = unpack(z)
-            a, b = dynamics.joint_wrench(model, yp, yc, lm)
+            a, b = joints.joint_wrench(model, yp, yc, lm)
             return np.concatenate([a[j], b[j]])
         z = np.concatenate([xp[j, 3:], xc[j, 3:], lam[j]])
         num = numdiff.approx_jacobian(w, z)
@@ -187,7 +188,7 @@ def test_joint_wrench_jacobians_and_hessian(model, rng):
 
         def grad(z, j=j):
             yp, yc, lm = unpack(z)
-            a = dynamics.joint_wrench_jacobians(model, yp, yc, lm)
+            a = joints.joint_wrench_jacobians(model, yp, yc, lm)
             return np.concatenate([mu_p[j] @ a[0][j][:, 3:] + mu_c[j] @ a[2][j][:, 3:],
                                    mu_p[j] @ a[1][j][:, 3:] + mu_c[j] @ a[3][j][:, 3:],
                                    mu_p[j] @ a[4][j] + mu_c[j] @ a[5][j]])

@@ -13,8 +13,8 @@ general joint frames and axes, and test/data/chain5.urdf.
 
 import pathlib
 
-from mctraj_planner.core import dynamics
 from mctraj_planner.core import joint_limits
+from mctraj_planner.core import joints
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import numdiff
@@ -57,7 +57,7 @@ def test_angle_row_vanishes_at_the_joint_angle_modulo_two_pi(model, rng):
     poses[:, 3:] = _unit(poses[:, 3:])
     phi = rng.uniform(-7.0, 7.0, model.nj)
     # Child attitudes that realise the angles phi exactly about each joint's axis.
-    qp = dynamics.parent_child_poses(model, poses)[0][:, 3:]
+    qp = joints.parent_child_poses(model, poses)[0][:, 3:]
     qc = quat.mul(qp, quat.mul(model.joint_q0, quat.axis_angle(model.joint_axis, phi)))
     for turns in (-2, -1, 0, 1, 2):
         res = joint_limits.angle_residual(model, qp, qc, phi + 2.0 * np.pi * turns)

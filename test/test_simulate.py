@@ -13,6 +13,7 @@ compared with the reference at ``+h/2``.
 
 from mctraj_planner.core import baseline
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import joints
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import simulate
@@ -118,8 +119,8 @@ def test_unactuated_acrobot_keeps_constraints_and_energy(robots):
     acrobot = robots['acrobot']
     torques = np.zeros(acrobot.nu)
     angles, x, _ = _run(acrobot, ACROBOT_START, torques, ENERGY_H, ENERGY_DURATION)
-    xp, xc = dynamics.parent_child_poses(acrobot, x)
-    violation = np.abs(dynamics.joint_constraint(acrobot, xp, xc)).max()
+    xp, xc = joints.parent_child_poses(acrobot, x)
+    violation = np.abs(joints.joint_constraint(acrobot, xp, xc)).max()
     assert violation <= CONSTRAINT_TOL, \
         f'joint-constraint violation {violation:.2e} over {ENERGY_DURATION} s > {CONSTRAINT_TOL}'
     unit = np.abs(np.linalg.norm(x[..., 3:], axis=-1) - 1.0).max()
@@ -171,8 +172,8 @@ def test_newton_step_solves_del_and_constraints(robots):
     x2, lam = simulate.step(acrobot, x[-2], x[-1], torques[0], torques[1], h)
     knots = np.stack([x[-2], x[-1], x2])
     del_res = np.abs(dynamics.del_residual(acrobot, knots, torques, lam[None], h)).max()
-    xp, xc = dynamics.parent_child_poses(acrobot, x2)
-    joint_res = np.abs(dynamics.joint_constraint(acrobot, xp, xc)).max()
+    xp, xc = joints.parent_child_poses(acrobot, x2)
+    joint_res = np.abs(joints.joint_constraint(acrobot, xp, xc)).max()
     assert max(del_res, joint_res) < NEWTON_RESIDUAL_TOL, \
         f'Newton step residuals: DEL {del_res:.2e}, joints {joint_res:.2e}'
 

@@ -14,6 +14,7 @@ or joints. Adding a block: one class here and one line in :data:`CONSTRAINTS`.
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import joint_limits
+from mctraj_planner.core import joints
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import T
@@ -47,7 +48,7 @@ class Constraint:
     A subclass sets :attr:`name` and writes, for a :class:`TrajectoryProblem`
     ``p`` and its state ``st`` at one point (``x``, ``u``, ``lam``, ``xp``,
     ``xc`` as :meth:`TrajectoryProblem.unpack` and
-    :func:`dynamics.parent_child_poses` give them):
+    :func:`joints.parent_child_poses` give them):
 
     - :meth:`shape`: the shape of its rows (leading axis: knots);
     - :meth:`value`: the constraint values, shaped like :attr:`rows`;
@@ -151,8 +152,8 @@ class DelResidual(Constraint):
         values = [d2_dx1[:-1], d2_dx2[:-1], d1_dx1[1:], d1_dx2[1:]]
         values = [v.reshape(-1, 6, 7) for v in values] + [half, half]
         # Joint wrenches at the interior knots 1..N-2.
-        wrench = dynamics.joint_wrench_jacobians(p.model, st['xp'][1:-1], st['xc'][1:-1],
-                                                 st['lam'])
+        wrench = joints.joint_wrench_jacobians(p.model, st['xp'][1:-1], st['xc'][1:-1],
+                                               st['lam'])
         return values + [h * block.reshape((-1,) + block.shape[-2:]) for block in wrench]
 
     def hessian_structure(self, p):
@@ -175,9 +176,9 @@ class DelResidual(Constraint):
         h11, h12, h22 = dynamics.dlt_hessian(mdl, x[:-1], x[1:], h, mu_del[:-1], mu_del[1:])
         values = [block.reshape(-1, 4, 4) for block in (h11, h12, h22)]
         mu_pad = np.concatenate([mu, np.zeros((n - 2, 1, 6))], axis=1)  # the world: index -1
-        wrench = dynamics.joint_wrench_hessian(mdl, st['xp'][1:-1], st['xc'][1:-1], st['lam'],
-                                               mu_pad[:, mdl.joint_parent],
-                                               mu[:, mdl.joint_child])
+        wrench = joints.joint_wrench_hessian(mdl, st['xp'][1:-1], st['xc'][1:-1], st['lam'],
+                                             mu_pad[:, mdl.joint_parent],
+                                             mu[:, mdl.joint_child])
         return values + [h * block.reshape((-1,) + block.shape[-2:]) for block in wrench]
 
 
@@ -191,7 +192,7 @@ class JointConstraint(Constraint):
         return (p.knots - 2, p.nj, 5)
 
     def value(self, p, st):
-        return dynamics.joint_constraint(p.model, st['xp'][2:], st['xc'][2:])
+        return joints.joint_constraint(p.model, st['xp'][2:], st['xc'][2:])
 
     def _poses(self, p):
         late = np.arange(2, p.knots)
@@ -204,7 +205,7 @@ class JointConstraint(Constraint):
                 (rows, child.reshape(-1, 7), _JOINT_PATTERN)]
 
     def jacobian(self, p, st):
-        dp, dc = dynamics.joint_constraint_jacobians(p.model, st['xp'][2:], st['xc'][2:])
+        dp, dc = joints.joint_constraint_jacobians(p.model, st['xp'][2:], st['xc'][2:])
         return [dp.reshape(-1, 5, 7), dc.reshape(-1, 5, 7)]
 
     def hessian_structure(self, p):
@@ -213,7 +214,7 @@ class JointConstraint(Constraint):
         return [(qp, qp, None, True), (qp, qc, None, False), (qc, qc, None, True)]
 
     def hessian(self, p, st, mu):
-        blocks = dynamics.joint_constraint_hessian(p.model, st['xp'][2:], st['xc'][2:], mu)
+        blocks = joints.joint_constraint_hessian(p.model, st['xp'][2:], st['xc'][2:], mu)
         return [block.reshape(-1, 4, 4) for block in blocks]
 
 

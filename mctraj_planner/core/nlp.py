@@ -58,6 +58,7 @@ from typing import Optional, Tuple
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import joint_limits
+from mctraj_planner.core import joints
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.constraints import CONSTRAINTS
@@ -422,7 +423,7 @@ class TrajectoryProblem(PoseObjective):
         key = z.tobytes()
         if key != self._cache_key:
             x, u, lam = self.unpack(z)
-            xp, xc = dynamics.parent_child_poses(self.model, x)
+            xp, xc = joints.parent_child_poses(self.model, x)
             self._st = {'x': x, 'u': u, 'lam': lam, 'xp': xp, 'xc': xc,
                         'theta': self.angles(z)}
             self._cache_key = key

@@ -13,6 +13,7 @@ projection.
 from typing import Callable, Optional, Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import dynamics
+from mctraj_planner.core import joints
 from mctraj_planner.core import pose
 from mctraj_planner.core.deadline import CHECK_EVERY
 from mctraj_planner.errors import ErrorCode, MctrajError
@@ -77,18 +78,18 @@ def step(model: 'MechanismModel', x0: ArrayLike, x1: ArrayLike, u0: ArrayLike, u
     lam = np.zeros((nj, 5)) if lam_guess is None else lam_guess.copy()
     fixed = (dynamics.dlt2(model, x0, x1, h)
              + 0.5 * h * (dynamics.actuation_matrix(model) @ (u0 + u1)))
-    xp1, xc1 = dynamics.parent_child_poses(model, x1)
-    jac_w = dynamics.joint_wrench_jacobians(model, xp1, xc1, lam)
+    xp1, xc1 = joints.parent_child_poses(model, x1)
+    jac_w = joints.joint_wrench_jacobians(model, xp1, xc1, lam)
     d_dlam = h * _scatter_rows(model, jac_w[4], jac_w[5])
     # Round-off in the momentum rows grows like eps m |r| / h: scale those rows.
     scale = np.concatenate([
         np.full(6 * nb, max(1.0, float(model.mass.max() * np.abs(x1[:, :3]).max()) / h)),
         np.ones(5 * nj)])
     for _ in range(NEWTON_MAX_ITER):
-        wp, wc = dynamics.joint_wrench(model, xp1, xc1, lam)
+        wp, wc = joints.joint_wrench(model, xp1, xc1, lam)
         r_del = fixed + dynamics.dlt1(model, x1, x2, h) + h * dynamics.body_wrench(model, wp, wc)
-        xp2, xc2 = dynamics.parent_child_poses(model, x2)
-        r_joint = dynamics.joint_constraint(model, xp2, xc2)
+        xp2, xc2 = joints.parent_child_poses(model, x2)
+        r_joint = joints.joint_constraint(model, xp2, xc2)
         res = np.concatenate([r_del.ravel(), r_joint.ravel()])
         if np.max(np.abs(res) / scale) < NEWTON_TOL:
             return x2, lam
@@ -98,7 +99,7 @@ def step(model: 'MechanismModel', x0: ArrayLike, x1: ArrayLike, u0: ArrayLike, u
         for b in range(nb):
             jac[6 * b:6 * b + 6, 6 * b:6 * b + 6] = d1[b]
         jac[:6 * nb, 6 * nb:] = d_dlam
-        dp, dc = dynamics.joint_constraint_jacobians(model, xp2, xc2)
+        dp, dc = joints.joint_constraint_jacobians(model, xp2, xc2)
         for j in range(nj):
             rows = slice(6 * nb + 5 * j, 6 * nb + 5 * j + 5)
             c = model.joint_child[j]
@@ -175,8 +176,8 @@ def _reaction_matrix(model, x):
     """
     x = np.asarray(x, dtype=float)
     batch = x.shape[:-2]
-    xp, xc = dynamics.parent_child_poses(model, x)
-    jac_w = dynamics.joint_wrench_jacobians(model, xp, xc, np.zeros(batch + (model.nj, 5)))
+    xp, xc = joints.parent_child_poses(model, x)
+    jac_w = joints.joint_wrench_jacobians(model, xp, xc, np.zeros(batch + (model.nj, 5)))
     sp, sc = dynamics.incidence(model)
     w = (np.einsum('bj,...jrc->...brjc', sp, jac_w[4])
          + np.einsum('bj,...jrc->...brjc', sc, jac_w[5]))

@@ -22,9 +22,10 @@ from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import simulate
 from mctraj_planner.core import suite
+from mctraj_planner.core.request_limits import AUTO_EFFORT_ROOM, AUTO_LIMIT_FRACTION
+from mctraj_planner.core.request_limits import AUTO_MIN_DURATION
 from mctraj_planner.core.solve import Planner
-from mctraj_planner.core.types import AUTO_EFFORT_ROOM, AUTO_LIMIT_FRACTION
-from mctraj_planner.core.types import AUTO_MIN_DURATION, PlanRequest
+from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 import pytest

@@ -16,8 +16,9 @@ import subprocess
 
 from mctraj_planner.core import linsolve
 from mctraj_planner.core import mechanism
+from mctraj_planner.core.request_limits import MAX_TIMEOUT
 from mctraj_planner.core.solve import Planner
-from mctraj_planner.core.types import MAX_TIMEOUT, PlanRequest
+from mctraj_planner.core.types import PlanRequest
 import numpy as np
 import pytest
 import scipy.sparse as sp

@@ -326,7 +326,7 @@ def test_integers_are_taken_for_real_parameters(ros_context, harness):
 
 
 def test_parameter_table_gives_descriptors_and_checks():
-    from mctraj_planner.core.types import MAX_TIMEOUT
+    from mctraj_planner.core.request_limits import MAX_TIMEOUT
     from mctraj_planner.ros import parameters
 
     timeout = parameters.spec_for('timeout')

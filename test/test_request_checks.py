@@ -1,7 +1,7 @@
 # Copyright 2026 The mctraj_planner authors.
 # SPDX-License-Identifier: Apache-2.0
 """
-The core's request checks and Ipopt option handling (core.types, core.ipopt_options, errors).
+The core's request checks and Ipopt option handling (core.request_limits, ipopt_options, errors).
 
 Every front end (CLI, node, message conversion) calls these, so the texts
 asserted here are what a user sees from all of them.
@@ -10,7 +10,7 @@ asserted here are what a user sees from all of them.
 import math
 
 from mctraj_planner.core import ipopt_options
-from mctraj_planner.core import types
+from mctraj_planner.core import request_limits
 from mctraj_planner.core.types import JointStart
 from mctraj_planner.errors import clip_text
 from mctraj_planner.errors import ErrorCode
@@ -35,10 +35,10 @@ def test_invalid_and_clip_text():
     (0.0, 0, -1.0, 'timeout'), (0.0, 21.5, 0.0, 'knots'), (0.0, True, 0.0, 'knots'),
 ])
 def test_check_horizon(duration, knots, timeout, field):
-    assert types.check_horizon(1.0, 21, 5.0) == (1.0, 21, 5.0)
-    assert types.check_horizon(0, 0, 0) == (0.0, 0, 0.0)
+    assert request_limits.check_horizon(1.0, 21, 5.0) == (1.0, 21, 5.0)
+    assert request_limits.check_horizon(0, 0, 0) == (0.0, 0, 0.0)
     with pytest.raises(MctrajError) as info:
-        types.check_horizon(duration, knots, timeout)
+        request_limits.check_horizon(duration, knots, timeout)
     assert info.value.code == ErrorCode.INVALID_REQUEST
     assert info.value.fields['field'] == field
     assert info.value.message.startswith(f'{field} '), info.value.message
@@ -48,17 +48,17 @@ def test_range_texts_name_both_limits():
     # Issue 10 defect 6: too few knots names the upper limit too, and a negative and a huge
     # duration get the same range text.
     messages = {}
-    for key, call in {'knots 1': lambda: types.check_knots(1),
-                      'duration -1': lambda: types.check_duration(-1.0),
-                      'duration 1e9': lambda: types.check_duration(1e9),
-                      'timeout 1e300': lambda: types.check_timeout(1e300)}.items():
+    for key, call in {'knots 1': lambda: request_limits.check_knots(1),
+                      'duration -1': lambda: request_limits.check_duration(-1.0),
+                      'duration 1e9': lambda: request_limits.check_duration(1e9),
+                      'timeout 1e300': lambda: request_limits.check_timeout(1e300)}.items():
         with pytest.raises(MctrajError) as info:
             call()
         messages[key] = info.value.message
-    assert str(types.MAX_KNOTS) in messages['knots 1'], messages
-    assert messages['knots 1'].endswith(types.KNOTS_RANGE), messages
-    assert messages['duration -1'].endswith(types.DURATION_RANGE), messages
-    assert messages['duration 1e9'].endswith(types.DURATION_RANGE), messages
+    assert str(request_limits.MAX_KNOTS) in messages['knots 1'], messages
+    assert messages['knots 1'].endswith(request_limits.KNOTS_RANGE), messages
+    assert messages['duration -1'].endswith(request_limits.DURATION_RANGE), messages
+    assert messages['duration 1e9'].endswith(request_limits.DURATION_RANGE), messages
     assert '<= 3600' in messages['timeout 1e300'], messages
 
 
@@ -73,16 +73,16 @@ def test_range_texts_name_both_limits():
 ])
 def test_check_start_rejects(start, needle):
     with pytest.raises(MctrajError) as info:
-        types.check_start(start, ['a', 'b'])
+        request_limits.check_start(start, ['a', 'b'])
     assert info.value.code == ErrorCode.INVALID_REQUEST
     assert needle in info.value.message, info.value.message
     assert info.value.fields['field'].startswith('start.'), info.value.fields
 
 
 def test_check_start_accepts():
-    assert types.check_start(None) is None
-    assert types.check_start(JointStart((), np.zeros(0))) is None
-    start = types.check_start(JointStart(('b',), [2.0], []), ['a', 'b'])
+    assert request_limits.check_start(None) is None
+    assert request_limits.check_start(JointStart((), np.zeros(0))) is None
+    start = request_limits.check_start(JointStart(('b',), [2.0], []), ['a', 'b'])
     assert start.names == ('b',) and start.velocities is None
     np.testing.assert_array_equal(start.positions, [2.0])
 
@@ -96,15 +96,15 @@ def test_check_start_accepts():
 ])
 def test_check_goal_rejects(position, orientation, needle):
     with pytest.raises(MctrajError) as info:
-        types.check_goal(position, orientation)
+        request_limits.check_goal(position, orientation)
     assert needle in info.value.message, info.value.message
 
 
 def test_check_goal_normalises():
-    position, orientation = types.check_goal([0, 0, 1], [0.0, 0.0, 0.0, 2.0])
+    position, orientation = request_limits.check_goal([0, 0, 1], [0.0, 0.0, 0.0, 2.0])
     np.testing.assert_array_equal(position, [0.0, 0.0, 1.0])
     np.testing.assert_allclose(orientation, [0.0, 0.0, 0.0, 1.0])
-    assert types.check_goal([0, 0, 1])[1] is None
+    assert request_limits.check_goal([0, 0, 1])[1] is None
 
 
 def test_parse_options():

@@ -38,8 +38,9 @@ from mctraj_planner.core import bench
 from mctraj_planner.core import chain
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
+from mctraj_planner.core.request_limits import MAX_TIMEOUT
 from mctraj_planner.core.solve import Planner
-from mctraj_planner.core.types import JointStart, MAX_TIMEOUT, PlanRequest
+from mctraj_planner.core.types import JointStart, PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 
@@ -64,10 +65,10 @@ PAPER_PROBLEMS = {
 DEFAULT_TIMEOUT = 300.0
 # Per-solve limits of each suite in s of CPU time (Ipopt's max_cpu_time: the process's CPU
 # time, so that the load of a shared machine does not decide which solves finish; the wall
-# limit is types.MAX_TIMEOUT). paper and robustness: above the slowest solve that converges
-# (the maximal limited-memory acrobot, ~60 s), so a limit ends only solves that stall;
-# scaling: its figures are per iteration, and 15 s gives the 32-link chain several. A full
-# run with --jobs 2 then takes at most about 20-30 min on an idle 2-core machine.
+# limit is request_limits.MAX_TIMEOUT). paper and robustness: above the slowest solve that
+# converges (the maximal limited-memory acrobot, ~60 s), so a limit ends only solves that
+# stall; scaling: its figures are per iteration, and 15 s gives the 32-link chain several. A
+# full run with --jobs 2 then takes at most about 20-30 min on an idle 2-core machine.
 SUITE_TIMEOUTS = {'paper': 240.0, 'robustness': 30.0, 'scaling': 15.0}
 # The paper's problems as published: no terminal condition; the acrobot from the paper's guess.
 PAPER_TERMINAL = 'free'
@@ -122,7 +123,7 @@ class Job:
         Keep the iteration history and trajectory of the first solve (plots).
     timeout : float
         Per-solve limit, s of CPU time (Ipopt's ``max_cpu_time``; the wall
-        limit is ``types.MAX_TIMEOUT``).
+        limit is ``request_limits.MAX_TIMEOUT``).
     urdf : str or None
         URDF text of a generated robot (``ee_link`` and ``ee_offset`` with it).
     ee_link : str or None

@@ -20,8 +20,8 @@ rest-to-rest quintic profile) and the URDF's limits:
   actuated joint is taken (a joint whose gravity torque alone is beyond that
   is left to the solver);
 - the duration is the larger moving time plus the start and the rest
-  interval, at least :data:`~mctraj_planner.core.types.AUTO_MIN_DURATION`;
-  the knots step it at about :data:`~mctraj_planner.core.types.AUTO_KNOT_INTERVAL`
+  interval, at least :data:`~mctraj_planner.core.request_limits.AUTO_MIN_DURATION`;
+  the knots step it at about :data:`~mctraj_planner.core.request_limits.AUTO_KNOT_INTERVAL`
   within ``[AUTO_MIN_KNOTS, AUTO_MAX_KNOTS]`` (longer intervals stretch the
   duration so that the moving time still fits in N - 3 of them).
 
@@ -34,9 +34,10 @@ import math
 from typing import Tuple
 
 from mctraj_planner.core import fidelity
-from mctraj_planner.core.types import AUTO_EFFORT_ROOM, AUTO_KNOT_INTERVAL, AUTO_LIMIT_FRACTION
-from mctraj_planner.core.types import AUTO_MAX_KNOTS, AUTO_MIN_DURATION, AUTO_MIN_KNOTS
-from mctraj_planner.core.types import MAX_DURATION
+from mctraj_planner.core.request_limits import AUTO_EFFORT_ROOM, AUTO_KNOT_INTERVAL
+from mctraj_planner.core.request_limits import AUTO_LIMIT_FRACTION, AUTO_MAX_KNOTS
+from mctraj_planner.core.request_limits import AUTO_MIN_DURATION, AUTO_MIN_KNOTS
+from mctraj_planner.core.request_limits import MAX_DURATION
 import numpy as np
 
 # Samples of the profile at which the effort rule evaluates RNEA.

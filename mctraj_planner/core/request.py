@@ -20,7 +20,7 @@ from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import minimal
-from mctraj_planner.core import types
+from mctraj_planner.core import request_limits
 from mctraj_planner.core.types import JointStart, PlanRequest
 from mctraj_planner.errors import clip_text, invalid
 import numpy as np
@@ -78,12 +78,12 @@ def prepare(model: mechanism.MechanismModel, request: PlanRequest) -> Prepared:
 
     """
     settings = model.settings
-    duration, knots, timeout = types.check_horizon(request.duration, request.knots,
-                                                   request.timeout)
+    duration, knots, timeout = request_limits.check_horizon(request.duration, request.knots,
+                                                            request.timeout)
     knots = knots or int(settings['knots'])
     duration = duration or float(settings['duration'])
-    timeout = timeout or types.DEFAULT_TIMEOUT
-    goal, orientation = types.check_goal(request.goal_position, request.goal_orientation)
+    timeout = timeout or request_limits.DEFAULT_TIMEOUT
+    goal, orientation = request_limits.check_goal(request.goal_position, request.goal_orientation)
     theta0, dtheta0 = start_state(model, request.start)
     joint_limits.check_start(model, theta0, dtheta0)
     terminal = joint_limits.check_terminal(request.terminal or settings['terminal'])
@@ -126,11 +126,11 @@ def start_state(model: mechanism.MechanismModel,
     Return the start joint angles and rates ``(theta0, dtheta0)``, each shape (nj,).
 
     The robot's start positions at rest, with the joints ``start`` names
-    (checked by :func:`types.check_start`) set to its values.
+    (checked by :func:`request_limits.check_start`) set to its values.
     """
     theta0 = np.array(model.start_positions, dtype=float)
     dtheta0 = np.zeros(model.nj)
-    start = types.check_start(start, model.joint_names)
+    start = request_limits.check_start(start, model.joint_names)
     if start is None:
         return theta0, dtheta0
     index = [model.joint_names.index(name) for name in start.names]

@@ -75,8 +75,8 @@ import types
 from typing import Any, Mapping, Optional, Sequence, Union
 
 from mctraj_planner.core import urdf as urdf_io
-from mctraj_planner.core.types import MAX_DURATION
-from mctraj_planner.core.types import MAX_KNOTS, MIN_KNOTS
+from mctraj_planner.core.request_limits import MAX_DURATION
+from mctraj_planner.core.request_limits import MAX_KNOTS, MIN_KNOTS
 from mctraj_planner.errors import clip_text, invalid
 import numpy as np
 import pinocchio

@@ -32,7 +32,8 @@ import zlib
 from mctraj_planner.core import bench
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
-from mctraj_planner.core.types import MAX_TIMEOUT, PlanRequest
+from mctraj_planner.core.request_limits import MAX_TIMEOUT
+from mctraj_planner.core.types import PlanRequest
 import numpy as np
 
 SUITE_SEED = 2026
@@ -69,8 +70,9 @@ GOAL_PATTERN = ('random', 'orientation', 'boundary', 'random', 'singular',
                 'random', 'orientation', 'random', 'random', 'random')
 POOL = 200  # configurations drawn per robot, from which the boundary and singular goals come
 # Per-solve limit in s of CPU time (Ipopt's max_cpu_time, so that the load of a shared machine
-# does not decide which goals succeed; the wall limit is types.MAX_TIMEOUT). 40x the target
-# median of 1.5 s, and above max_iter (1000) iterations of the largest suite arm on an idle core.
+# does not decide which goals succeed; the wall limit is request_limits.MAX_TIMEOUT). 40x the
+# target median of 1.5 s, and above max_iter (1000) iterations of the largest suite arm on an
+# idle core.
 SUITE_CPU_LIMIT = 60.0
 
 
@@ -236,7 +238,7 @@ def run(planner, names=None, goals_per_robot=DEFAULT_GOALS, seed=SUITE_SEED, ter
         Request field (``''``: the settings' default, rest).
     cpu_limit : float
         Per-solve limit, s of CPU time (Ipopt's ``max_cpu_time``; the
-        request's wall-time limit is :data:`~.types.MAX_TIMEOUT`).
+        request's wall-time limit is :data:`~.request_limits.MAX_TIMEOUT`).
     options : dict, optional
         Ipopt option overrides of every request (to measure a choice).
     on_plan : callable, optional

@@ -14,7 +14,7 @@ and the batched :func:`_xyzw`/:func:`_wxyz`).
 Bad input raises :class:`~mctraj_planner.errors.MctrajError` with
 ``INVALID_REQUEST`` and a message that names the field, e.g.
 ``goal.pose.position.x is nan``. The checks themselves are the core's
-(:mod:`mctraj_planner.core.types`, :mod:`mctraj_planner.core.ipopt_options`):
+(:mod:`mctraj_planner.core.request_limits`, :mod:`mctraj_planner.core.ipopt_options`):
 this module translates the message fields and lets their errors through.
 """
 
@@ -29,7 +29,7 @@ from geometry_msgs.msg import PoseStamped
 from geometry_msgs.msg import Quaternion
 from mctraj_msgs.msg import PlanRequest as PlanRequestMsg
 from mctraj_planner.core import ipopt_options
-from mctraj_planner.core import types as core_types
+from mctraj_planner.core import request_limits
 from mctraj_planner.core.types import JointStart
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import clip_text
@@ -228,7 +228,7 @@ def goal_from_pose_stamped(pose_stamped, planning_frame, constrain_orientation=F
     """
     check_frame(pose_stamped.header.frame_id, planning_frame, f'{field}.header.frame_id')
     p = pose_stamped.pose.position
-    position, orientation = core_types.check_goal(
+    position, orientation = request_limits.check_goal(
         [p.x, p.y, p.z], quaternion_from_msg(pose_stamped.pose.orientation), f'{field}.pose')
     return position, (orientation if constrain_orientation else None)
 
@@ -263,7 +263,7 @@ def start_from_joint_state(msg, joint_names=None, select=False, field='start'):
         names, or a non-finite value.
 
     """
-    start = core_types.check_start(
+    start = request_limits.check_start(
         JointStart(names=tuple(msg.name), positions=np.array(msg.position, dtype=float),
                    velocities=np.array(msg.velocity, dtype=float)),
         None if select else joint_names, field)
@@ -332,13 +332,13 @@ def plan_request_from_service(request, planning_frame, solve_id='', joint_names=
     MctrajError
         ``INVALID_REQUEST`` as :func:`goal_from_pose_stamped`,
         :func:`start_from_joint_state` and the core's
-        :func:`~mctraj_planner.core.types.check_horizon` raise it.
+        :func:`~mctraj_planner.core.request_limits.check_horizon` raise it.
 
     """
     position, orientation = goal_from_pose_stamped(
         request.goal, planning_frame, request.constrain_orientation)
     start = start_from_joint_state(request.start, joint_names)
-    core_types.check_horizon(request.duration, request.knots, request.timeout)
+    request_limits.check_horizon(request.duration, request.knots, request.timeout)
     return PlanRequest(robot=request.robot, goal_position=position,
                        goal_orientation=orientation, start=start,
                        duration=float(request.duration), knots=int(request.knots),

@@ -22,11 +22,11 @@ import math
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from mctraj_planner.core import ipopt_options
-from mctraj_planner.core.types import DEFAULT_TIMEOUT
-from mctraj_planner.core.types import MAX_DURATION
-from mctraj_planner.core.types import MAX_KNOTS
-from mctraj_planner.core.types import MAX_TIMEOUT
-from mctraj_planner.core.types import MIN_KNOTS
+from mctraj_planner.core.request_limits import DEFAULT_TIMEOUT
+from mctraj_planner.core.request_limits import MAX_DURATION
+from mctraj_planner.core.request_limits import MAX_KNOTS
+from mctraj_planner.core.request_limits import MAX_TIMEOUT
+from mctraj_planner.core.request_limits import MIN_KNOTS
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
 

@@ -16,6 +16,11 @@ first; a module may import its own layer and those below it only:
 2. ``log/*``;
 3. the other ``ros/*`` modules: node, worker, parameters, client, republish;
 4. ``cli/*`` and ``__main__``: nothing else imports ``cli``.
+
+An import under ``if TYPE_CHECKING:`` never runs (it names a type for the
+annotations only), so it is an edge for the layers and the no-ROS rule but
+not for the cycle test: ``constraints`` may name ``nlp.TrajectoryProblem``,
+which imports it.
 """
 
 import ast
@@ -75,17 +80,33 @@ def _absolute(node, name, is_package):
     return '.'.join(base + ([node.module] if node.module else []))
 
 
-def imports(name, path, modules):
+def _type_checking_only(tree):
+    """Return the import nodes in the body of an ``if TYPE_CHECKING:`` (never run)."""
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and (
+                isinstance(node.test, ast.Name) and node.test.id == 'TYPE_CHECKING'
+                or isinstance(node.test, ast.Attribute) and node.test.attr == 'TYPE_CHECKING'):
+            found.update(sub for stmt in node.body for sub in ast.walk(stmt)
+                         if isinstance(sub, (ast.Import, ast.ImportFrom)))
+    return found
+
+
+def imports(name, path, modules, run_time_only=False):
     """
     Return every import of one module as (line, target, is_ours).
 
     ``target`` is the package module imported (``from pkg import mod`` names
     ``pkg.mod`` when that is a module) or, for a third-party import, its
-    dotted name.
+    dotted name. ``run_time_only`` leaves out the imports under
+    ``if TYPE_CHECKING:``.
     """
     tree = ast.parse(path.read_text(), filename=str(path))
+    skip = _type_checking_only(tree) if run_time_only else set()
     found = []
     for node in ast.walk(tree):
+        if node in skip:
+            continue
         if isinstance(node, ast.Import):
             targets = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -104,13 +125,17 @@ def imports(name, path, modules):
 
 
 @functools.lru_cache(maxsize=None)
-def import_graph():
-    """Return {module: {imported package module: first line}} and the third-party imports."""
+def import_graph(run_time_only=False):
+    """
+    Return {module: {imported package module: first line}} and the third-party imports.
+
+    ``run_time_only``: without the imports under ``if TYPE_CHECKING:``.
+    """
     modules = package_modules()
     graph, external = {}, {}
     for name, path in modules.items():
         graph[name], external[name] = {}, {}
-        for line, target, ours in imports(name, path, modules):
+        for line, target, ours in imports(name, path, modules, run_time_only):
             bucket = graph[name] if ours else external[name]
             if target != name:
                 bucket.setdefault(target, line)
@@ -171,6 +196,20 @@ def test_the_walker_sees_imports_inside_functions_and_relative_ones(tmp_path):
                      (6, 'mctraj_planner.ros.node', True), (7, 'rclpy.qos', False)]
 
 
+def test_the_walker_marks_the_imports_that_only_type_checking_sees(tmp_path):
+    modules = {'mctraj_planner.core.a': None, 'mctraj_planner.core.b': None,
+               'mctraj_planner.core.c': None, 'mctraj_planner.core': None}
+    path = tmp_path / 'a.py'
+    path.write_text('import typing\nfrom typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n'
+                    '    from . import b\nif typing.TYPE_CHECKING:\n    import rclpy\n'
+                    'else:\n    from mctraj_planner.core import c\n')
+    assert imports('mctraj_planner.core.a', path, modules) == [
+        (1, 'typing', False), (2, 'typing', False), (5, 'mctraj_planner.core.b', True),
+        (7, 'rclpy', False), (9, 'mctraj_planner.core.c', True)]
+    assert imports('mctraj_planner.core.a', path, modules, run_time_only=True) == [
+        (1, 'typing', False), (2, 'typing', False), (9, 'mctraj_planner.core.c', True)]
+
+
 def test_the_cycle_finder_finds_a_cycle_through_three_modules():
     assert cycles({'a': {'b': 1}, 'b': {'c': 1}, 'c': {'a': 1}, 'd': {'a': 1}}) == [
         ['a', 'b', 'c']]
@@ -192,7 +231,7 @@ def test_no_import_points_up_a_layer():
 
 
 def test_no_import_cycle_between_modules():
-    graph, _ = import_graph()
+    graph, _ = import_graph(run_time_only=True)
     found = cycles(graph)
     assert not found, 'modules that import each other in a circle: ' + '; '.join(
         ' <-> '.join(component) for component in found)

@@ -12,6 +12,8 @@ parameters; every array is batched over knots (the leading axis) and bodies
 or joints. Adding a block: one class here and one line in :data:`CONSTRAINTS`.
 """
 
+from typing import List, Mapping, Optional, Tuple, TYPE_CHECKING, Union
+
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import joint_limits
 from mctraj_planner.core import joints
@@ -19,6 +21,23 @@ from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import T
 import numpy as np
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.nlp import TrajectoryProblem
+
+#: The arrays of one point by name (``TrajectoryProblem._state``): ``x``, ``u``,
+#: ``lam``, ``xp``, ``xc`` and ``theta``.
+State = Mapping[str, np.ndarray]
+#: A Jacobian piece: rows (K, a), cols (K, b) and its structural pattern,
+#: broadcastable to (K, a, b) (None: dense).
+JacobianPiece = Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]
+#: A Hessian piece: rows, cols, pattern and whether rows and cols index the same
+#: variables (only the lower triangle is kept).
+HessianPiece = Tuple[np.ndarray, np.ndarray, Optional[np.ndarray], bool]
+#: The values of a piece, broadcastable to (K, a, b); a float for a constant piece.
+PieceValues = Union[np.ndarray, float]
+#: One side of a block's bounds: a float for every row or an array shaped like the rows.
+Bound = Union[float, np.ndarray]
 
 # Ipopt's infinity (cyipopt.INF): an unbounded side.
 INF = 1e19
@@ -46,9 +65,9 @@ class Constraint:
     A block of rows of problem (28): its value, Jacobian and Hessian side by side.
 
     A subclass sets :attr:`name` and writes, for a :class:`TrajectoryProblem`
-    ``p`` and its state ``st`` at one point (``x``, ``u``, ``lam``, ``xp``,
-    ``xc`` as :meth:`TrajectoryProblem.unpack` and
-    :func:`joints.parent_child_poses` give them):
+    ``p`` and its state ``st`` at one point (a :data:`State`: ``x``, ``u``,
+    ``lam``, ``xp``, ``xc`` as :meth:`TrajectoryProblem.unpack` and
+    :func:`joints.parent_child_poses` give them, and ``theta``):
 
     - :meth:`shape`: the shape of its rows (leading axis: knots);
     - :meth:`value`: the constraint values, shaped like :attr:`rows`;
@@ -71,35 +90,35 @@ class Constraint:
     hessian_stage = LAST_STAGE
 
     @staticmethod
-    def enabled(p) -> bool:
+    def enabled(p: 'TrajectoryProblem') -> bool:
         """Return whether the block belongs to problem ``p`` (default: always)."""
         return True
 
-    def shape(self, p) -> tuple:
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         """Return the shape of the block's rows."""
         raise NotImplementedError
 
-    def value(self, p, st) -> np.ndarray:
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         """Return the constraint values, shaped like :attr:`rows`."""
         raise NotImplementedError
 
-    def jacobian_structure(self, p) -> list:
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         """Return the Jacobian pieces ``(rows, cols, pattern)``."""
         raise NotImplementedError
 
-    def jacobian(self, p, st) -> list:
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         """Return the values of the Jacobian pieces, in structure order."""
         raise NotImplementedError
 
-    def hessian_structure(self, p) -> list:
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         """Return the Hessian pieces ``(rows, cols, pattern, symmetric)``; none if linear."""
         return []
 
-    def hessian(self, p, st, mu) -> list:
+    def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         """Return the values of the Hessian pieces of ``mu . c`` (``mu`` shaped like rows)."""
         return []
 
-    def bounds(self, p):
+    def bounds(self, p: 'TrajectoryProblem') -> Tuple[Bound, Bound]:
         """Return ``(lower, upper)``, each a float or an array shaped like :attr:`rows`."""
         return 0.0, 0.0
 
@@ -116,13 +135,13 @@ class DelResidual(Constraint):
     # The discrete Lagrangian's pieces are summed with the joint rows', before the wrenches'.
     hessian_stage = (0, 0, 0, 1, 1, 1, 1, 1)
 
-    def shape(self, p):
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (p.knots - 2, p.nb, 6)
 
-    def value(self, p, st):
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         return dynamics.del_residual(p.model, st['x'], st['u'], st['lam'], p.h)
 
-    def jacobian_structure(self, p):
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         mdl, n = p.model, p.knots
         rows = self.rows.reshape(-1, 6)
         interior = np.arange(1, n - 1)
@@ -143,7 +162,7 @@ class DelResidual(Constraint):
                 (crow, pcol, _ROT_PATTERN), (crow, ccol, _ROT_PATTERN),
                 (prow, lcol, _WLAM_PATTERN), (crow, lcol, _WLAM_PATTERN)]
 
-    def jacobian(self, p, st):
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         x, h = st['x'], p.h
         d1_dx1, d1_dx2, d2_dx1, d2_dx2 = dynamics.dlt_jacobians(p.model, x[:-1], x[1:], h)
         half = np.broadcast_to(0.5 * h * p.act, (p.knots - 2,) + p.act.shape).reshape(
@@ -156,7 +175,7 @@ class DelResidual(Constraint):
                                                st['lam'])
         return values + [h * block.reshape((-1,) + block.shape[-2:]) for block in wrench]
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         mdl, ix = p.model, p.idx_x
         q0 = ix[:-1, :, 3:].reshape(-1, 4)  # first knot of every interval
         q1 = ix[1:, :, 3:].reshape(-1, 4)  # second knot of every interval
@@ -168,7 +187,7 @@ class DelResidual(Constraint):
                 (qp, qp, None, True), (qp, qc, None, False), (qc, qc, None, True),
                 (lam, qp, None, False), (lam, qc, None, False)]
 
-    def hessian(self, p, st, mu):
+    def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         mdl, x, h, n = p.model, st['x'], p.h, p.knots
         # Multipliers at every knot, zero at the first and the last (no DEL row there).
         mu_del = np.zeros((n, p.nb, 6))
@@ -188,32 +207,32 @@ class JointConstraint(Constraint):
     name = 'joint'
     hessian_stage = 0
 
-    def shape(self, p):
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (p.knots - 2, p.nj, 5)
 
-    def value(self, p, st):
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         return joints.joint_constraint(p.model, st['xp'][2:], st['xc'][2:])
 
     def _poses(self, p):
         late = np.arange(2, p.knots)
         return p.parent_idx(late), p.idx_x[late][:, p.model.joint_child]
 
-    def jacobian_structure(self, p):
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         rows = self.rows.reshape(-1, 5)
         parent, child = self._poses(p)
         return [(rows, parent.reshape(-1, 7), _JOINT_PATTERN),
                 (rows, child.reshape(-1, 7), _JOINT_PATTERN)]
 
-    def jacobian(self, p, st):
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         dp, dc = joints.joint_constraint_jacobians(p.model, st['xp'][2:], st['xc'][2:])
         return [dp.reshape(-1, 5, 7), dc.reshape(-1, 5, 7)]
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         parent, child = self._poses(p)
         qp, qc = parent[..., 3:].reshape(-1, 4), child[..., 3:].reshape(-1, 4)
         return [(qp, qp, None, True), (qp, qc, None, False), (qc, qc, None, True)]
 
-    def hessian(self, p, st, mu):
+    def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         blocks = joints.joint_constraint_hessian(p.model, st['xp'][2:], st['xc'][2:], mu)
         return [block.reshape(-1, 4, 4) for block in blocks]
 
@@ -223,23 +242,23 @@ class UnitNorm(Constraint):
 
     name = 'norm'
 
-    def shape(self, p):
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (p.knots - 2, p.nb)
 
-    def value(self, p, st):
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         return dynamics.unit_norm(st['x'][2:, :, 3:])
 
-    def jacobian_structure(self, p):
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         return [(self.rows.reshape(-1, 1), p.idx_x[2:, :, 3:].reshape(-1, 4), None)]
 
-    def jacobian(self, p, st):
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         return [2.0 * st['x'][2:, :, 3:].reshape(-1, 1, 4)]
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         q = p.idx_x[2:, :, 3:].reshape(-1, 4)
         return [(q, q, np.eye(4, dtype=bool), True)]
 
-    def hessian(self, p, st, mu):
+    def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         return [2.0 * mu.reshape(-1, 1, 1) * np.eye(4)]
 
 
@@ -253,7 +272,7 @@ class AttitudeStep(Constraint):
 
     name = 'step'
 
-    def shape(self, p):
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (p.knots - 2, p.nb)
 
     @staticmethod
@@ -262,7 +281,7 @@ class AttitudeStep(Constraint):
         # Intervals [k, k+1] for k = 1..N-2: the first one, from the fixed knot 0, is the start.
         return x[1:-1, :, 3:], x[2:, :, 3:]
 
-    def value(self, p, st):
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         psi = dynamics.relative_attitude(*self._psi(st))
         return p.step_t2 * psi[..., 0] ** 2 - np.sum(psi[..., 1:] ** 2, axis=-1)
 
@@ -271,23 +290,23 @@ class AttitudeStep(Constraint):
         grad[..., 0] = 2.0 * p.step_t2 * psi[..., 0]
         return grad
 
-    def jacobian_structure(self, p):
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         rows = self.rows.reshape(-1, 1)
         return [(rows, p.idx_x[1:-1, :, 3:].reshape(-1, 4), None),
                 (rows, p.idx_x[2:, :, 3:].reshape(-1, 4), None)]
 
-    def jacobian(self, p, st):
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         q0, q1 = self._psi(st)
         grad = self._grad_psi(p, dynamics.relative_attitude(q0, q1))
         return [np.einsum('...i,...ij->...j', grad, quat.rmat(q1) @ T).reshape(-1, 1, 4),
                 np.einsum('...i,...ji->...j', grad, quat.lmat(q0)).reshape(-1, 1, 4)]
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         q0 = p.idx_x[1:-1, :, 3:].reshape(-1, 4)
         q1 = p.idx_x[2:, :, 3:].reshape(-1, 4)
         return [(q0, q0, None, True), (q0, q1, None, False), (q1, q1, None, True)]
 
-    def hessian(self, p, st, mu):
+    def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         q0, q1 = self._psi(st)
         mu = mu[..., None]
         blocks = dynamics.psi_chain_hessian(
@@ -295,7 +314,7 @@ class AttitudeStep(Constraint):
             mu[..., None] * np.diag([2.0 * p.step_t2, -2.0, -2.0, -2.0]))
         return [block.reshape(-1, 4, 4) for block in blocks]
 
-    def bounds(self, p):
+    def bounds(self, p: 'TrajectoryProblem') -> Tuple[Bound, Bound]:
         return 0.0, INF
 
 
@@ -304,29 +323,29 @@ class GoalPosition(Constraint):
 
     name = 'goal'
 
-    def shape(self, p):
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (3,)
 
-    def value(self, p, st):
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         return kinematics.end_effector_position(p.model, st['x'][-1]) - p.goal_position
 
-    def jacobian_structure(self, p):
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         return [(self.rows[None], p.idx_x[p.knots - 1, p.model.ee_body][None], _GOAL_PATTERN)]
 
-    def jacobian(self, p, st):
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         goal = np.zeros((1, 3, 7))
         goal[0, :, :3] = np.eye(3)
         goal[0, :, 3:] = quat.drotate_dq(st['x'][-1, p.model.ee_body, 3:], p.model.ee_offset)
         return [goal]
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         q = p.idx_x[p.knots - 1, p.model.ee_body, 3:][None]
         return [(q, q, None, True)]
 
-    def hessian(self, p, st, mu):
+    def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         return [quat.rotate_hess(p.model.ee_offset, mu)[None]]
 
-    def bounds(self, p):
+    def bounds(self, p: 'TrajectoryProblem') -> Tuple[Bound, Bound]:
         return -p.goal_box, p.goal_box
 
 
@@ -336,22 +355,22 @@ class GoalAttitude(Constraint):
     name = 'goal_rot'
 
     @staticmethod
-    def enabled(p):
+    def enabled(p: 'TrajectoryProblem') -> bool:
         return p.orientation_goal
 
-    def shape(self, p):
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (3,)
 
-    def value(self, p, st):
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         return quat.mul(quat.conj(p.goal_orientation), st['x'][-1, p.model.ee_body, 3:])[1:]
 
-    def jacobian_structure(self, p):
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         return [(self.rows[None], p.idx_x[p.knots - 1, p.model.ee_body, 3:][None], None)]
 
-    def jacobian(self, p, st):
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         return [quat.lmat(quat.conj(p.goal_orientation))[None, 1:, :]]
 
-    def bounds(self, p):
+    def bounds(self, p: 'TrajectoryProblem') -> Tuple[Bound, Bound]:
         return -p.goal_box, p.goal_box
 
 
@@ -366,7 +385,7 @@ class JointAngle(Constraint):
 
     name = 'angle'
 
-    def shape(self, p):
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (p.knots - 2, p.nj)
 
     def _args(self, p, st):
@@ -378,23 +397,23 @@ class JointAngle(Constraint):
                 p.idx_x[late][:, p.model.joint_child, 3:].reshape(-1, 4),
                 p.idx_theta[late].reshape(-1, 1))
 
-    def value(self, p, st):
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         return joint_limits.angle_residual(*self._args(p, st))
 
-    def jacobian_structure(self, p):
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         rows = self.rows.reshape(-1, 1)
         return [(rows, cols, None) for cols in self._cols(p)]
 
-    def jacobian(self, p, st):
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         dqp, dqc, dtheta = joint_limits.angle_residual_jacobians(*self._args(p, st))
         return [dqp.reshape(-1, 1, 4), dqc.reshape(-1, 1, 4), dtheta.reshape(-1, 1, 1)]
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         qp, qc, theta = self._cols(p)
         return [(qp, qc, None, False), (theta, qp, None, False), (theta, qc, None, False),
                 (theta, theta, None, True)]
 
-    def hessian(self, p, st, mu):
+    def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         hpc, htp, htc, htt = joint_limits.angle_residual_hessian(*self._args(p, st), mu)
         return [hpc.reshape(-1, 4, 4), htp.reshape(-1, 1, 4), htc.reshape(-1, 1, 4),
                 htt.reshape(-1, 1, 1)]
@@ -411,22 +430,22 @@ class JointStep(Constraint):
 
     name = 'joint_step'
 
-    def shape(self, p):
+    def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (p.knots - 2, p.nj)
 
-    def value(self, p, st):
+    def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         theta = st['theta']
         return theta[2:] - theta[1:-1]
 
-    def jacobian_structure(self, p):
+    def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         rows = self.rows.reshape(-1, 1)
         return [(rows, p.idx_theta[2:].reshape(-1, 1), None),
                 (rows, p.idx_theta[1:-1].reshape(-1, 1), None)]
 
-    def jacobian(self, p, st):
+    def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         return [1.0, -1.0]
 
-    def bounds(self, p):
+    def bounds(self, p: 'TrajectoryProblem') -> Tuple[Bound, Bound]:
         return joint_limits.step_bounds(p.model, p.knots, p.h, p.velocity_scaling, p.terminal)
 
 

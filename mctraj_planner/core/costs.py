@@ -15,13 +15,18 @@ Adding a term: one class here, its weight in
 :class:`~mctraj_planner.core.nlp.CostWeights` and one line in :data:`COSTS`.
 """
 
-from typing import Tuple
+from typing import List, Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
+from mctraj_planner.core.constraints import HessianPiece, State
 from mctraj_planner.core.quaternion import T
 import numpy as np
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
+    from mctraj_planner.core.nlp import CostWeights, TrajectoryProblem
 
 _EYE3 = np.eye(3, dtype=bool)
 
@@ -41,19 +46,21 @@ class Cost:
     name = ''
     weight = ''
 
-    def value(self, p, st, w) -> float:
+    def value(self, p: 'PoseObjective', st: State, w: float) -> float:
         """Return the term's value at weight ``w``."""
         raise NotImplementedError
 
-    def gradient(self, p, st, w, gx, gu) -> None:
+    def gradient(self, p: 'PoseObjective', st: State, w: float, gx: np.ndarray,
+                 gu: np.ndarray) -> None:
         """Add the gradient into ``gx`` (N, nb, 7) and ``gu`` (N-1, nu)."""
         raise NotImplementedError
 
-    def hessian_structure(self, p) -> list:
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         """Return the Hessian pieces ``(rows, cols, pattern, symmetric)``; none if linear."""
         return []
 
-    def hessian(self, p, st, w, sigma) -> list:
+    def hessian(self, p: 'TrajectoryProblem', st: State, w: float,
+                sigma: float) -> List[np.ndarray]:
         """Return the values of the Hessian pieces of ``sigma`` times the term."""
         return []
 
@@ -64,22 +71,24 @@ class EndEffectorCost(Cost):
     name = 'ee'
     weight = 'ee'
 
-    def value(self, p, st, w):
+    def value(self, p: 'PoseObjective', st: State, w: float) -> float:
         e = p.ee_error(st['x'])
         return 0.5 * w * np.sum(e * e)
 
-    def gradient(self, p, st, w, gx, gu):
+    def gradient(self, p: 'PoseObjective', st: State, w: float, gx: np.ndarray,
+                 gu: np.ndarray) -> None:
         x, ee = st['x'], p.model.ee_body
         e = p.ee_error(x)
         gx[2:, ee, :3] += w * e
         gx[2:, ee, 3:] += w * np.einsum(
             'kij,ki->kj', quat.drotate_dq(x[2:, ee, 3:], p.model.ee_offset), e)
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         ee = p.idx_x[2:, p.model.ee_body]
         return [(ee, ee, None, True)]
 
-    def hessian(self, p, st, w, sigma):
+    def hessian(self, p: 'TrajectoryProblem', st: State, w: float,
+                sigma: float) -> List[np.ndarray]:
         x, mdl = st['x'], p.model
         d = quat.drotate_dq(x[2:, mdl.ee_body, 3:], mdl.ee_offset)
         blk = np.zeros((p.knots - 2, 7, 7))
@@ -97,17 +106,19 @@ class ControlCost(Cost):
     name = 'control'
     weight = 'control'
 
-    def value(self, p, st, w):
+    def value(self, p: 'PoseObjective', st: State, w: float) -> float:
         return 0.5 * w * np.sum(st['u'] * st['u'])
 
-    def gradient(self, p, st, w, gx, gu):
+    def gradient(self, p: 'PoseObjective', st: State, w: float, gx: np.ndarray,
+                 gu: np.ndarray) -> None:
         gu += w * st['u']
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         u = p.idx_u.reshape(-1, p.nu)
         return [(u, u, np.eye(p.nu, dtype=bool), True)]
 
-    def hessian(self, p, st, w, sigma):
+    def hessian(self, p: 'TrajectoryProblem', st: State, w: float,
+                sigma: float) -> List[np.ndarray]:
         return [sigma * w * np.eye(p.nu)]
 
 
@@ -117,23 +128,25 @@ class LinearVelocityCost(Cost):
     name = 'velocity_linear'
     weight = 'velocity_linear'
 
-    def value(self, p, st, w):
+    def value(self, p: 'PoseObjective', st: State, w: float) -> float:
         x = st['x']
         dr = (x[1:, :, :3] - x[:-1, :, :3]) / p.h
         return 0.5 * w * np.sum(dr * dr)
 
-    def gradient(self, p, st, w, gx, gu):
+    def gradient(self, p: 'PoseObjective', st: State, w: float, gx: np.ndarray,
+                 gu: np.ndarray) -> None:
         x = st['x']
         dr = w * (x[1:, :, :3] - x[:-1, :, :3]) / p.h ** 2
         gx[1:, :, :3] += dr
         gx[:-1, :, :3] -= dr
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         r0 = p.idx_x[:-1, :, :3].reshape(-1, 3)  # first knot of every interval
         r1 = p.idx_x[1:, :, :3].reshape(-1, 3)  # second knot of every interval
         return [(r0, r0, _EYE3, True), (r0, r1, _EYE3, False), (r1, r1, _EYE3, True)]
 
-    def hessian(self, p, st, w, sigma):
+    def hessian(self, p: 'TrajectoryProblem', st: State, w: float,
+                sigma: float) -> List[np.ndarray]:
         vl = sigma * w / p.h ** 2 * np.eye(3)
         return [vl, -vl, vl]
 
@@ -144,7 +157,7 @@ class AngularVelocityCost(Cost):
     name = 'velocity_angular'
     weight = 'velocity_angular'
 
-    def value(self, p, st, w):
+    def value(self, p: 'PoseObjective', st: State, w: float) -> float:
         x = st['x']
         v = dynamics.relative_attitude(x[:-1, :, 3:], x[1:, :, 3:])[..., 1:]
         return 0.5 * w * (4.0 / p.h ** 2) * np.sum(v * v)
@@ -154,18 +167,20 @@ class AngularVelocityCost(Cost):
         psi[..., 0] = 0.0
         return w * (4.0 / p.h ** 2) * psi
 
-    def gradient(self, p, st, w, gx, gu):
+    def gradient(self, p: 'PoseObjective', st: State, w: float, gx: np.ndarray,
+                 gu: np.ndarray) -> None:
         q0, q1 = st['x'][:-1, :, 3:], st['x'][1:, :, 3:]
         gpsi = self._grad_psi(p, w, q0, q1)
         gx[:-1, :, 3:] += np.einsum('...ij,...i->...j', quat.rmat(q1) @ T, gpsi)
         gx[1:, :, 3:] += np.einsum('...ij,...j->...i', quat.lmat(q0), gpsi)
 
-    def hessian_structure(self, p):
+    def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         q0 = p.idx_x[:-1, :, 3:].reshape(-1, 4)  # first knot of every interval
         q1 = p.idx_x[1:, :, 3:].reshape(-1, 4)  # second knot of every interval
         return [(q0, q0, None, True), (q0, q1, None, False), (q1, q1, None, True)]
 
-    def hessian(self, p, st, w, sigma):
+    def hessian(self, p: 'TrajectoryProblem', st: State, w: float,
+                sigma: float) -> List[np.ndarray]:
         q0, q1 = st['x'][:-1, :, 3:], st['x'][1:, :, 3:]
         scale = sigma * w * 4.0 / p.h ** 2
         blocks = dynamics.psi_chain_hessian(q0, q1, sigma * self._grad_psi(p, w, q0, q1),
@@ -179,10 +194,11 @@ class AttitudeCost(Cost):
     name = 'attitude'
     weight = 'attitude'
 
-    def value(self, p, st, w):
+    def value(self, p: 'PoseObjective', st: State, w: float) -> float:
         return w * np.sum(1.0 - np.sum(st['x'][2:, :, 3:] * p.q_ref[2:], axis=-1))
 
-    def gradient(self, p, st, w, gx, gu):
+    def gradient(self, p: 'PoseObjective', st: State, w: float, gx: np.ndarray,
+                 gu: np.ndarray) -> None:
         gx[2:, :, 3:] -= w * p.q_ref[2:]
 
 
@@ -211,7 +227,8 @@ class PoseObjective:
 
     """
 
-    def __init__(self, model, knots: int, h: float, weights, orientation_goal: bool = False):
+    def __init__(self, model: 'MechanismModel', knots: int, h: float, weights: 'CostWeights',
+                 orientation_goal: bool = False) -> None:
         if knots < 3:
             raise ValueError('knots must be >= 3')
         self.model = model
@@ -238,7 +255,7 @@ class PoseObjective:
             f += term.value(self, st, w)
         return float(f)
 
-    def pose_gradient(self, st: dict) -> Tuple[np.ndarray, np.ndarray]:
+    def pose_gradient(self, st: State) -> Tuple[np.ndarray, np.ndarray]:
         """Return the objective's gradient in the poses, (N, nb, 7), and torques, (N-1, nu)."""
         gx = np.zeros_like(st['x'])
         gu = np.zeros_like(st['u'])

@@ -11,7 +11,7 @@ the workspace before any solve, with a bound on the reach and then inverse
 kinematics (:func:`goal_configuration`).
 """
 
-from typing import Optional, Tuple
+from typing import MutableMapping, Optional, Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import simulate
@@ -23,6 +23,11 @@ from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
 
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.ipopt_run import Problem
+    from mctraj_planner.core.mechanism import MechanismModel
+    from mctraj_planner.core.request import Prepared
+
 INITIAL_GUESSES = ('paper', 'gravity_compensation', 'interpolation', 'rest_to_rest', 'warm')
 IK_REACH_TOL = 1e-4
 IK_RESTARTS = 8
@@ -32,7 +37,7 @@ IK_SOLUTIONS = 3
 GUESS_PHASE = 'computing the initial guess'
 
 
-def reach_bound(model) -> Tuple[float, np.ndarray]:
+def reach_bound(model: 'MechanismModel') -> Tuple[float, np.ndarray]:
     """Upper bound on the distance from the first joint to the end effector along the tree."""
     child_joint = {int(c): j for j, c in enumerate(model.joint_child)}
     body = model.ee_body
@@ -48,7 +53,7 @@ def reach_bound(model) -> Tuple[float, np.ndarray]:
         body = parent
 
 
-def check_reach(model, goal: np.ndarray, orientation: Optional[np.ndarray],
+def check_reach(model: 'MechanismModel', goal: np.ndarray, orientation: Optional[np.ndarray],
                 theta0: np.ndarray) -> np.ndarray:
     """
     Raise ``UNREACHABLE`` for a goal outside the workspace (bound, then IK); return the IK angles.
@@ -79,7 +84,8 @@ def check_reach(model, goal: np.ndarray, orientation: Optional[np.ndarray],
     return theta
 
 
-def nearest_winding(model, theta: np.ndarray, reference: np.ndarray) -> np.ndarray:
+def nearest_winding(model: 'MechanismModel', theta: np.ndarray,
+                    reference: np.ndarray) -> np.ndarray:
     """
     Shift each angle by whole turns towards ``reference`` while it stays within its limits.
 
@@ -107,7 +113,8 @@ def nearest_winding(model, theta: np.ndarray, reference: np.ndarray) -> np.ndarr
     return np.where(inside, shifted, theta)
 
 
-def goal_configuration(model, goal: np.ndarray, orientation: Optional[np.ndarray],
+def goal_configuration(model: 'MechanismModel', goal: np.ndarray,
+                       orientation: Optional[np.ndarray],
                        theta0: np.ndarray) -> Tuple[np.ndarray, float]:
     """
     Solve inverse kinematics for the goal within the limits; returns ``(theta, residual)``.
@@ -161,7 +168,7 @@ def rest_to_rest_profile(knots: int) -> np.ndarray:
     return tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau ** 2)
 
 
-def interpolated_angles(prep, method: str = 'rest_to_rest') -> np.ndarray:
+def interpolated_angles(prep: 'Prepared', method: str = 'rest_to_rest') -> np.ndarray:
     """
     Joint angles of the interpolation guesses; (N, nj).
 
@@ -180,7 +187,7 @@ def interpolated_angles(prep, method: str = 'rest_to_rest') -> np.ndarray:
     return theta
 
 
-def static_guess(model, x: np.ndarray,
+def static_guess(model: 'MechanismModel', x: np.ndarray,
                  deadline: Optional[Deadline] = None) -> Tuple[np.ndarray, np.ndarray]:
     """
     Gravity-compensating torques and multipliers for each pose; (K, nu), (K, nj, 5).
@@ -195,8 +202,11 @@ def static_guess(model, x: np.ndarray,
     return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
 
-def initial_guess(prep, problem, request: PlanRequest, sim_cache,
-                  deadline: Optional[Deadline] = None) -> tuple:
+def initial_guess(prep: 'Prepared', problem: 'Problem', request: PlanRequest,
+                  sim_cache: MutableMapping[tuple, np.ndarray],
+                  deadline: Optional[Deadline] = None
+                  ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, Optional[np.ndarray],
+                             Optional[dict]]:
     """
     Build poses, torques, multipliers, reference attitudes and warm-start duals.
 
@@ -278,7 +288,7 @@ def _reference_attitudes(prep, x, ref_theta=None):
     return q_ref
 
 
-def problem_key(problem) -> tuple:
+def problem_key(problem: 'Problem') -> tuple:
     """Return the cache key of a problem (robot, gravity, knots, h, orientation goal, kind)."""
     return (problem.model.name, tuple(problem.model.gravity), problem.knots,
             round(problem.h, 12), problem.orientation_goal,

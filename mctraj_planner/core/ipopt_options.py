@@ -33,9 +33,12 @@ import numbers
 import os
 import re
 import tempfile
-from typing import Iterable, Mapping, Optional, Tuple, Union
+from typing import Iterable, Mapping, Optional, Tuple, TYPE_CHECKING, Union
 
 from mctraj_planner.errors import clip_text, invalid
+
+if TYPE_CHECKING:  # for the annotations only
+    import cyipopt
 
 OptionValue = Union[int, float, str]
 
@@ -346,7 +349,7 @@ def check(options: Optional[Mapping], field: str = 'options') -> dict:
     return {str(name): coerce(name, value, field) for name, value in (options or {}).items()}
 
 
-def apply(problem, options: Mapping) -> None:
+def apply(problem: 'cyipopt.Problem', options: Mapping) -> None:
     """
     Set checked options (from :func:`check`) on a ``cyipopt.Problem``.
 

@@ -14,12 +14,20 @@ return codes, :data:`IPOPT_FAILURE_CAUSES` says what the failures mean.
 """
 
 import time
+from typing import Any, Callable, Mapping, Optional, Tuple, TYPE_CHECKING, Union
 
 import cyipopt
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.core.types import IterationInfo
 from mctraj_planner.errors import ErrorCode
 import numpy as np
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.minimal import MinimalProblem
+    from mctraj_planner.core.nlp import TrajectoryProblem
+
+#: A transcription of the planning problem: maximal or minimal coordinates.
+Problem = Union['TrajectoryProblem', 'MinimalProblem']
 
 IPOPT_STATUS = {
     0: 'Solve_Succeeded', 1: 'Solved_To_Acceptable_Level', 2: 'Infeasible_Problem_Detected',
@@ -50,7 +58,9 @@ IPOPT_FAILURE_CAUSES = {
 class IpoptAdapter:
     """cyipopt's problem object: times our callbacks, streams iterations, stops on request."""
 
-    def __init__(self, problem, on_iteration, cancel, deadline, exact_hessian):
+    def __init__(self, problem: Problem,
+                 on_iteration: Optional[Callable[[IterationInfo], None]], cancel: Any,
+                 deadline: float, exact_hessian: bool) -> None:
         self.problem = problem
         self.on_iteration = on_iteration
         self.cancel = cancel
@@ -80,35 +90,36 @@ class IpoptAdapter:
             self.time_callbacks += time.perf_counter() - t
             self.cpu_callbacks += time.process_time() - cpu
 
-    def objective(self, z):
+    def objective(self, z: np.ndarray) -> float:
         f = self._timed(self.problem.objective, z)
         if not np.isfinite(f):
             raise cyipopt.CyIpoptEvaluationError()
         return f
 
-    def gradient(self, z):
+    def gradient(self, z: np.ndarray) -> np.ndarray:
         return self._timed(self.problem.gradient, z)
 
-    def constraints(self, z):
+    def constraints(self, z: np.ndarray) -> np.ndarray:
         c = self._timed(self.problem.constraints, z)
         if not np.all(np.isfinite(c)):
             raise cyipopt.CyIpoptEvaluationError()
         return c
 
-    def jacobianstructure(self):
+    def jacobianstructure(self) -> Tuple[np.ndarray, np.ndarray]:
         return self.problem.jacobianstructure()
 
-    def jacobian(self, z):
+    def jacobian(self, z: np.ndarray) -> np.ndarray:
         return self._timed(self.problem.jacobian, z)
 
-    def hessianstructure(self):
+    def hessianstructure(self) -> Tuple[np.ndarray, np.ndarray]:
         return self.problem.hessianstructure()
 
-    def hessian(self, z, lagrange, obj_factor):
+    def hessian(self, z: np.ndarray, lagrange: np.ndarray, obj_factor: float) -> np.ndarray:
         return self._timed(self.problem.hessian, z, lagrange, obj_factor)
 
-    def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
-                     regularization_size, alpha_du, alpha_pr, ls_trials):
+    def intermediate(self, alg_mod: int, iter_count: int, obj_value: float, inf_pr: float,
+                     inf_du: float, mu: float, d_norm: float, regularization_size: float,
+                     alpha_du: float, alpha_pr: float, ls_trials: int) -> bool:
         self.iterations = int(iter_count)
         if regularization_size > 0:
             self.regularised += 1
@@ -138,7 +149,10 @@ class IpoptAdapter:
         return True
 
 
-def run_ipopt(problem, adapter, options, z0, warm, effort_limit):
+def run_ipopt(problem: Problem, adapter: IpoptAdapter,
+              options: Mapping[str, ipopt_options.OptionValue], z0: np.ndarray,
+              warm: Optional[dict],
+              effort_limit: np.ndarray) -> Tuple[np.ndarray, dict, float, float]:
     """
     Run Ipopt on ``problem`` through ``adapter``; return ``(z, info, t_setup, t_solve)``.
 

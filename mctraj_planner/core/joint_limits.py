@@ -32,19 +32,25 @@ tested on the manifold (``test/test_joint_limits.py``); the step rows are
 linear. Everything is batched over knots, shapes ``(..., nj)``.
 """
 
+from typing import Any, Tuple, TYPE_CHECKING
+
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core.quaternion import T
 from mctraj_planner.errors import clip_text, invalid
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
 WINDING_STEP = 0.5 * np.pi
 TERMINAL_MODES = robot_settings.TERMINAL_MODES
 DEFAULT_TERMINAL = robot_settings.DEFAULT_TERMINAL
 
 
-def joint_frame_attitude(model, qp, qc):
+def joint_frame_attitude(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike) -> np.ndarray:
     """
     Return ``psi_j = q0* (x) q_p* (x) q_c`` of every joint; (..., nj, 4).
 
@@ -52,14 +58,15 @@ def joint_frame_attitude(model, qp, qc):
     ----------
     model : MechanismModel
         The robot (``joint_q0``).
-    qp, qc : ndarray, shape (..., nj, 4)
+    qp, qc : array_like, shape (..., nj, 4)
         Parent and child attitude of every joint (the world is the identity).
 
     """
     return quat.mul(quat.conj(model.joint_q0), dynamics.relative_attitude(qp, qc))
 
 
-def angle_residual(model, qp, qc, theta):
+def angle_residual(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike,
+                   theta: ArrayLike) -> np.ndarray:
     """
     Return the angle rows ``cos(theta/2) a . vec(psi_j) - sin(theta/2) s(psi_j)``; (..., nj).
 
@@ -67,9 +74,9 @@ def angle_residual(model, qp, qc, theta):
     ----------
     model : MechanismModel
         The robot (``joint_q0``, ``joint_axis``).
-    qp, qc : ndarray, shape (..., nj, 4)
+    qp, qc : array_like, shape (..., nj, 4)
         Parent and child attitudes.
-    theta : ndarray, shape (..., nj)
+    theta : array_like, shape (..., nj)
         Joint-angle variables.
 
     """
@@ -102,7 +109,8 @@ def _chain(w, qp, qc):
     return dqp, dqc
 
 
-def angle_residual_jacobians(model, qp, qc, theta):
+def angle_residual_jacobians(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike,
+                             theta: ArrayLike) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Jacobians of :func:`angle_residual`.
 
@@ -110,9 +118,9 @@ def angle_residual_jacobians(model, qp, qc, theta):
     ----------
     model : MechanismModel
         The robot.
-    qp, qc : ndarray, shape (..., nj, 4)
+    qp, qc : array_like, shape (..., nj, 4)
         Parent and child attitudes.
-    theta : ndarray, shape (..., nj)
+    theta : array_like, shape (..., nj)
         Joint-angle variables.
 
     Returns
@@ -131,7 +139,9 @@ def angle_residual_jacobians(model, qp, qc, theta):
     return dres_dqp, dres_dqc, dres_dtheta
 
 
-def angle_residual_hessian(model, qp, qc, theta, mu):
+def angle_residual_hessian(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike,
+                           theta: ArrayLike, mu: ArrayLike
+                           ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian of ``mu . angle_residual`` (the row is linear in ``psi``, psi bilinear).
 
@@ -139,11 +149,11 @@ def angle_residual_hessian(model, qp, qc, theta, mu):
     ----------
     model : MechanismModel
         The robot.
-    qp, qc : ndarray, shape (..., nj, 4)
+    qp, qc : array_like, shape (..., nj, 4)
         Parent and child attitudes.
-    theta : ndarray, shape (..., nj)
+    theta : array_like, shape (..., nj)
         Joint-angle variables.
-    mu : ndarray, shape (..., nj)
+    mu : array_like, shape (..., nj)
         Multipliers of the angle rows.
 
     Returns
@@ -168,7 +178,7 @@ def angle_residual_hessian(model, qp, qc, theta, mu):
 # --------------------------------------------------------------------------- bounds
 
 
-def velocity_limit(model, scaling=1.0):
+def velocity_limit(model: 'MechanismModel', scaling: float = 1.0) -> np.ndarray:
     """
     Joint speed limits after scaling, rad/s; (nj,) (inf where the URDF has none).
 
@@ -183,7 +193,8 @@ def velocity_limit(model, scaling=1.0):
     return float(scaling) * np.asarray(model.velocity_limit, dtype=float)
 
 
-def step_bounds(model, knots, h, scaling=1.0, terminal=DEFAULT_TERMINAL):
+def step_bounds(model: 'MechanismModel', knots: int, h: float, scaling: float = 1.0,
+                terminal: str = DEFAULT_TERMINAL) -> Tuple[np.ndarray, np.ndarray]:
     """
     Bounds of the step rows ``theta_{k+1} - theta_k``, k = 1..N-2; each (N-2, nj).
 
@@ -215,7 +226,7 @@ def step_bounds(model, knots, h, scaling=1.0, terminal=DEFAULT_TERMINAL):
     return -upper, upper
 
 
-def position_bounds(model):
+def position_bounds(model: 'MechanismModel') -> Tuple[np.ndarray, np.ndarray]:
     """Return the URDF position limits ``(lower, upper)`` as finite-or-inf arrays; (nj,) each."""
     return np.asarray(model.lower, dtype=float), np.asarray(model.upper, dtype=float)
 
@@ -223,7 +234,7 @@ def position_bounds(model):
 # --------------------------------------------------------------------------- requests
 
 
-def check_terminal(terminal):
+def check_terminal(terminal: Any) -> str:
     """Return a valid terminal mode or raise ``MctrajError(INVALID_REQUEST)`` naming it."""
     if terminal not in TERMINAL_MODES:
         raise invalid(f'terminal must be one of {", ".join(TERMINAL_MODES)}, got '
@@ -232,7 +243,7 @@ def check_terminal(terminal):
     return terminal
 
 
-def check_velocity_scaling(scaling):
+def check_velocity_scaling(scaling: Any) -> float:
     """Return ``max_velocity_scaling`` as a float in (0, 1], or raise naming the field."""
     try:
         value = float(scaling)
@@ -244,7 +255,7 @@ def check_velocity_scaling(scaling):
     return value
 
 
-def check_start(model, theta0, dtheta0):
+def check_start(model: 'MechanismModel', theta0: np.ndarray, dtheta0: np.ndarray) -> None:
     """
     Refuse a start state outside the URDF position or velocity limits.
 
@@ -281,12 +292,13 @@ def check_start(model, theta0, dtheta0):
 # --------------------------------------------------------------------------- trajectories
 
 
-def interval_rates(theta, h):
+def interval_rates(theta: ArrayLike, h: float) -> np.ndarray:
     """Return the midpoint joint rates ``(theta_{k+1} - theta_k) / h``; (N-1, nj)."""
     return np.diff(np.asarray(theta, dtype=float), axis=0) / h
 
 
-def knot_derivatives(theta, h, start_velocity, terminal):
+def knot_derivatives(theta: ArrayLike, h: float, start_velocity: ArrayLike,
+                     terminal: str) -> Tuple[np.ndarray, np.ndarray]:
     """
     Joint velocities and accelerations at the knots, consistent with the discrete path.
 
@@ -305,11 +317,11 @@ def knot_derivatives(theta, h, start_velocity, terminal):
 
     Parameters
     ----------
-    theta : ndarray, shape (N, nj)
+    theta : array_like, shape (N, nj)
         Joint angles tracked through their winding.
     h : float
         Time step, s.
-    start_velocity : ndarray, shape (nj,)
+    start_velocity : array_like, shape (nj,)
         The start rates.
     terminal : str
         ``'rest'`` or ``'free'``.

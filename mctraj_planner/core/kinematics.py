@@ -11,7 +11,7 @@ chain rule of the minimal-coordinate problem, :mod:`.minimal`). Batched over
 leading axes (knots); poses are ``(..., nb, 7)``, quaternions scalar first.
 """
 
-from typing import Optional
+from typing import Optional, Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import pose as pose_ops
 from mctraj_planner.core import quaternion
@@ -21,8 +21,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 import pinocchio
 
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
-def forward_kinematics(model, theta: ArrayLike) -> np.ndarray:
+
+def forward_kinematics(model: 'MechanismModel', theta: ArrayLike) -> np.ndarray:
     """
     All body poses from joint angles (issue 3 item 6).
 
@@ -62,7 +65,7 @@ def forward_kinematics(model, theta: ArrayLike) -> np.ndarray:
     return np.concatenate([r, q], axis=-1)
 
 
-def relative_quaternions(model, poses: ArrayLike) -> np.ndarray:
+def relative_quaternions(model: 'MechanismModel', poses: ArrayLike) -> np.ndarray:
     """
     Return ``q_rel = q0* (x) q_parent* (x) q_child`` of every joint; (..., nj, 4).
 
@@ -84,7 +87,8 @@ def relative_quaternions(model, poses: ArrayLike) -> np.ndarray:
                           quaternion.mul(quaternion.conj(q_parent), q_child))
 
 
-def joint_angles(model, poses: ArrayLike, reference: Optional[ArrayLike] = None) -> np.ndarray:
+def joint_angles(model: 'MechanismModel', poses: ArrayLike,
+                 reference: Optional[ArrayLike] = None) -> np.ndarray:
     """
     Joint angles from link poses (issue 3 item 6).
 
@@ -119,7 +123,7 @@ def joint_angles(model, poses: ArrayLike, reference: Optional[ArrayLike] = None)
     return theta
 
 
-def joint_velocities(model, angles: ArrayLike, h: float) -> np.ndarray:
+def joint_velocities(model: 'MechanismModel', angles: ArrayLike, h: float) -> np.ndarray:
     """
     Joint rates from unwrapped joint angles at knots spaced h apart.
 
@@ -146,7 +150,7 @@ def joint_velocities(model, angles: ArrayLike, h: float) -> np.ndarray:
     return np.gradient(angles, h, axis=0)
 
 
-def end_effector_position(model, poses: ArrayLike) -> np.ndarray:
+def end_effector_position(model: 'MechanismModel', poses: ArrayLike) -> np.ndarray:
     """
     Return the end-effector point ``r + A(q) ee_offset`` of the ee body; (..., 3).
 
@@ -162,7 +166,7 @@ def end_effector_position(model, poses: ArrayLike) -> np.ndarray:
     return pose_ops.transform_point(poses[..., model.ee_body, :], model.ee_offset)
 
 
-def pinocchio_link_poses(model, theta: ArrayLike,
+def pinocchio_link_poses(model: 'MechanismModel', theta: ArrayLike,
                          data: Optional[pinocchio.Data] = None) -> np.ndarray:
     """
     Body-frame poses from pinocchio's forward kinematics (the reference).
@@ -194,7 +198,7 @@ def pinocchio_link_poses(model, theta: ArrayLike,
     return out
 
 
-def link_frame_poses(model, poses: ArrayLike) -> np.ndarray:
+def link_frame_poses(model: 'MechanismModel', poses: ArrayLike) -> np.ndarray:
     """
     Return the URDF link-frame poses of body poses; (..., nb, 7), quaternion w first.
 
@@ -225,7 +229,7 @@ def link_frame_poses(model, poses: ArrayLike) -> np.ndarray:
 # --------------------------------------------------------------------------- d x / d theta
 
 
-def ancestors(model):
+def ancestors(model: 'MechanismModel') -> np.ndarray:
     """
     Return ``anc[j, b]``: joint j moves body b (j is on b's path to the root).
 
@@ -250,7 +254,8 @@ def ancestors(model):
     return anc
 
 
-def pose_jacobians(model, theta, anc=None):
+def pose_jacobians(model: 'MechanismModel', theta: ArrayLike, anc: Optional[np.ndarray] = None
+                   ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """
     Link poses and their derivatives with respect to the joint angles.
 
@@ -263,7 +268,7 @@ def pose_jacobians(model, theta, anc=None):
     ----------
     model : MechanismModel
         The robot.
-    theta : ndarray, shape (K, nj)
+    theta : array_like, shape (K, nj)
         Joint angles at K knots.
     anc : ndarray of bool, shape (nj, nb), optional
         :func:`ancestors` of the model (computed if None).
@@ -293,7 +298,8 @@ def pose_jacobians(model, theta, anc=None):
     return x, np.moveaxis(dr, 1, -1), np.moveaxis(dq, 1, -1), axis_w, point_w
 
 
-def point_jacobian(model, point, body, axis_w, point_w, anc):
+def point_jacobian(model: 'MechanismModel', point: np.ndarray, body: int, axis_w: np.ndarray,
+                   point_w: np.ndarray, anc: np.ndarray) -> np.ndarray:
     """
     Return ``d p / d theta`` of a point fixed to ``body``; shape (K, 3, nj).
 

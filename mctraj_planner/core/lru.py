@@ -30,7 +30,7 @@ class LRU(collections.OrderedDict):
 
     """
 
-    def __init__(self, maxsize: int):
+    def __init__(self, maxsize: int) -> None:
         super().__init__()
         if int(maxsize) < 1:
             raise ValueError(f'an LRU keeps at least 1 entry, got maxsize {maxsize}')

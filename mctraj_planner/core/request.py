@@ -48,14 +48,14 @@ def load_solver_options(name: str) -> dict:
 class Prepared:
     """A validated request, resolved against the robot's settings."""
 
-    model: object
+    model: mechanism.MechanismModel
     knots: int
     h: float
     theta0: np.ndarray
     dtheta0: np.ndarray
     x_start: np.ndarray
     goal: np.ndarray
-    orientation: object
+    orientation: Optional[np.ndarray]
     tolerance: float
     timeout: float
     options: dict

@@ -27,13 +27,15 @@ import dataclasses
 import importlib.metadata
 import pathlib
 import statistics
+from typing import Callable, Dict, List, Mapping, Optional, Sequence
 import zlib
 
 from mctraj_planner.core import bench
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.request_limits import MAX_TIMEOUT
-from mctraj_planner.core.types import PlanRequest
+from mctraj_planner.core.solve import Planner
+from mctraj_planner.core.types import PlanRequest, PlanResult
 import numpy as np
 
 SUITE_SEED = 2026
@@ -76,13 +78,13 @@ POOL = 200  # configurations drawn per robot, from which the boundary and singul
 SUITE_CPU_LIMIT = 60.0
 
 
-def data_dir():
+def data_dir() -> pathlib.Path:
     """Return the folder of ``example-robot-data``'s robots (installed by ``make setup``)."""
     dist = importlib.metadata.distribution(DATA_DISTRIBUTION)
     return pathlib.Path(dist.locate_file(DATA_ROBOTS))
 
 
-def urdf_path(name):
+def urdf_path(name: str) -> pathlib.Path:
     """Return the URDF file of suite robot ``name`` (a key of :data:`ARMS`)."""
     where = ARMS[name]
     if isinstance(where, tuple):
@@ -90,7 +92,7 @@ def urdf_path(name):
     return data_dir() / where
 
 
-def load_arm(name):
+def load_arm(name: str) -> mechanism.MechanismModel:
     """
     Load a suite robot as a user's URDF: its default settings, named ``name``.
 
@@ -107,7 +109,8 @@ def load_arm(name):
     return mechanism.MechanismModel.from_urdf(urdf_path(name), {'name': name})
 
 
-def random_configurations(model, count, rng):
+def random_configurations(model: mechanism.MechanismModel, count: int,
+                          rng: np.random.Generator) -> np.ndarray:
     """
     Seeded configurations within the joint limits (wide ranges within +-pi); (count, nj).
 
@@ -126,7 +129,8 @@ def random_configurations(model, count, rng):
     return rng.uniform(lo, hi, size=(count, model.nj))
 
 
-def random_goals(model, count, seed=SUITE_SEED):
+def random_goals(model: mechanism.MechanismModel, count: int,
+                 seed: int = SUITE_SEED) -> np.ndarray:
     """End-effector positions of :func:`random_configurations`; (count, 3)."""
     theta = random_configurations(model, count, np.random.default_rng(seed))
     return kinematics.end_effector_position(model, kinematics.forward_kinematics(model, theta))
@@ -150,10 +154,10 @@ class Goal:
     kind: str
     theta: np.ndarray
     position: np.ndarray
-    orientation: object  # ndarray (4,) (w, x, y, z) or None
+    orientation: Optional[np.ndarray]  # (4,) (w, x, y, z)
 
 
-def suite_goals(model, count, seed=SUITE_SEED):
+def suite_goals(model: mechanism.MechanismModel, count: int, seed: int = SUITE_SEED) -> List[Goal]:
     """
     Seeded goals of one robot (:data:`GOAL_PATTERN`); the same seed gives the same goals.
 
@@ -198,10 +202,10 @@ class SuitePlan:
 
     robot: str
     goal: Goal
-    result: object
-    split: dict
+    result: PlanResult
+    split: dict  # bench.instrumented_split's CPU-time split and factorizations
 
-    def row(self):
+    def row(self) -> dict:
         """Return the figures as a plain dict (for tables and JSON)."""
         r = self.result
         v = r.validation
@@ -219,8 +223,10 @@ class SuitePlan:
                 'message': r.message, 'failures': list(v.failures)}
 
 
-def run(planner, names=None, goals_per_robot=DEFAULT_GOALS, seed=SUITE_SEED, terminal='',
-        cpu_limit=SUITE_CPU_LIMIT, options=None, on_plan=None):
+def run(planner: Planner, names: Optional[Sequence[str]] = None,
+        goals_per_robot: int = DEFAULT_GOALS, seed: int = SUITE_SEED, terminal: str = '',
+        cpu_limit: float = SUITE_CPU_LIMIT, options: Optional[dict] = None,
+        on_plan: Optional[Callable[[SuitePlan], None]] = None) -> List[SuitePlan]:
     """
     Plan the seeded goals of suite robots with default settings.
 
@@ -271,7 +277,7 @@ def _percentile(values, q):
     return float(np.percentile(np.asarray(values, dtype=float), q))
 
 
-def table(plans):
+def table(plans: Sequence[SuitePlan]) -> Dict[str, dict]:
     """
     Per-robot summary of suite plans (issue 9 item 5).
 
@@ -320,7 +326,7 @@ def _row(group):
     return row
 
 
-def markdown(summary, auto_locked):
+def markdown(summary: Dict[str, dict], auto_locked: Mapping[str, Sequence[str]]) -> List[str]:
     """
     Return the per-robot table of :func:`table` as Markdown lines.
 
@@ -367,7 +373,9 @@ def _figures(result):
             'final_speed': result.validation.final_speed, 'knots': int(result.times.size)}
 
 
-def shipped_figures(planner, robots=SHIPPED, factors=KNOT_FACTORS, timeout=0.0):
+def shipped_figures(planner: Planner, robots: Sequence[str] = SHIPPED,
+                    factors: Sequence[float] = KNOT_FACTORS,
+                    timeout: float = 0.0) -> Dict[str, dict]:
     """
     Figures of issue 17 for the shipped robots at their default goals.
 

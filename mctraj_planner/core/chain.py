@@ -18,8 +18,8 @@ CHAIN_DENSITY = 2700.0
 CHAIN_EFFORT = 50.0
 
 
-def chain_urdf(links, length=CHAIN_LENGTH, radius=CHAIN_RADIUS, density=CHAIN_DENSITY,
-               effort=CHAIN_EFFORT):
+def chain_urdf(links: int, length: float = CHAIN_LENGTH, radius: float = CHAIN_RADIUS,
+               density: float = CHAIN_DENSITY, effort: float = CHAIN_EFFORT) -> str:
     """
     URDF text of an n-link chain of solid cylinders (the scaling suite's robots).
 

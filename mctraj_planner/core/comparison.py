@@ -32,7 +32,7 @@ import dataclasses
 import os
 import statistics
 import time
-from typing import Optional
+from typing import Any, Callable, List, Optional, Sequence
 
 from mctraj_planner.core import bench
 from mctraj_planner.core import chain
@@ -168,7 +168,8 @@ class Job:
 # --------------------------------------------------------------------------- robots
 
 
-def chain_model(links, knots=SCALING_BASE_KNOTS, duration=SCALING_DURATION):
+def chain_model(links: int, knots: int = SCALING_BASE_KNOTS,
+                duration: float = SCALING_DURATION) -> mechanism.MechanismModel:
     """Return the :class:`MechanismModel` of :func:`.chain.chain_urdf` (ee at the tip)."""
     settings = {'ee_link': f'link{links}', 'ee_offset': [0.0, 0.0, chain.CHAIN_LENGTH / links],
                 'knots': int(knots), 'duration': float(duration)}
@@ -178,8 +179,9 @@ def chain_model(links, knots=SCALING_BASE_KNOTS, duration=SCALING_DURATION):
 # --------------------------------------------------------------------------- jobs
 
 
-def paper_jobs(problems=tuple(PAPER_PROBLEMS), formulations=tuple(FORMULATIONS), repeat=3,
-               timeout=SUITE_TIMEOUTS['paper'], cross=True):
+def paper_jobs(problems: Sequence[str] = tuple(PAPER_PROBLEMS),
+               formulations: Sequence[str] = tuple(FORMULATIONS), repeat: int = 3,
+               timeout: float = SUITE_TIMEOUTS['paper'], cross: bool = True) -> List[Job]:
     """
     Jobs of the ``paper`` suite: every problem in every formulation, and the cross-check.
 
@@ -226,9 +228,11 @@ def paper_jobs(problems=tuple(PAPER_PROBLEMS), formulations=tuple(FORMULATIONS),
     return jobs + crossed
 
 
-def robustness_jobs(arm_goals=ROBUST_ARM_GOALS, acrobot_starts=ROBUST_ACROBOT_STARTS,
-                    formulations=('maximal_exact', 'minimal_lbfgs'), seed=ROBUST_SEED,
-                    timeout=SUITE_TIMEOUTS['robustness']):
+def robustness_jobs(arm_goals: int = ROBUST_ARM_GOALS,
+                    acrobot_starts: int = ROBUST_ACROBOT_STARTS,
+                    formulations: Sequence[str] = ('maximal_exact', 'minimal_lbfgs'),
+                    seed: int = ROBUST_SEED,
+                    timeout: float = SUITE_TIMEOUTS['robustness']) -> List[Job]:
     """
     Jobs of the ``robustness`` suite, drawn from one seeded generator.
 
@@ -272,9 +276,10 @@ def robustness_jobs(arm_goals=ROBUST_ARM_GOALS, acrobot_starts=ROBUST_ACROBOT_ST
             for name, robot, goal, start in cases for form in formulations]
 
 
-def scaling_jobs(links=SCALING_LINKS, knots=SCALING_KNOTS, base_links=SCALING_BASE_LINKS,
-                 base_knots=SCALING_BASE_KNOTS, formulations=SCALING_FORMULATIONS,
-                 timeout=SUITE_TIMEOUTS['scaling']):
+def scaling_jobs(links: Sequence[int] = SCALING_LINKS, knots: Sequence[int] = SCALING_KNOTS,
+                 base_links: int = SCALING_BASE_LINKS, base_knots: int = SCALING_BASE_KNOTS,
+                 formulations: Sequence[str] = SCALING_FORMULATIONS,
+                 timeout: float = SUITE_TIMEOUTS['scaling']) -> List[Job]:
     """
     Jobs of the ``scaling`` suite: links at ``base_knots``, knots at ``base_links``.
 
@@ -314,7 +319,7 @@ def scaling_jobs(links=SCALING_LINKS, knots=SCALING_KNOTS, base_links=SCALING_BA
     return jobs
 
 
-def suite_jobs(suite, **params):
+def suite_jobs(suite: str, **params: Any) -> List[Job]:
     """Jobs of a named suite; ``params`` go to its ``*_jobs`` function."""
     makers = {'paper': paper_jobs, 'robustness': robustness_jobs, 'scaling': scaling_jobs}
     if suite not in makers:
@@ -352,7 +357,7 @@ def _status(result):
     return result.code.name.lower()
 
 
-def run_job(job):
+def run_job(job: Job) -> dict:
     """
     Solve one job in this process; returns its figures as a plain dict.
 
@@ -476,7 +481,7 @@ def _trace(job, first, iterations):
         'goal': list(job.goal)}
 
 
-def default_jobs_count():
+def default_jobs_count() -> int:
     """Return the number of cores this process may use (the ``--jobs`` default)."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -484,7 +489,8 @@ def default_jobs_count():
         return max(1, os.cpu_count() or 1)
 
 
-def run_jobs(jobs, workers=1, on_result=None):
+def run_jobs(jobs: Sequence[Job], workers: int = 1,
+             on_result: Optional[Callable[[dict], None]] = None) -> List[dict]:
     """
     Run jobs serially (``workers`` 1) or over a process pool; results in job order.
 

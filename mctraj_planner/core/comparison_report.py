@@ -11,6 +11,7 @@ differs between our two formulations. :func:`robustness_summary` and
 """
 
 import statistics
+from typing import List, Sequence
 
 from mctraj_planner.core.comparison import SCALING_BASE_KNOTS, SCALING_BASE_LINKS
 import numpy as np
@@ -68,7 +69,7 @@ DIFFERENCES = (
 )
 
 
-def fit_exponent(x, y):
+def fit_exponent(x: Sequence[float], y: Sequence[float]) -> float:
     """
     Least-squares slope of ``log y`` against ``log x`` (``y ~ x^p``); nan if < 2 points.
 
@@ -90,7 +91,7 @@ def fit_exponent(x, y):
     return float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
 
 
-def robustness_summary(rows):
+def robustness_summary(rows: Sequence[dict]) -> List[dict]:
     """
     Success rate, median and worst iterations and time per set and formulation.
 
@@ -131,7 +132,8 @@ def robustness_summary(rows):
     return out
 
 
-def scaling_summary(rows, base_links=SCALING_BASE_LINKS, base_knots=SCALING_BASE_KNOTS):
+def scaling_summary(rows: Sequence[dict], base_links: int = SCALING_BASE_LINKS,
+                    base_knots: int = SCALING_BASE_KNOTS) -> List[dict]:
     """
     Fitted exponents of CPU time per iteration against knots and against links.
 

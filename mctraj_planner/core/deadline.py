@@ -47,7 +47,7 @@ class Deadline:
     """
 
     def __init__(self, timeout: float, cancel: Any = None, start: Optional[float] = None,
-                 clock: Callable[[], float] = time.perf_counter):
+                 clock: Callable[[], float] = time.perf_counter) -> None:
         self.timeout = float(timeout)
         self.cancel = cancel
         self.clock = clock

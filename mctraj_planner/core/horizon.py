@@ -31,7 +31,7 @@ same horizon.
 """
 
 import math
-from typing import Tuple
+from typing import Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import fidelity
 from mctraj_planner.core.request_limits import AUTO_EFFORT_ROOM, AUTO_KNOT_INTERVAL
@@ -39,6 +39,9 @@ from mctraj_planner.core.request_limits import AUTO_LIMIT_FRACTION, AUTO_MAX_KNO
 from mctraj_planner.core.request_limits import AUTO_MIN_DURATION, AUTO_MIN_KNOTS
 from mctraj_planner.core.request_limits import MAX_DURATION
 import numpy as np
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
 # Samples of the profile at which the effort rule evaluates RNEA.
 EFFORT_SAMPLES = 21
@@ -66,7 +69,7 @@ def quintic(tau: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
             60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau))
 
 
-def velocity_time(model, travel: np.ndarray, scaling: float = 1.0) -> float:
+def velocity_time(model: 'MechanismModel', travel: np.ndarray, scaling: float = 1.0) -> float:
     """
     Return the moving time the velocity limits need for the quintic over ``travel``, s.
 
@@ -89,7 +92,7 @@ def velocity_time(model, travel: np.ndarray, scaling: float = 1.0) -> float:
                         / (AUTO_LIMIT_FRACTION * scaling * limit[has])))
 
 
-def effort_time(model, theta_start: np.ndarray, travel: np.ndarray) -> float:
+def effort_time(model: 'MechanismModel', theta_start: np.ndarray, travel: np.ndarray) -> float:
     """
     Return the moving time the effort limits need for the quintic over ``travel``, s.
 
@@ -124,8 +127,9 @@ def effort_time(model, theta_start: np.ndarray, travel: np.ndarray) -> float:
     return 1.0 / math.sqrt(y_max)
 
 
-def choose_horizon(model, theta_start: np.ndarray, theta_goal: np.ndarray, scaling: float = 1.0,
-                   duration: float = 0.0, knots: int = 0) -> Tuple[float, int]:
+def choose_horizon(model: 'MechanismModel', theta_start: np.ndarray, theta_goal: np.ndarray,
+                   scaling: float = 1.0, duration: float = 0.0,
+                   knots: int = 0) -> Tuple[float, int]:
     """
     Return the duration and knots of a request from the motion and the limits (module doc).
 

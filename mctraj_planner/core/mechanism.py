@@ -40,7 +40,7 @@ import dataclasses
 import pathlib
 import threading
 import types
-from typing import Mapping, Optional, Tuple, Union
+from typing import Callable, Mapping, Optional, Tuple, Union
 
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion
@@ -156,22 +156,22 @@ class MechanismModel:
     pin_model: pinocchio.Model = dataclasses.field(compare=False, hash=False, repr=False)
     auto_locked: tuple = ()
 
-    def __eq__(self, other):
+    def __eq__(self, other: object) -> bool:
         """Models are equal when built from the same URDF text and settings."""
         if not isinstance(other, MechanismModel):
             return NotImplemented
         return (self.name, self.urdf, self.settings) == (other.name, other.urdf, other.settings)
 
-    def __hash__(self):
+    def __hash__(self) -> int:
         """Hash of the name, URDF text and settings."""
         return hash((self.name, self.urdf, robot_settings.hashable(self.settings)))
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         """Short summary (the URDF text is left out)."""
         return (f'MechanismModel(name={self.name!r}, nb={self.nb}, nj={self.nj}, nu={self.nu}, '
                 f'root_frame={self.root_frame!r})')
 
-    def __reduce__(self):
+    def __reduce__(self) -> Tuple[Callable[[str, dict], 'MechanismModel'], Tuple[str, dict]]:
         """Pickle as the URDF text and settings (the worker process rebuilds it)."""
         return (_rebuild, (self.urdf, robot_settings.thaw(self.settings)))
 

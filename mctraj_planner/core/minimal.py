@@ -55,13 +55,20 @@ so the dynamics rows and their Jacobian call pinocchio's C++ once per interval
 in a loop (the one loop over knots in a callback of this formulation).
 """
 
+from typing import Optional, Tuple, TYPE_CHECKING
+
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import urdf
 from mctraj_planner.core.costs import PoseObjective
 from mctraj_planner.errors import ErrorCode, MctrajError
 import numpy as np
+from numpy.typing import ArrayLike
 import pinocchio
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
+    from mctraj_planner.core.nlp import CostWeights
 
 INF = 1e19
 COORDINATES = ('maximal', 'minimal')
@@ -93,7 +100,8 @@ class MinimalProblem(PoseObjective):
 
     coordinates = 'minimal'
 
-    def __init__(self, model, knots, h, weights, orientation_goal=False):
+    def __init__(self, model: 'MechanismModel', knots: int, h: float, weights: 'CostWeights',
+                 orientation_goal: bool = False) -> None:
         super().__init__(model, knots, h, weights, orientation_goal)
         n = self.knots
         nj, nu = model.nj, model.nu
@@ -163,31 +171,33 @@ class MinimalProblem(PoseObjective):
 
     # ------------------------------------------------------------------ parameters
 
-    def set_parameters(self, x_start, goal_position, goal_tolerance, goal_orientation=None,
-                       q_ref=None, max_step=np.pi / 2, constr_viol_tol=1e-6,
-                       theta_start=None, terminal='free', velocity_scaling=1.0):
+    def set_parameters(self, x_start: ArrayLike, goal_position: ArrayLike,
+                       goal_tolerance: float, goal_orientation: Optional[ArrayLike] = None,
+                       q_ref: Optional[ArrayLike] = None, max_step: float = np.pi / 2,
+                       constr_viol_tol: float = 1e-6, theta_start: Optional[ArrayLike] = None,
+                       terminal: str = 'free', velocity_scaling: float = 1.0) -> None:
         """
         Set the per-solve data (the arguments of the maximal problem's).
 
         Parameters
         ----------
-        x_start : ndarray, shape (2, nb, 7)
+        x_start : array_like, shape (2, nb, 7)
             Link poses at knots 0 and 1 of the start state at rest or moving:
             ``theta_0`` and ``omega_0 = (theta(x_1) - theta_0) / h`` are read
             back from them.
-        goal_position : ndarray, shape (3,)
+        goal_position : array_like, shape (3,)
             End-effector target.
         goal_tolerance : float
             Euclidean end-effector tolerance (box ``tol / sqrt(3)`` per component).
-        goal_orientation : ndarray, shape (4,), optional
+        goal_orientation : array_like, shape (4,), optional
             Required iff the problem was built with ``orientation_goal``.
-        q_ref : ndarray, shape (N, nb, 4), optional
+        q_ref : array_like, shape (N, nb, 4), optional
             Reference attitudes of the attitude cost.
         max_step : float
             The maximal problem's per-body turn limit; joints get twice it.
         constr_viol_tol : float
             Ipopt's constraint tolerance, kept out of the goal box.
-        theta_start : ndarray, shape (2, nj), optional
+        theta_start : array_like, shape (2, nj), optional
             Start angles of knots 0 and 1 as given (never wrapped); default:
             read from ``x_start``.
         terminal : str
@@ -217,7 +227,8 @@ class MinimalProblem(PoseObjective):
         self._cache_key = None
         self._jac_key = None
 
-    def bounds(self, effort_limit):
+    def bounds(self, effort_limit: np.ndarray
+               ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """
         Variable and constraint bounds ``(lb, ub, cl, cu)``.
 
@@ -251,7 +262,7 @@ class MinimalProblem(PoseObjective):
         cu[self.row_goal] = box
         return lb, ub, cl, cu
 
-    def variable_scaling(self):
+    def variable_scaling(self) -> np.ndarray:
         """
         Ipopt's variable scaling, shape (n,): none (all ones).
 
@@ -265,20 +276,21 @@ class MinimalProblem(PoseObjective):
 
     # ------------------------------------------------------------------ packing
 
-    def pack(self, x, u, lam=None, theta=None):
+    def pack(self, x: ArrayLike, u: ArrayLike, lam: Optional[np.ndarray] = None,
+             theta: Optional[ArrayLike] = None) -> np.ndarray:
         """
         Decision vector from the maximal problem's guess (the guess translated).
 
         Parameters
         ----------
-        x : ndarray, shape (N, nb, 7)
+        x : array_like, shape (N, nb, 7)
             Link poses; the joint angles are read from them, the rates are
             their differences (``kinematics.joint_velocities``).
-        u : ndarray, shape (N-1, nu)
+        u : array_like, shape (N-1, nu)
             Torques.
         lam : ndarray, optional
             Joint forces of the maximal guess; they have no counterpart here.
-        theta : ndarray, shape (N, nj), optional
+        theta : array_like, shape (N, nj), optional
             Joint angles of the guess; default: read from x.
 
         Returns
@@ -291,7 +303,7 @@ class MinimalProblem(PoseObjective):
         omega = kinematics.joint_velocities(self.model, theta, self.h)
         return self.pack_states(theta, omega, u)
 
-    def pack_states(self, theta, omega, u):
+    def pack_states(self, theta: ArrayLike, omega: ArrayLike, u: ArrayLike) -> np.ndarray:
         """Decision vector from angles and rates (N, nj) and torques (N-1, nu)."""
         z = np.empty(self.n)
         z[self.idx_theta[1:].ravel()] = np.asarray(theta)[1:].ravel()
@@ -299,7 +311,7 @@ class MinimalProblem(PoseObjective):
         z[self.idx_u.ravel()] = np.asarray(u).ravel()
         return z
 
-    def unpack_states(self, z):
+    def unpack_states(self, z: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Angles and rates (N, nj), start included, and torques (N-1, nu)."""
         theta = np.empty((self.knots, self.nj))
         omega = np.empty((self.knots, self.nj))
@@ -309,7 +321,7 @@ class MinimalProblem(PoseObjective):
         omega[1:] = z[self.idx_omega[1:]]
         return theta, omega, z[self.idx_u]
 
-    def unpack(self, z):
+    def unpack(self, z: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """
         Link poses (N, nb, 7), torques (N-1, nu) and joint forces, like the maximal problem.
 
@@ -344,7 +356,7 @@ class MinimalProblem(PoseObjective):
         """End-effector points at every knot; (N, 3)."""
         return kinematics.end_effector_position(self.model, st['x'])
 
-    def gradient(self, z):
+    def gradient(self, z: np.ndarray) -> np.ndarray:
         """Objective gradient, shape (n,): :meth:`pose_gradient` times ``d x / d theta``."""
         st = self._state(z)
         gx, gu = self.pose_gradient(st)
@@ -355,7 +367,7 @@ class MinimalProblem(PoseObjective):
         g[self.idx_u.ravel()] = gu.ravel()
         return g
 
-    def constraints(self, z):
+    def constraints(self, z: np.ndarray) -> np.ndarray:
         """Constraint values, shape (m,), in row order."""
         st = self._state(z)
         theta, omega = st['theta'], st['omega']
@@ -373,11 +385,11 @@ class MinimalProblem(PoseObjective):
                                             st['x'][-1, self.model.ee_body, 3:])[1:]
         return c
 
-    def jacobianstructure(self):
+    def jacobianstructure(self) -> Tuple[np.ndarray, np.ndarray]:
         """``(rows, cols)`` of the constraint Jacobian, computed once."""
         return self.jac_rows, self.jac_cols
 
-    def dynamics_jacobian(self, z):
+    def dynamics_jacobian(self, z: np.ndarray) -> np.ndarray:
         """
         Dense Jacobian blocks of the dynamics rows of every interval.
 
@@ -409,7 +421,7 @@ class MinimalProblem(PoseObjective):
             blocks[k, nj:, 4 * nj:] = -h * minv[:, self.act]
         return blocks
 
-    def jacobian(self, z):
+    def jacobian(self, z: np.ndarray) -> np.ndarray:
         """Constraint Jacobian values in :meth:`jacobianstructure` order."""
         st = self._state(z)
         mdl = self.model
@@ -422,7 +434,8 @@ class MinimalProblem(PoseObjective):
             goal = np.vstack([goal, rot])
         return np.concatenate([blocks.ravel()[self._dyn_sel], self._step_vals, goal.ravel()])
 
-    def simulate(self, model, x0, x1, u, h):
+    def simulate(self, model: 'MechanismModel', x0: np.ndarray, x1: np.ndarray, u: ArrayLike,
+                 h: float) -> Tuple[np.ndarray, None]:
         """
         Forward-simulate torques with this formulation's integrator (plan validation).
 
@@ -438,7 +451,7 @@ class MinimalProblem(PoseObjective):
         x0, x1 : ndarray, shape (nb, 7)
             Start poses at knots 0 and 1 (ignored beyond the signature: the
             start state is the problem's).
-        u : ndarray, shape (K, nu)
+        u : array_like, shape (K, nu)
             Torques of the first K intervals.
         h : float
             Time step.
@@ -486,11 +499,11 @@ class MinimalProblem(PoseObjective):
             omega.append(om1)
         return kinematics.forward_kinematics(self.model, np.array(theta)), None
 
-    def hessianstructure(self):
+    def hessianstructure(self) -> Tuple[np.ndarray, np.ndarray]:
         """Empty: this formulation has no exact Hessian (module docstring)."""
         return np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int32)
 
-    def hessian(self, z, lagrange, obj_factor):
+    def hessian(self, z: np.ndarray, lagrange: np.ndarray, obj_factor: float) -> np.ndarray:
         """Never called under the limited-memory approximation; raises if it is."""
         raise MctrajError(ErrorCode.INVALID_REQUEST,
                           'the minimal-coordinate formulation has no exact Hessian',

@@ -54,7 +54,7 @@ callbacks loop over the pieces (a dozen), never over knots or bodies.
 """
 
 import dataclasses
-from typing import Optional, Tuple
+from typing import Optional, Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import joint_limits
@@ -66,7 +66,12 @@ from mctraj_planner.core.constraints import INF
 from mctraj_planner.core.constraints import LAST_STAGE
 from mctraj_planner.core.costs import PoseObjective
 from mctraj_planner.core.deadline import check as deadline_check
+from mctraj_planner.core.deadline import Deadline
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
 # Entries of a sparsity pattern merged between two deadline checks (some 10 ms of work).
 FINISH_CHUNK = 2**17
@@ -202,7 +207,8 @@ class TrajectoryProblem(PoseObjective):
 
     """
 
-    def __init__(self, model, knots, h, weights, orientation_goal=False, deadline=None):
+    def __init__(self, model: 'MechanismModel', knots: int, h: float, weights: CostWeights,
+                 orientation_goal: bool = False, deadline: Optional[Deadline] = None) -> None:
         super().__init__(model, knots, h, weights, orientation_goal)
         n = self.knots
         self._deadline = deadline
@@ -290,31 +296,33 @@ class TrajectoryProblem(PoseObjective):
 
     # ------------------------------------------------------------------ parameters
 
-    def set_parameters(self, x_start, goal_position, goal_tolerance, goal_orientation=None,
-                       q_ref=None, max_step=np.pi / 2, constr_viol_tol=1e-6,
-                       theta_start=None, terminal=joint_limits.DEFAULT_TERMINAL,
-                       velocity_scaling=1.0):
+    def set_parameters(self, x_start: ArrayLike, goal_position: ArrayLike,
+                       goal_tolerance: float, goal_orientation: Optional[ArrayLike] = None,
+                       q_ref: Optional[ArrayLike] = None, max_step: float = np.pi / 2,
+                       constr_viol_tol: float = 1e-6, theta_start: Optional[ArrayLike] = None,
+                       terminal: str = joint_limits.DEFAULT_TERMINAL,
+                       velocity_scaling: float = 1.0) -> None:
         """
         Set the per-solve data.
 
         Parameters
         ----------
-        x_start : ndarray, shape (2, nb, 7)
+        x_start : array_like, shape (2, nb, 7)
             The fixed knots 0 and 1.
-        goal_position : ndarray, shape (3,)
+        goal_position : array_like, shape (3,)
             End-effector target.
         goal_tolerance : float
             Euclidean end-effector tolerance; each component gets a box of
             ``goal_tolerance / sqrt(3)`` so the distance is within it.
-        goal_orientation : ndarray, shape (4,), optional
+        goal_orientation : array_like, shape (4,), optional
             Required iff the problem was built with ``orientation_goal``.
-        q_ref : ndarray, shape (N, nb, 4), optional
+        q_ref : array_like, shape (N, nb, 4), optional
             Reference attitudes of the attitude cost.
         max_step : float
             Largest attitude change of any body between two knots, rad.
         constr_viol_tol : float
             Ipopt's constraint tolerance, kept out of the goal box.
-        theta_start : ndarray, shape (2, nj), optional
+        theta_start : array_like, shape (2, nj), optional
             Joint angles of the fixed knots 0 and 1, as given (never wrapped);
             default: read from ``x_start`` in [-pi, pi).
         terminal : str

@@ -20,7 +20,7 @@ EPS = np.finfo(float).eps
 class NumDiffError(AssertionError):
     """An analytic derivative disagrees with central differences."""
 
-    def __init__(self, what, error, threshold):
+    def __init__(self, what: str, error: float, threshold: float) -> None:
         self.error = error
         self.threshold = threshold
         super().__init__(f'{what}: error {error:.3e} exceeds threshold {threshold:.1e}')

@@ -17,6 +17,7 @@ from typing import Optional, Sequence, Tuple
 from mctraj_planner.core.types import JointStart
 from mctraj_planner.errors import clip_text, invalid
 import numpy as np
+from numpy.typing import ArrayLike
 
 # Horizon: knots N of a request (0: the robot's), and its duration (0: the robot's), s.
 MIN_KNOTS = 3
@@ -221,8 +222,8 @@ def check_start(start: Optional[JointStart], joint_names: Optional[Sequence[str]
     return JointStart(names=tuple(names), positions=positions, velocities=velocities)
 
 
-def check_goal(position, orientation=None, field: str = 'goal'
-               ) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+def check_goal(position: ArrayLike, orientation: Optional[ArrayLike] = None,
+               field: str = 'goal') -> Tuple[np.ndarray, Optional[np.ndarray]]:
     """
     Check a goal; return its position and its orientation as a unit quaternion.
 

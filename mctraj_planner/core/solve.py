@@ -44,7 +44,7 @@ module; ``auto`` takes the robot setting):
 import logging
 import threading
 import time
-from typing import Any, Callable, Optional, Tuple
+from typing import Any, Callable, Iterable, Optional, Tuple
 
 from mctraj_planner.core import fidelity
 from mctraj_planner.core import guess as guesses
@@ -97,8 +97,9 @@ class Planner:
 
     """
 
-    def __init__(self, robots=(), max_problems=MAX_CACHED_PROBLEMS,
-                 max_guesses=MAX_CACHED_GUESSES):
+    def __init__(self, robots: Iterable[mechanism.MechanismModel] = (),
+                 max_problems: int = MAX_CACHED_PROBLEMS,
+                 max_guesses: int = MAX_CACHED_GUESSES) -> None:
         self._robots = {}
         self.max_problems = int(max_problems)
         self._problems = LRU(self.max_problems)

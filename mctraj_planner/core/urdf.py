@@ -14,13 +14,16 @@ and pinocchio configurations (continuous joints as cos, sin).
 import math
 import pathlib
 import re
-from typing import Dict, Mapping, Optional, Tuple, Union
+from typing import Dict, Mapping, Optional, Tuple, TYPE_CHECKING, Union
 import xml.etree.ElementTree as ElementTree
 
 from mctraj_planner.errors import invalid
 import numpy as np
 from numpy.typing import ArrayLike
 import pinocchio
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
 # pinocchio joint models accepted as revolute (bounded) or continuous (nq = 2: cos, sin).
 _REVOLUTE_MODELS = frozenset(
@@ -281,7 +284,8 @@ def default_start(pin_model: pinocchio.Model) -> Dict[str, float]:
     return out
 
 
-def to_pinocchio_q(model, theta: ArrayLike) -> np.ndarray:
+def to_pinocchio_q(model: Union['MechanismModel', pinocchio.Model],
+                   theta: ArrayLike) -> np.ndarray:
     """
     Joint angles to a pinocchio configuration (continuous joints as cos, sin).
 
@@ -310,7 +314,8 @@ def to_pinocchio_q(model, theta: ArrayLike) -> np.ndarray:
     return out
 
 
-def from_pinocchio_q(model, q: ArrayLike) -> np.ndarray:
+def from_pinocchio_q(model: Union['MechanismModel', pinocchio.Model],
+                     q: ArrayLike) -> np.ndarray:
     """
     Inverse of :func:`to_pinocchio_q`; continuous angles in (-pi, pi].
 

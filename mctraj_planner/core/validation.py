@@ -11,7 +11,7 @@ item 3); :func:`active_limits` names the limits at their bound and
 failed solve.
 """
 
-from typing import Callable
+from typing import Callable, List, TYPE_CHECKING
 
 from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
@@ -22,6 +22,10 @@ from mctraj_planner.core.request import Prepared
 from mctraj_planner.core.types import Validation
 from mctraj_planner.errors import MctrajError
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.nlp import TrajectoryProblem
 
 MAX_VIOLATION = 1e-6
 SIM_CHECK_TOL = 1e-2
@@ -118,7 +122,8 @@ def _worst(excess, names, what, unit, tol):
     return worst, line
 
 
-def check_limits(model, angles, torques, h, scaling=1.0, terminal='free'):
+def check_limits(model: mechanism.MechanismModel, angles: np.ndarray, torques: ArrayLike,
+                 h: float, scaling: float = 1.0, terminal: str = 'free') -> dict:
     """
     Check a plan against the URDF limits and the terminal mode (issue 17 item 3).
 
@@ -128,7 +133,7 @@ def check_limits(model, angles, torques, h, scaling=1.0, terminal='free'):
         The robot.
     angles : ndarray, shape (N, nj)
         Joint angles tracked through their winding.
-    torques : ndarray, shape (N-1, nu)
+    torques : array_like, shape (N-1, nu)
         Planned torques.
     h : float
         Time step, s.
@@ -173,7 +178,9 @@ def check_limits(model, angles, torques, h, scaling=1.0, terminal='free'):
             'final_speed': final_speed, 'failures': failures}
 
 
-def active_limits(problem, z, c, lb, ub, cl, cu, tol=1e-6):
+def active_limits(problem: 'TrajectoryProblem', z: np.ndarray, c: np.ndarray, lb: np.ndarray,
+                  ub: np.ndarray, cl: np.ndarray, cu: np.ndarray,
+                  tol: float = 1e-6) -> List[str]:
     """Names of the joint position and velocity limits at or beyond their bound at z."""
     names = problem.model.joint_names
     out = []
@@ -203,7 +210,8 @@ CONSTRAINT_TEXT = {
 }
 
 
-def worst_constraint(problem, c, cl, cu):
+def worst_constraint(problem: 'TrajectoryProblem', c: np.ndarray, cl: np.ndarray,
+                     cu: np.ndarray) -> str:
     """
     Say which constraint is the most violated at the end of a failed solve.
 

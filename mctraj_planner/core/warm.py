@@ -22,11 +22,14 @@ each nudged :data:`STREAM_STEP` from the previous one, planned warm and cold.
 
 import collections
 import dataclasses
-from typing import List, Optional
+from typing import List, Optional, TYPE_CHECKING
 
 from mctraj_planner.core import mechanism
 from mctraj_planner.core.types import PlanRequest, PlanResult
 import numpy as np
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.solve import Planner
 
 # Largest goal change (m) that starts from a previous solve. Measured on the arm (rest at the
 # goal, default settings), warm against 106-206 cold: 9 iterations for a 2 cm change, 11 for
@@ -76,7 +79,7 @@ class WarmStarts:
 
     """
 
-    def __init__(self, radius: float = WARM_START_RADIUS, size: int = HISTORY):
+    def __init__(self, radius: float = WARM_START_RADIUS, size: int = HISTORY) -> None:
         self.radius = float(radius)
         self._history = collections.deque(maxlen=int(size))
 
@@ -144,7 +147,7 @@ def nudged_goals(start: np.ndarray, count: int = STREAM_GOALS, step: float = STR
     return np.asarray(start, dtype=float) + np.cumsum(directions, axis=0)
 
 
-def stream_figures(planner, robot: str = 'arm', count: int = STREAM_GOALS,
+def stream_figures(planner: 'Planner', robot: str = 'arm', count: int = STREAM_GOALS,
                    step: float = STREAM_STEP, seed: int = STREAM_SEED,
                    timeout: float = 0.0, cold: bool = True) -> List[dict]:
     """

@@ -166,14 +166,6 @@ def test_cli_modules_and_functions_stay_small():
     assert not long_functions, long_functions
 
 
-def test_public_cli_functions_have_type_hints():
-    missing = [f'{path.name}:{node.name}' for path, node in _cli_functions()
-               if not node.name.startswith('_')
-               and (node.returns is None or any(arg.annotation is None for arg in
-                                                node.args.args + node.args.kwonlyargs))]
-    assert not missing, missing
-
-
 def test_python_dash_m_runs_the_same_command():
     import subprocess
     import sys

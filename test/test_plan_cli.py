@@ -255,6 +255,22 @@ def test_bench_json(capsys):
     assert 'arm: OK' in err, err
 
 
+def test_bench_cpu_total_is_the_solves_cpu_time():
+    """The bench's CPU total is ``SolveStats.time_solve_cpu``; Ipopt's timers give the parts."""
+    from mctraj_planner.core import bench
+    from mctraj_planner.core.types import SolveStats
+
+    timers = {'OverallAlgorithm': 3.9, 'Function Evaluations': 1.0,
+              'StdAugSystemSolverMultiSolve': 2.0}
+    split = bench.cpu_split(timers, SolveStats(time_solve_cpu=4.0, time_callbacks_cpu=0.75))
+    assert split['cpu_total_s'] == 4.0, split
+    parts = {'cpu_callbacks': 0.75, 'cpu_copies': 0.25, 'cpu_linear_solver': 2.0,
+             'cpu_ipopt_other': 1.0}
+    for name, seconds in parts.items():
+        assert split[f'{name}_s'] == pytest.approx(seconds, abs=1e-12), (name, split)
+        assert split[f'{name}_fraction'] == pytest.approx(seconds / 4.0, abs=1e-12), (name, split)
+
+
 def test_plan_minimal_coordinates(capsys, acrobot_goal):
     """``--coordinates minimal`` plans the baseline formulation (limited memory by default)."""
     code, out, err = run(capsys, 'plan', '--robot', 'acrobot', *SHORT, *acrobot_goal,

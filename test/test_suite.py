@@ -152,7 +152,8 @@ def test_the_ci_subset_prints_the_table_and_json(capsys):
         assert row['factorizations_per_iteration'] >= 1.0
         assert len(row['failures']) == sum(p['status'] != 'OK' for p in mine)
         assert f'| {name} | {row["dof"]} | {row["variables"]} |' in err
-    # Each solve is limited by CPU time (--timeout), and the table gives Ipopt's CPU time.
+    # Each solve is limited by CPU time (--timeout), and the table gives its CPU time
+    # (SolveStats.time_solve_cpu).
     assert report['cpu_limit_s'] == 3600 and report['cpu_total_s'] > 0
     for name, row in report['robots'].items():
         cpu = sorted(p['cpu_time_s'] for p in plans if p['robot'] == name)

@@ -17,6 +17,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.core.types import PlanResult
+from mctraj_planner.core.types import SolveStats
 
 # The paper's problems: name -> (robot, gravity override).
 BENCH_PROBLEMS = {'acrobot': ('acrobot', None), 'arm': ('arm', None), 'arm_nograv': ('arm', 0.0)}
@@ -110,32 +111,39 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
         'time_cyipopt_copies_s': evals - result.stats.time_callbacks,
         'time_linear_solver_s': linear,
         'time_ipopt_other_s': timers.get('OverallAlgorithm', float('nan')) - evals - linear,
-        **cpu_split(cpu, result.stats.time_callbacks_cpu),
+        **cpu_split(cpu, result.stats),
     }
 
 
-def cpu_split(cpu: dict, callbacks: float) -> dict:
+def cpu_split(cpu: dict, stats: SolveStats) -> dict:
     """
     Split the solve's CPU time: our callbacks, cyipopt's copies, the linear solver, the rest.
+
+    The total is the one CPU-time measure of a solve, ``SolveStats.time_solve_cpu``
+    (the process CPU time of the Ipopt solve, callbacks included), as the
+    comparison suites use it; Ipopt's own timers give only the parts (its
+    ``OverallAlgorithm`` CPU timer agrees with the total within a few ms).
 
     Parameters
     ----------
     cpu : dict
         Ipopt's timers (user plus system CPU seconds) by name.
-    callbacks : float
-        CPU seconds inside our callbacks (``SolveStats.time_callbacks_cpu``).
+    stats : SolveStats
+        The solve's ``time_solve_cpu`` and ``time_callbacks_cpu`` (CPU seconds
+        inside our callbacks).
 
     Returns
     -------
     dict
-        ``cpu_total_s`` (Ipopt's whole algorithm) and, in seconds and as a
+        ``cpu_total_s`` (``stats.time_solve_cpu``) and, in seconds and as a
         fraction of it, ``cpu_callbacks``, ``cpu_copies`` (Ipopt's function
         evaluations less our callbacks: cyipopt's element-wise value copies and
-        its Python calls), ``cpu_linear_solver`` and ``cpu_ipopt_other``.
-        Unlike wall times these hold on a loaded machine.
+        its Python calls), ``cpu_linear_solver`` and ``cpu_ipopt_other`` (the
+        rest). Unlike wall times these hold on a loaded machine.
 
     """
-    total = cpu.get('OverallAlgorithm', float('nan'))
+    total = stats.time_solve_cpu
+    callbacks = stats.time_callbacks_cpu
     evals = cpu.get('Function Evaluations', float('nan'))
     linear = cpu.get('StdAugSystemSolverMultiSolve', float('nan'))
     parts = {'cpu_callbacks': callbacks, 'cpu_copies': evals - callbacks,

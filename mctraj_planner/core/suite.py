@@ -215,7 +215,7 @@ class SuitePlan:
                                      [round(float(g), 6) for g in self.goal.orientation]),
                 'status': r.code.name, 'iterations': r.stats.iterations,
                 'wall_time_s': round(r.stats.wall_time, 3),
-                'cpu_time_s': round(self.split['cpu_total_s'], 3),
+                'cpu_time_s': round(r.stats.time_solve_cpu, 3),
                 'factorizations': self.split['factorizations'],
                 'n_variables': r.stats.n_variables, 'fidelity': r.stats.fidelity,
                 'position_excess': v.position_excess, 'velocity_excess': v.velocity_excess,
@@ -292,8 +292,9 @@ def table(plans: Sequence[SuitePlan]) -> Dict[str, dict]:
         ``{'robots': {name: row}, 'all': row}``; a row has ``dof``,
         ``variables`` (median over the goals), ``auto_locked``, ``goals``,
         ``success_rate``, ``iterations``, ``wall_time_s`` and ``cpu_time_s``
-        (Ipopt's CPU time, which holds under load; each ``{median, p90,
-        max}``), ``time_per_iteration_s`` (median, wall),
+        (the solve's CPU time, ``SolveStats.time_solve_cpu``, which holds
+        under load; each ``{median, p90, max}``), ``time_per_iteration_s``
+        (median, wall),
         ``factorizations_per_iteration`` (total over total) and ``failures``
         (``goal index: kind: message`` of each failed goal).
 
@@ -308,7 +309,7 @@ def table(plans: Sequence[SuitePlan]) -> Dict[str, dict]:
 def _row(group):
     iters = [p.result.stats.iterations for p in group]
     walls = [p.result.stats.wall_time for p in group]
-    cpus = [p.split['cpu_total_s'] for p in group]
+    cpus = [p.result.stats.time_solve_cpu for p in group]
     models = {p.robot: p.result for p in group}
     row = {'goals': len(group),
            'dof': (len(next(iter(models.values())).joint_names) if len(models) == 1 else None),

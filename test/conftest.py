@@ -11,7 +11,6 @@ collecting the core tests never loads it.
 """
 
 import os
-import time
 
 import numpy as np
 import pytest
@@ -66,18 +65,14 @@ def spin_until():
     ``spin_until(executor, predicate, timeout=60.0) -> bool`` spins
     ``executor`` in short slices until ``predicate()`` is true or ``timeout``
     seconds of wall time have passed, and returns the last value of the
-    predicate. Use it instead of fixed sleeps.
+    predicate (:func:`node_harness.spin_until`). Use it instead of fixed sleeps.
     """
-    def spin(executor, predicate, timeout=60.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            remaining = deadline - time.monotonic()
-            if remaining <= 0.0:
-                return bool(predicate())
-            executor.spin_once(timeout_sec=min(0.05, remaining))
-        return True
+    from node_harness import spin_until as spin
 
-    return spin
+    def spin_with_cap(executor, predicate, timeout=60.0):
+        return spin(executor, predicate, timeout)
+
+    return spin_with_cap
 
 
 @pytest.fixture(scope='session')

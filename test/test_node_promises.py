@@ -347,8 +347,7 @@ def test_requests_are_refused_at_once_while_the_worker_dies_at_start(tmp_path):
         worker.stop()
 
 
-def test_a_log_write_error_is_appended_to_last_error(ros_context, spin_until, tmp_path,
-                                                     monkeypatch):
+def test_a_log_write_error_is_appended_to_last_error(ros_context, tmp_path, monkeypatch):
     """
     README: ``last_error`` is ``<solve id>: <CODE>: <message>``, an MCAP write error after ' | '.
 
@@ -357,24 +356,16 @@ def test_a_log_write_error_is_appended_to_last_error(ros_context, spin_until, tm
     record the node writes for that solve fails as a full disk would.
     """
     from mctraj_msgs.srv import PlanTrajectory
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
 
     from mctraj_planner.errors import ErrorCode
-    from mctraj_planner.ros.node import PlannerNode
     from planner_doubles import CheckingPlanner
     from planner_doubles import NOT_SOLVED
 
     disk_full = 'No space left on device (test)'
     namespace = f'{NAMESPACE}_log_error'
-    node = PlannerNode(planner_spec=CheckingPlanner, context=ros_context, namespace=namespace,
-                       parameter_overrides=[Parameter('robots', value=['acrobot']),
-                                            Parameter('log_directory', value=str(tmp_path))])
-    client = rclpy.create_node('log_error_client', context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    executor.add_node(client)
+    node = start_planner_node(ros_context, namespace, {
+        'robots': ['acrobot'], 'log_directory': str(tmp_path)}, planner_spec=CheckingPlanner)
+    harness = NodeHarness(ros_context, node, 'log_error_client')
     written = []
     solve_log = node._log._log  # the node's SolveLog (behind its NodeLog)
 
@@ -388,12 +379,12 @@ def test_a_log_write_error_is_appended_to_last_error(ros_context, spin_until, tm
     try:
         for method in ('begin_solve', 'iteration', 'end_solve'):
             monkeypatch.setattr(solve_log, method, failing(method))
-        assert node.workers['acrobot'].wait_ready(60.0)
-        service = client.create_client(PlanTrajectory, f'{namespace}/mctraj_planner/plan')
+        service = harness.client.create_client(PlanTrajectory,
+                                               f'{namespace}/mctraj_planner/plan')
         assert service.wait_for_service(timeout_sec=60.0)
         future = service.call_async(PlanTrajectory.Request(
             robot='acrobot', goal=pose_stamped((0.0, 0.0, 1.0))))
-        assert spin_until(executor, future.done, SOLVE_WAIT), 'no answer'
+        assert harness.spin_until(future.done, SOLVE_WAIT), 'no answer'
         response = future.result()
         assert response.error_code == ErrorCode.SOLVER_FAILED, response.message
         solve_id = response.summary.solve_id
@@ -402,6 +393,4 @@ def test_a_log_write_error_is_appended_to_last_error(ros_context, spin_until, tm
         assert parts == [f'{solve_id}: SOLVER_FAILED: {NOT_SOLVED}',
                          f'MCAP log of {solve_id}: {disk_full}'], parts
     finally:
-        executor.shutdown()
-        client.destroy_node()
-        node.destroy_node()
+        harness.close()

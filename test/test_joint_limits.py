@@ -223,7 +223,7 @@ def test_problem_angles_follow_the_winding_from_the_start(chain5):
     assert np.max(np.abs(c[problem.row_angle])) < 1e-12
     np.testing.assert_allclose(c[problem.row_joint_step], np.diff(theta, axis=0)[1:], atol=1e-12)
     lb, ub, cl, cu = problem.bounds(chain5.effort_limit)
-    assert lb[problem.idx_theta[2, 0]] == -3.0 and ub[problem.idx_theta[2, 1]] == nlp.INF
+    assert lb[problem.idx_theta[2, 0]] == -3.0 and ub[problem.idx_theta[2, 1]] == joint_limits.INF
     # The same path read back from the poses alone, from the start angle.
     np.testing.assert_allclose(kinematics.joint_angles(chain5, x, reference=theta[0]), theta,
                                atol=1e-9)

@@ -20,6 +20,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
 from mctraj_planner.core import numdiff
 from mctraj_planner.core import settings as robot_settings
+from mctraj_planner.core.joint_limits import INF
 from mctraj_planner.core.solve import Planner
 import numpy as np
 import pytest
@@ -327,7 +328,7 @@ def test_bounds(arm, rng):
     free = np.ones(problem.n, dtype=bool)
     free[problem.idx_u] = False
     free[angles] = False
-    assert np.all(lb[free] == -nlp.INF) and np.all(ub[free] == nlp.INF), (
+    assert np.all(lb[free] == -INF) and np.all(ub[free] == INF), (
         'poses and joint forces must be unbounded')
     box = GOAL_TOL / np.sqrt(3.0) - CONSTR_VIOL_TOL
     np.testing.assert_allclose(cu[problem.row_goal], box, rtol=1e-15, err_msg='goal box')
@@ -336,7 +337,7 @@ def test_bounds(arm, rng):
     assert corner <= GOAL_TOL * (1 + 1e-12), (
         f"a box corner at Ipopt's allowed violation is {corner:.6e} m from the goal, "
         f'tolerance {GOAL_TOL:.1e}')
-    assert np.all(cl[problem.row_step] == 0.0) and np.all(cu[problem.row_step] == nlp.INF)
+    assert np.all(cl[problem.row_step] == 0.0) and np.all(cu[problem.row_step] == INF)
     equality = np.concatenate([problem.row_del.ravel(), problem.row_joint.ravel(),
                                problem.row_norm.ravel()])
     assert np.all(cl[equality] == 0.0) and np.all(cu[equality] == 0.0)
@@ -357,7 +358,7 @@ def test_bounds(arm, rng):
 def test_unlimited_effort_is_unbounded(acrobot, rng):
     problem, _, _, _ = random_problem(acrobot, False, rng)
     lb, ub, _, _ = problem.bounds(np.full(acrobot.nu, np.inf))
-    assert np.all(lb[problem.idx_u] == -nlp.INF) and np.all(ub[problem.idx_u] == nlp.INF)
+    assert np.all(lb[problem.idx_u] == -INF) and np.all(ub[problem.idx_u] == INF)
 
 
 @pytest.mark.parametrize('fraction, sign', [(0.9, 1.0), (1.1, -1.0)])

@@ -39,8 +39,6 @@ PieceValues = Union[np.ndarray, float]
 #: One side of a block's bounds: a float for every row or an array shaped like the rows.
 Bound = Union[float, np.ndarray]
 
-# Ipopt's infinity (cyipopt.INF): an unbounded side.
-INF = 1e19
 # Hessian summation stages (see TrajectoryProblem._build_structure); cost terms use the last.
 LAST_STAGE = 1
 
@@ -315,7 +313,7 @@ class AttitudeStep(Constraint):
         return [block.reshape(-1, 4, 4) for block in blocks]
 
     def bounds(self, p: 'TrajectoryProblem') -> Tuple[Bound, Bound]:
-        return 0.0, INF
+        return 0.0, joint_limits.INF
 
 
 class GoalPosition(Constraint):

@@ -45,6 +45,8 @@ from numpy.typing import ArrayLike
 if TYPE_CHECKING:  # for the annotations only
     from mctraj_planner.core.mechanism import MechanismModel
 
+# Ipopt's infinity (cyipopt.INF): an unbounded side.
+INF = 1e19
 WINDING_STEP = 0.5 * np.pi
 TERMINAL_MODES = robot_settings.TERMINAL_MODES
 DEFAULT_TERMINAL = robot_settings.DEFAULT_TERMINAL
@@ -229,6 +231,44 @@ def step_bounds(model: 'MechanismModel', knots: int, h: float, scaling: float = 
 def position_bounds(model: 'MechanismModel') -> Tuple[np.ndarray, np.ndarray]:
     """Return the URDF position limits ``(lower, upper)`` as finite-or-inf arrays; (nj,) each."""
     return np.asarray(model.lower, dtype=float), np.asarray(model.upper, dtype=float)
+
+
+def variable_bounds(model: 'MechanismModel', n: int, idx_u: np.ndarray, idx_theta: np.ndarray,
+                    effort_limit: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return the variable bounds ``(lb, ub)`` of a transcription (maximal or minimal).
+
+    Torques within the effort limits, joint angles within the URDF position
+    limits (an infinite limit, e.g. a continuous joint's: unbounded), every
+    other variable unbounded (:data:`INF`).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    n : int
+        Number of variables.
+    idx_u : ndarray of int, shape (..., nu)
+        Indices of the torque variables.
+    idx_theta : ndarray of int, shape (..., nj)
+        Indices of the bounded joint-angle variables.
+    effort_limit : ndarray, shape (nu,)
+        Effort limit of each actuated joint (inf: none).
+
+    Returns
+    -------
+    lb, ub : ndarray, shape (n,)
+
+    """
+    lb = np.full(n, -INF)
+    ub = np.full(n, INF)
+    lim = np.where(np.isfinite(effort_limit), effort_limit, INF)
+    lb[idx_u] = -lim
+    ub[idx_u] = lim
+    lower, upper = position_bounds(model)
+    lb[idx_theta] = np.where(np.isfinite(lower), lower, -INF)
+    ub[idx_theta] = np.where(np.isfinite(upper), upper, INF)
+    return lb, ub
 
 
 # --------------------------------------------------------------------------- requests

@@ -57,6 +57,7 @@ in a loop (the one loop over knots in a callback of this formulation).
 
 from typing import Optional, Tuple, TYPE_CHECKING
 
+from mctraj_planner.core import joint_limits
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core import urdf
@@ -70,7 +71,6 @@ if TYPE_CHECKING:  # for the annotations only
     from mctraj_planner.core.mechanism import MechanismModel
     from mctraj_planner.core.nlp import CostWeights
 
-INF = 1e19
 COORDINATES = ('maximal', 'minimal')
 NEWTON_TOL = 1e-12
 NEWTON_MAX_ITER = 30
@@ -238,15 +238,8 @@ class MinimalProblem(PoseObjective):
         the goal box is the maximal
         problem's (``tol / sqrt(3) - constr_viol_tol`` per component).
         """
-        lb = np.full(self.n, -INF)
-        ub = np.full(self.n, INF)
-        lim = np.where(np.isfinite(effort_limit), effort_limit, INF)
-        lb[self.idx_u] = -lim
-        ub[self.idx_u] = lim
-        lo = np.where(np.isfinite(self.model.lower), self.model.lower, -INF)
-        hi = np.where(np.isfinite(self.model.upper), self.model.upper, INF)
-        lb[self.idx_theta[1:]] = lo
-        ub[self.idx_theta[1:]] = hi
+        lb, ub = joint_limits.variable_bounds(self.model, self.n, self.idx_u,
+                                              self.idx_theta[1:], effort_limit)
         cl = np.zeros(self.m)
         cu = np.zeros(self.m)
         step = np.minimum(2.0 * self.max_step - self.constr_viol_tol,

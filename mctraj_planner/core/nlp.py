@@ -62,7 +62,6 @@ from mctraj_planner.core import joints
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.constraints import CONSTRAINTS
-from mctraj_planner.core.constraints import INF
 from mctraj_planner.core.constraints import LAST_STAGE
 from mctraj_planner.core.costs import PoseObjective
 from mctraj_planner.core.deadline import check as deadline_check
@@ -364,14 +363,8 @@ class TrajectoryProblem(PoseObjective):
         knots within ``max_step``. The joint angles stay within the URDF
         position limits (continuous joints: unbounded).
         """
-        lb = np.full(self.n, -INF)
-        ub = np.full(self.n, INF)
-        lim = np.where(np.isfinite(effort_limit), effort_limit, INF)
-        lb[self.idx_u] = -lim
-        ub[self.idx_u] = lim
-        lower, upper = joint_limits.position_bounds(self.model)
-        lb[self.idx_theta[2:]] = np.where(np.isfinite(lower), lower, -INF)
-        ub[self.idx_theta[2:]] = np.where(np.isfinite(upper), upper, INF)
+        lb, ub = joint_limits.variable_bounds(self.model, self.n, self.idx_u,
+                                              self.idx_theta[2:], effort_limit)
         cl = np.zeros(self.m)
         cu = np.zeros(self.m)
         for block in self.blocks:

@@ -104,25 +104,39 @@ def _text(value) -> str:
     return value.decode(errors='replace') if isinstance(value, bytes) else str(value)
 
 
+# The figures of a summary: key, ``SolveStats`` field of a core result, ``SolveSummary``
+# field of a message (None: the message has none), conversion.
+_FIGURES = (
+    ('iterations', 'iterations', 'iterations', int),
+    ('wall_time_s', 'wall_time', 'wall_time', _float),
+    ('cost', 'cost', 'cost', _float),
+    ('ee_error', 'ee_error', 'ee_error', _float),
+    ('max_violation', 'max_violation', 'max_violation', _float),
+    ('n_variables', 'n_variables', 'n_variables', int),
+    ('n_constraints', 'n_constraints', 'n_constraints', int),
+    ('nnz_jac', 'nnz_jac', 'nnz_jacobian', int),
+    ('nnz_hess', 'nnz_hess', 'nnz_hessian', int),
+    ('solver_status', 'solver_status', 'solver_status', int),
+    ('solver_status_text', 'solver_status_text', 'solver_status_text', _text),
+    ('time_build_s', 'time_build', None, _float),
+    ('time_guess_s', 'time_guess', None, _float),
+    ('time_callbacks_s', 'time_callbacks', 'time_callbacks', _float),
+    ('time_ipopt_s', 'time_ipopt', 'time_ipopt', _float),
+    ('regularised_iterations', 'regularised_iterations', None, int),
+    ('fidelity', 'fidelity', 'fidelity', _float),
+)
+
+
 def _from_result(result) -> dict:
     s, v = result.stats, result.validation
     final = {}
     if result.joint_positions.size:
         final = dict(zip(result.joint_names, (float(a) for a in result.joint_positions[-1])))
-    return {
+    out = {key: convert(getattr(s, field)) for key, field, _, convert in _FIGURES}
+    out.update({
         'robot': result.robot, 'solve_id': result.solve_id, 'error_code': int(result.code),
         'success': bool(result.success), 'message': result.message,
-        'iterations': int(s.iterations), 'wall_time_s': _float(s.wall_time),
-        'cost': _float(s.cost), 'ee_error': _float(s.ee_error),
-        'max_violation': _float(s.max_violation), 'n_variables': int(s.n_variables),
-        'n_constraints': int(s.n_constraints), 'nnz_jac': int(s.nnz_jac),
-        'nnz_hess': int(s.nnz_hess), 'solver_status': int(s.solver_status),
-        'solver_status_text': _text(s.solver_status_text),
-        'time_build_s': _float(s.time_build), 'time_guess_s': _float(s.time_guess),
-        'time_callbacks_s': _float(s.time_callbacks), 'time_ipopt_s': _float(s.time_ipopt),
-        'regularised_iterations': int(s.regularised_iterations),
-        'terminal': result.terminal, 'fidelity': _float(s.fidelity),
-        'knots': int(result.times.size),
+        'terminal': result.terminal, 'knots': int(result.times.size),
         'duration_s': _float(result.times[-1]) if result.times.size else None,
         'final_positions': final or None,
         'validation': {'ok': bool(v.ok), 'max_joint_step': _float(v.max_joint_step),
@@ -131,22 +145,18 @@ def _from_result(result) -> dict:
                        'velocity_excess': _float(v.velocity_excess),
                        'effort_excess': _float(v.effort_excess),
                        'final_speed': _float(v.final_speed), 'failures': list(v.failures)},
-    }
+    })
+    return out
 
 
 def _from_message(msg) -> dict:
-    return {
+    out = {key: convert(getattr(msg, field))
+           for key, _, field, convert in _FIGURES if field is not None}
+    out.update({
         'robot': msg.robot, 'solve_id': msg.solve_id, 'error_code': int(msg.error_code),
-        'success': bool(msg.success), 'message': msg.message,
-        'iterations': int(msg.iterations), 'wall_time_s': _float(msg.wall_time),
-        'cost': _float(msg.cost), 'ee_error': _float(msg.ee_error),
-        'max_violation': _float(msg.max_violation), 'n_variables': int(msg.n_variables),
-        'n_constraints': int(msg.n_constraints), 'nnz_jac': int(msg.nnz_jacobian),
-        'nnz_hess': int(msg.nnz_hessian), 'solver_status': int(msg.solver_status),
-        'solver_status_text': msg.solver_status_text,
-        'time_callbacks_s': _float(msg.time_callbacks), 'time_ipopt_s': _float(msg.time_ipopt),
-        'terminal': msg.terminal or None, 'fidelity': _float(msg.fidelity),
-    }
+        'success': bool(msg.success), 'message': msg.message, 'terminal': msg.terminal or None,
+    })
+    return out
 
 
 def _from_trajectory(trajectory) -> dict:

@@ -116,19 +116,20 @@ class LoggedSolve:
     summary: object = None
     messages: list = dataclasses.field(default_factory=list)
 
+    def _named(self, field):
+        """Return ``field`` of the request, else of the summary, else ''."""
+        source = self.request if self.request is not None else self.summary
+        return getattr(source, field) if source is not None else ''
+
     @property
     def robot(self):
         """Return the robot name, from the request (or the summary)."""
-        if self.request is not None:
-            return self.request.robot
-        return self.summary.robot if self.summary is not None else ''
+        return self._named('robot')
 
     @property
     def solve_id(self):
-        """Return the solve's identifier."""
-        if self.request is not None:
-            return self.request.solve_id
-        return self.summary.solve_id if self.summary is not None else ''
+        """Return the solve's identifier, from the request (or the summary)."""
+        return self._named('solve_id')
 
     @property
     def complete(self):

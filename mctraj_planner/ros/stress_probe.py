@@ -124,18 +124,8 @@ class Prober:
 
     Parameters
     ----------
-    fqn : str
-        The node's fully qualified name.
-    domain_id : int
-        ROS domain of the node.
-    robot, frame : str
-        Robot of the refused request and the unknown frame it names.
-    position : sequence of float, shape (3,)
-        Its goal.
-    knots : int
-        Its knots.
-    wait : float
-        Seconds after which a call counts as unanswered.
+    fqn, domain_id, robot, frame, position, knots, wait
+        Those of :func:`serve`, which the process runs.
 
     """
 

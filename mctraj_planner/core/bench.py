@@ -76,7 +76,8 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
         Hessian is not positive definite on the constraints' null space, so
         Ipopt adds ``delta_w I``; Ipopt tries ``delta_w = 0`` first in every
         iteration, so each such iteration costs at least two) and
-        ``singular_corrections`` (a singular matrix).
+        ``singular_corrections`` (a singular matrix); then the CPU split of
+        :func:`cpu_split`.
 
     """
     with tempfile.TemporaryDirectory() as tmp:

@@ -55,7 +55,7 @@ def relative_attitude(q1: ArrayLike, q2: ArrayLike) -> np.ndarray:
     return quat.mul(quat.conj(q1), q2)
 
 
-def discrete_lagrangian(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike,
+def discrete_lagrangian(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray,
                         h: float) -> np.ndarray:
     """
     Midpoint discrete Lagrangian, eq. (35b) with docs/method.md §7-§10; (..., nb).
@@ -72,7 +72,7 @@ def discrete_lagrangian(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike,
     return h * (kin - pot)
 
 
-def dlt1(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike, h: float) -> np.ndarray:
+def dlt1(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray, h: float) -> np.ndarray:
     """
     ``D1 L_d(x1, x2)`` mapped by ``G(x1)^T``, eq. (26) with docs/method.md §7-§11.
 
@@ -101,7 +101,7 @@ def dlt1(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike, h: float) -> np.
     return _dlt(model, x1, x2, h, -1.0)
 
 
-def dlt2(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike, h: float) -> np.ndarray:
+def dlt2(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray, h: float) -> np.ndarray:
     """``D2 L_d(x1, x2)`` mapped by ``G(x2)^T``, eq. (27); ``(2/h)(s J u - u x J u)``."""
     return _dlt(model, x1, x2, h, 1.0)
 
@@ -130,7 +130,7 @@ def _dlt_rot_dpsi(model, psi, h, sign):
     return (2.0 / h) * out
 
 
-def dlt_jacobians(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike,
+def dlt_jacobians(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray,
                   h: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """
     Jacobians of dlt1 and dlt2 in x1 and x2 (raw 7-vectors).
@@ -180,8 +180,8 @@ def psi_chain_hessian(q1: ArrayLike, q2: ArrayLike, grad_psi: ArrayLike,
     return h11, h12, h22
 
 
-def dlt_hessian(model: 'MechanismModel', x1: ArrayLike, x2: ArrayLike, h: float, mu1: ArrayLike,
-                mu2: ArrayLike) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def dlt_hessian(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray, h: float,
+                mu1: np.ndarray, mu2: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian of ``mu1 . dlt1(x1, x2) + mu2 . dlt2(x1, x2)`` in the attitudes.
 
@@ -266,7 +266,7 @@ def body_wrench(model: 'MechanismModel', wp: ArrayLike, wc: ArrayLike) -> np.nda
     return np.einsum('bj,...jk->...bk', sp, wp) + np.einsum('bj,...jk->...bk', sc, wc)
 
 
-def del_residual(model: 'MechanismModel', x: ArrayLike, u: ArrayLike, lam: ArrayLike,
+def del_residual(model: 'MechanismModel', x: np.ndarray, u: np.ndarray, lam: np.ndarray,
                  h: float) -> np.ndarray:
     """
     Discrete Euler-Lagrange residual, eq. (25)/(41) with docs/method.md §12-§13.
@@ -300,6 +300,6 @@ def del_residual(model: 'MechanismModel', x: ArrayLike, u: ArrayLike, lam: Array
     return d2 + d1 + 0.5 * h * bu + h * body_wrench(model, wp, wc)
 
 
-def unit_norm(q: ArrayLike) -> np.ndarray:
+def unit_norm(q: np.ndarray) -> np.ndarray:
     """Unit-norm constraint ``q^T q - 1``; (...,)."""
     return np.sum(q * q, axis=-1) - 1.0

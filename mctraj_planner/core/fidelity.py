@@ -65,8 +65,8 @@ class Fidelity:
     tau_plan: np.ndarray
 
 
-def rnea_torques(model: 'MechanismModel', theta: ArrayLike, velocities: ArrayLike,
-                 accelerations: ArrayLike) -> np.ndarray:
+def rnea_torques(model: 'MechanismModel', theta: np.ndarray, velocities: np.ndarray,
+                 accelerations: np.ndarray) -> np.ndarray:
     """
     Joint torques that continuous rigid-body dynamics need; (K, nj).
 
@@ -94,7 +94,7 @@ def planned_knot_torques(model: 'MechanismModel', torques: ArrayLike) -> np.ndar
     ----------
     model : MechanismModel
         The robot (``actuated``).
-    torques : ndarray, shape (N-1, nu)
+    torques : array_like, shape (N-1, nu)
         Torques held on each interval.
 
     """
@@ -113,13 +113,13 @@ def plan_fidelity(model: 'MechanismModel', theta: ArrayLike, h: float, torques: 
     ----------
     model : MechanismModel
         The robot.
-    theta : ndarray, shape (N, nj)
+    theta : array_like, shape (N, nj)
         Joint angles at the knots, tracked through their winding.
     h : float
         Time step, s.
-    torques : ndarray, shape (N-1, nu)
+    torques : array_like, shape (N-1, nu)
         Planned torques.
-    start_velocity : ndarray, shape (nj,)
+    start_velocity : array_like, shape (nj,)
         Start rates (the motion before the first knot).
     terminal : str
         ``'rest'`` or ``'free'`` (how the knot derivatives end).

@@ -38,7 +38,7 @@ def _mt(m):
     return np.swapaxes(m, -1, -2)
 
 
-def parent_child_poses(model: 'MechanismModel', x: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
+def parent_child_poses(model: 'MechanismModel', x: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """
     Gather parent and child poses per joint; the world is the identity pose.
 
@@ -83,7 +83,7 @@ def _wrench_terms(model, xp, xc, lam):
     return qp, qc, lp, ell, psi, psi_j
 
 
-def joint_constraint(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike) -> np.ndarray:
+def joint_constraint(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray) -> np.ndarray:
     """
     Revolute joint constraint, eq. (22) with docs/method.md §5; (..., nj, 5).
 
@@ -98,8 +98,8 @@ def joint_constraint(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike) -> n
     return np.concatenate([pos, rot], axis=-1)
 
 
-def joint_constraint_jacobians(model: 'MechanismModel', xp: ArrayLike,
-                               xc: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
+def joint_constraint_jacobians(model: 'MechanismModel', xp: np.ndarray,
+                               xc: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """
     Jacobians of :func:`joint_constraint`; each (..., nj, 5, 7).
 
@@ -121,7 +121,7 @@ def joint_constraint_jacobians(model: 'MechanismModel', xp: ArrayLike,
 
 
 def joint_constraint_hessian(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike,
-                             mu: ArrayLike) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                             mu: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian of ``mu . joint_constraint`` in the attitudes.
 
@@ -129,9 +129,9 @@ def joint_constraint_hessian(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLi
     ----------
     model : MechanismModel
         Masses, inertias, joint graph and gravity.
-    xp : ndarray, shape (..., nj, 7)
+    xp : array_like, shape (..., nj, 7)
         Parent pose of every joint (the world is the identity).
-    xc : ndarray, shape (..., nj, 7)
+    xc : array_like, shape (..., nj, 7)
         Child pose of every joint.
     mu : ndarray, shape (..., nj, 5)
         Multipliers of the joint rows.
@@ -149,8 +149,8 @@ def joint_constraint_hessian(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLi
     return hpp, np.broadcast_to(hpc, hpp.shape), hcc
 
 
-def joint_wrench(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike,
-                 lam: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
+def joint_wrench(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
+                 lam: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """
     Reaction wrenches ``G(x)^T Dc(x)^T lambda`` on parent and child (docs/method.md §12).
 
@@ -184,8 +184,8 @@ def joint_wrench(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike,
             np.concatenate([-lp, tc], axis=-1))
 
 
-def joint_wrench_jacobians(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike,
-                           lam: ArrayLike) -> Tuple[np.ndarray, ...]:
+def joint_wrench_jacobians(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
+                           lam: np.ndarray) -> Tuple[np.ndarray, ...]:
     """
     Jacobians of :func:`joint_wrench` in q_p, q_c (as 7-columns) and lambda.
 
@@ -230,9 +230,9 @@ def joint_wrench_jacobians(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike
     return wp_dxp, wp_dxc, wc_dxp, wc_dxc, wp_dlam, wc_dlam
 
 
-def joint_wrench_hessian(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLike, lam: ArrayLike,
-                         mu_p: ArrayLike,
-                         mu_c: ArrayLike) -> Tuple[np.ndarray, ...]:
+def joint_wrench_hessian(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
+                         lam: np.ndarray, mu_p: np.ndarray,
+                         mu_c: np.ndarray) -> Tuple[np.ndarray, ...]:
     """
     Hessian of ``mu_p . wp + mu_c . wc`` (see :func:`joint_wrench`).
 

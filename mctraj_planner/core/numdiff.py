@@ -35,7 +35,7 @@ def approx_jacobian(fun: Callable[[np.ndarray], ArrayLike], x: ArrayLike,
     ----------
     fun : callable
         Maps an ndarray of shape (n,) to an ndarray of shape (m,) (or scalar).
-    x : ndarray, shape (n,)
+    x : array_like, shape (n,)
         The point.
     rel_step : float, optional
         Relative step; default ``EPS**(1/3)``.
@@ -68,7 +68,7 @@ def approx_tangent_jacobian(fun: Callable[[np.ndarray], ArrayLike], poses: Array
     ----------
     fun : callable
         Maps poses of shape (nb, 7) to an ndarray of shape (m,).
-    poses : ndarray, shape (nb, 7)
+    poses : array_like, shape (nb, 7)
         The point.
     rel_step : float, optional
         Relative step; default ``EPS**(1/3)``.

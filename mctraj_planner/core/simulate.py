@@ -39,9 +39,9 @@ def _scatter_rows(model, blocks_p, blocks_c):
     return out.reshape(6 * nb, nj * k)
 
 
-def step(model: 'MechanismModel', x0: ArrayLike, x1: ArrayLike, u0: ArrayLike, u1: ArrayLike,
-         h: float, lam_guess: Optional[ArrayLike] = None,
-         x2_guess: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray]:
+def step(model: 'MechanismModel', x0: np.ndarray, x1: np.ndarray, u0: np.ndarray,
+         u1: np.ndarray, h: float, lam_guess: Optional[np.ndarray] = None,
+         x2_guess: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
     """
     One variational-integrator step.
 
@@ -132,11 +132,11 @@ def simulate(model: 'MechanismModel', x0: ArrayLike, x1: ArrayLike, u: ArrayLike
     ----------
     model : MechanismModel
         The robot.
-    x0 : ndarray, shape (nb, 7)
+    x0 : array_like, shape (nb, 7)
         The first knot.
-    x1 : ndarray, shape (nb, 7)
+    x1 : array_like, shape (nb, 7)
         The second knot (equal to x0: at rest at t = h/2).
-    u : ndarray, shape (N-1, nu)
+    u : array_like, shape (N-1, nu)
         Torques; u[k] is held on [t_k, t_{k+1}].
     h : float
         Time step, s.
@@ -199,7 +199,7 @@ def gravity_compensation(model: 'MechanismModel', x: ArrayLike) -> Tuple[np.ndar
     ----------
     model : MechanismModel
         The robot.
-    x : ndarray, shape (nb, 7)
+    x : array_like, shape (nb, 7)
         The poses to hold.
 
     Returns
@@ -233,7 +233,7 @@ def inverse_dynamics(model: 'MechanismModel', x: ArrayLike,
     ----------
     model : MechanismModel
         The robot.
-    x : ndarray, shape (N, nb, 7)
+    x : array_like, shape (N, nb, 7)
         Poses at every knot (N >= 3).
     h : float
         Time step, s.

@@ -18,6 +18,7 @@ from mctraj_planner.cli import figures
 from mctraj_planner.core import baseline
 from mctraj_planner.core import chain
 from mctraj_planner.core import comparison
+from mctraj_planner.core import comparison_jobs
 from mctraj_planner.core import comparison_report
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
@@ -32,12 +33,12 @@ TINY_KNOTS = (21, 31)
 
 def test_chain_urdf_builds_an_n_link_chain():
     for links in (1, 2, 5):
-        model = comparison.chain_model(links, knots=11)
+        model = comparison_jobs.chain_model(links, knots=11)
         assert (model.nb, model.nj, model.nu) == (links, links, links), repr(model)
         total = np.sum(kinematics.end_effector_position(
             model, kinematics.forward_kinematics(model, np.zeros(links))))
         assert total == pytest.approx(chain.CHAIN_LENGTH), f'upright tip z = {total}'
-    with pytest.raises(comparison.MctrajError):
+    with pytest.raises(comparison_jobs.MctrajError):
         chain.chain_urdf(0)
 
 
@@ -74,28 +75,30 @@ def test_scaling_exponents_are_fitted_on_cpu_time():
 
 
 def test_job_lists():
-    paper = comparison.paper_jobs()
-    problems = len(comparison.PAPER_PROBLEMS)
-    assert len(paper) == problems * (len(comparison.FORMULATIONS) + 2), len(paper)
+    paper = comparison_jobs.paper_jobs()
+    problems = len(comparison_jobs.PAPER_PROBLEMS)
+    assert len(paper) == problems * (len(comparison_jobs.FORMULATIONS) + 2), len(paper)
     crossed = [job for job in paper if job.warm_from]
     assert {(job.formulation, job.warm_from) for job in crossed} == {
-        comparison.CROSS, comparison.CROSS[::-1]}
+        comparison_jobs.CROSS, comparison_jobs.CROSS[::-1]}
     assert all(job.initial_guess == 'warm' and job.repeat == 1 for job in crossed)
-    assert len(comparison.paper_jobs(formulations=('maximal_exact',))) == problems
-    robust = comparison.robustness_jobs()
-    assert len(robust) == 2 * (comparison.ROBUST_ARM_GOALS + comparison.ROBUST_ACROBOT_STARTS)
-    assert robust == comparison.robustness_jobs(), 'seeded draws must repeat'
+    assert len(comparison_jobs.paper_jobs(formulations=('maximal_exact',))) == problems
+    robust = comparison_jobs.robustness_jobs()
+    assert len(robust) == 2 * (comparison_jobs.ROBUST_ARM_GOALS
+                               + comparison_jobs.ROBUST_ACROBOT_STARTS)
+    assert robust == comparison_jobs.robustness_jobs(), 'seeded draws must repeat'
     arm = mechanism.load_robot('arm')
     goals = {job.goal for job in robust if job.robot == 'arm'}
-    assert len(goals) == comparison.ROBUST_ARM_GOALS, f'{len(goals)} distinct arm goals'
+    assert len(goals) == comparison_jobs.ROBUST_ARM_GOALS, f'{len(goals)} distinct arm goals'
     for goal in list(goals)[:3]:
         _, residual = baseline.inverse_kinematics(arm, goal, arm.start_positions)
         assert residual < 1e-6, f'arm goal {goal} not reached by IK: {residual:.2e}'
-    scaling = comparison.scaling_jobs()
+    scaling = comparison_jobs.scaling_jobs()
     shapes = {(job.links, job.knots) for job in scaling}
-    assert len(shapes) == len(comparison.SCALING_LINKS) + len(comparison.SCALING_KNOTS) - 1
-    with pytest.raises(comparison.MctrajError):
-        comparison.suite_jobs('everything')
+    assert len(shapes) == (len(comparison_jobs.SCALING_LINKS)
+                           + len(comparison_jobs.SCALING_KNOTS) - 1)
+    with pytest.raises(comparison_jobs.MctrajError):
+        comparison_jobs.suite_jobs('everything')
 
 
 def without_timings(row):
@@ -106,9 +109,9 @@ def without_timings(row):
 
 @pytest.mark.slow
 def test_paper_subset_both_coordinates(tmp_path):
-    jobs = comparison.paper_jobs(problems=('acrobot',),
-                                 formulations=('maximal_exact', 'minimal_lbfgs'), repeat=1,
-                                 timeout=SOLVE_TIMEOUT)
+    jobs = comparison_jobs.paper_jobs(problems=('acrobot',),
+                                      formulations=('maximal_exact', 'minimal_lbfgs'), repeat=1,
+                                      timeout=SOLVE_TIMEOUT)
     rows = comparison.run_jobs(jobs, 1)
     assert len(rows) == 4, [(r['formulation'], r['warm_from']) for r in rows]
     for row in rows:
@@ -137,8 +140,8 @@ def test_paper_subset_both_coordinates(tmp_path):
 
 @pytest.mark.slow
 def test_robustness_subset():
-    rows = comparison.run_jobs(comparison.robustness_jobs(arm_goals=1, acrobot_starts=1,
-                                                          timeout=SOLVE_TIMEOUT), 1)
+    rows = comparison.run_jobs(comparison_jobs.robustness_jobs(
+        arm_goals=1, acrobot_starts=1, timeout=SOLVE_TIMEOUT), 1)
     summary = comparison_report.robustness_summary(rows)
     assert {(s['set'], s['formulation']) for s in summary} == {
         (robot, form) for robot in ('arm', 'acrobot')
@@ -156,8 +159,8 @@ def test_robustness_subset():
 
 @pytest.mark.slow
 def test_scaling_subset_pool_equals_serial():
-    jobs = comparison.scaling_jobs(links=TINY_LINKS, knots=TINY_KNOTS, base_links=2,
-                                   base_knots=21, timeout=SOLVE_TIMEOUT)
+    jobs = comparison_jobs.scaling_jobs(links=TINY_LINKS, knots=TINY_KNOTS, base_links=2,
+                                        base_knots=21, timeout=SOLVE_TIMEOUT)
     serial = comparison.run_jobs(jobs, 1)
     pooled = comparison.run_jobs(jobs, 2)
     for row in serial + pooled:

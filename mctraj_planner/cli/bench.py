@@ -260,7 +260,7 @@ def _table(header, rows):
     return '\n'.join(lines)
 
 
-def paper_markdown(rows: List[dict], comparison: Any, report: Any, machine: str) -> str:
+def paper_markdown(rows: List[dict], comparison_jobs: Any, report: Any, machine: str) -> str:
     """Tables I and II as measured here, with the paper's columns and footnotes."""
     parts = [f'## Paper suite (Tables I and II), measured here\n\n{machine}\n']
     crossed = [r for r in rows if r.get('warm_from')]
@@ -274,15 +274,15 @@ def paper_markdown(rows: List[dict], comparison: Any, report: Any, machine: str)
         for label, key, spec in PAPER_ROWS:
             table.append([label] + [_cell(r.get(key), spec) for r in mine] + [
                 _cell(published[kind].get(key), spec) for kind in published])
-        robot, gravity, number = comparison.PAPER_PROBLEMS[problem]
+        robot, gravity, number = comparison_jobs.PAPER_PROBLEMS[problem]
         title = {'acrobot': 'acrobot swing-up', 'arm': 'arm reach under gravity',
                  'arm_nograv': 'arm reach without gravity (as in the paper)'}[problem]
         parts.append(f'### {problem}: {title} (paper Table {number})\n\n'
                      + _table(header, table) + '\n')
     if crossed:
         parts.append(cross_markdown(crossed))
-    parts.append('Not run: ' + '; '.join(f'{k}: {v}' for k, v in comparison.UNAVAILABLE.items())
-                 + '\n')
+    parts.append('Not run: ' + '; '.join(
+        f'{k}: {v}' for k, v in comparison_jobs.UNAVAILABLE.items()) + '\n')
     parts.append('Notes on the published figures:\n\n' + '\n'.join(
         f'{i}. {note}' for i, note in enumerate(report.PAPER_NOTES, 1)) + '\n')
     parts.append('What differs between our two formulations:\n\n' + '\n'.join(
@@ -358,7 +358,7 @@ def scaling_markdown(rows: List[dict], report: Any, machine: str, base_links: in
                       'nnz(KKT) vs links'], parts) + '\n')
 
 
-def _suite_params(args, comparison):
+def _suite_params(args, comparison_jobs):
     """Return the ``suite_jobs`` keywords of the options, and the scaling base shape."""
     params = {}
     if args.timeout is not None:
@@ -373,7 +373,7 @@ def _suite_params(args, comparison):
         for key in ('arm_goals', 'acrobot_starts'):
             if getattr(args, key) is not None:
                 params[key] = getattr(args, key)
-    base_links, base_knots = comparison.SCALING_BASE_LINKS, comparison.SCALING_BASE_KNOTS
+    base_links, base_knots = comparison_jobs.SCALING_BASE_LINKS, comparison_jobs.SCALING_BASE_KNOTS
     if args.suite == 'scaling':
         if args.links:
             params['links'] = tuple(args.links)
@@ -401,16 +401,17 @@ def _machine_note(jobs, rows, workers: int, load: float) -> str:
 def run_suite(args: argparse.Namespace) -> int:
     """Run one comparison suite (``--suite``); see :func:`main` for the exit code."""
     from mctraj_planner.core import comparison
+    from mctraj_planner.core import comparison_jobs
     from mctraj_planner.core import comparison_report as report
     from mctraj_planner.errors import ErrorCode, MctrajError
 
     workers = comparison.default_jobs_count() if args.jobs is None else args.jobs
-    params, base_links, base_knots = _suite_params(args, comparison)
+    params, base_links, base_knots = _suite_params(args, comparison_jobs)
     try:
         if workers < 1:
             raise MctrajError(ErrorCode.INVALID_REQUEST,
                               f'--jobs must be >= 1, got {workers}', field='jobs')
-        jobs = comparison.suite_jobs(args.suite, **params)
+        jobs = comparison_jobs.suite_jobs(args.suite, **params)
     except (MctrajError, KeyError) as exc:
         output.say(f'mctraj bench: error: {exc}')
         return output.EXIT_USAGE
@@ -428,7 +429,7 @@ def run_suite(args: argparse.Namespace) -> int:
     rows = comparison.run_jobs(jobs, workers, on_result=progress)
     machine = _machine_note(jobs, rows, workers, load)
     if args.suite == 'paper':
-        text = paper_markdown(rows, comparison, report, machine)
+        text = paper_markdown(rows, comparison_jobs, report, machine)
     elif args.suite == 'robustness':
         text = robustness_markdown(rows, report, machine)
     else:
@@ -443,7 +444,8 @@ def run_suite(args: argparse.Namespace) -> int:
         out = {'suite': args.suite, 'jobs': workers, 'rows': rows, 'plots': plots}
         if args.suite == 'paper':
             out.update(paper=report.PAPER_TABLES, notes=list(report.PAPER_NOTES),
-                       differences=list(report.DIFFERENCES), unavailable=comparison.UNAVAILABLE)
+                       differences=list(report.DIFFERENCES),
+                       unavailable=comparison_jobs.UNAVAILABLE)
         elif args.suite == 'robustness':
             out['summary'] = report.robustness_summary(rows)
         else:

@@ -5,7 +5,7 @@ The n-link chains of the scaling suite: solid cylinders in a row, as URDF text.
 
 :func:`chain_urdf` writes a chain of ``links`` equal cylinders whose joint
 axes alternate between y and x, so that it moves in space; the suite plans
-it as a user's URDF (:func:`mctraj_planner.core.comparison.chain_model`).
+it as a user's URDF (:func:`mctraj_planner.core.comparison_jobs.chain_model`).
 """
 
 import math

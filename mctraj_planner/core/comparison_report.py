@@ -13,7 +13,7 @@ differs between our two formulations. :func:`robustness_summary` and
 import statistics
 from typing import List, Sequence
 
-from mctraj_planner.core.comparison import SCALING_BASE_KNOTS, SCALING_BASE_LINKS
+from mctraj_planner.core.comparison_jobs import SCALING_BASE_KNOTS, SCALING_BASE_LINKS
 import numpy as np
 
 # The paper's published figures (Jackson, "Trajectory Optimization in Maximal

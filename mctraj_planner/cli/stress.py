@@ -24,7 +24,7 @@ from mctraj_planner.cli.arguments import add_json_argument
 
 
 def _scenarios(text: str):
-    from mctraj_planner.ros.stress import SCENARIOS
+    from mctraj_planner.ros.stress_options import SCENARIOS
 
     names = tuple(name.strip() for name in text.split(',') if name.strip())
     unknown = [name for name in names if name not in SCENARIOS]
@@ -126,6 +126,7 @@ def table(result: dict) -> List[str]:
 def main(args: argparse.Namespace) -> int:
     """Run ``mctraj stress``."""
     from mctraj_planner.ros import stress
+    from mctraj_planner.ros import stress_options
 
     domain_id = args.domain_id
     if domain_id is None:
@@ -139,8 +140,8 @@ def main(args: argparse.Namespace) -> int:
         return output.EXIT_USAGE
     workdir = pathlib.Path(args.workdir or tempfile.mkdtemp(prefix='mctraj_stress_'))
     workdir.mkdir(parents=True, exist_ok=True)
-    options = (stress.quick_options(workdir, domain_id) if args.quick
-               else stress.StressOptions(workdir=workdir, domain_id=domain_id))
+    options = (stress_options.quick_options(workdir, domain_id) if args.quick
+               else stress_options.StressOptions(workdir=workdir, domain_id=domain_id))
     for name in ('storm', 'duration', 'clients', 'solves'):
         if getattr(args, name) is not None:
             setattr(options, name, getattr(args, name))

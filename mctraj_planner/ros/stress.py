@@ -40,14 +40,13 @@ is a guarantee (it fails the run), one of kind ``target`` is a goal that a
 loaded machine may miss (reported only).
 
 This module is the run itself and reads top to bottom: the plumbing, then one
-method per scenario in the order above. The problems are
-:mod:`.stress_problems`'s, the report and the log check :mod:`.stress_report`'s.
+method per scenario in the order above. What a run does and its fixed figures
+are :mod:`.stress_options`'s, the problems :mod:`.stress_problems`'s, the
+report, the probes' verdicts and the log check :mod:`.stress_report`'s.
 """
 
-import dataclasses
 import math
 import os
-import pathlib
 import signal
 import statistics
 import threading
@@ -61,6 +60,10 @@ from mctraj_planner.ros.stress_client import Answer
 from mctraj_planner.ros.stress_client import Harness
 from mctraj_planner.ros.stress_node import NodeProcess
 from mctraj_planner.ros.stress_node import UsageSampler
+from mctraj_planner.ros.stress_options import CALL_WAIT, DRIFT_WINDOW, LATENCY_TARGET
+from mctraj_planner.ros.stress_options import LONG_KNOTS, NO_FRAME, NODE_TIMEOUT, PLAN_WAIT
+from mctraj_planner.ros.stress_options import SCENARIOS, START_WAIT, STOP_WAIT, STORM_KNOTS
+from mctraj_planner.ros.stress_options import StressOptions
 from mctraj_planner.ros.stress_problems import Problems
 from mctraj_planner.ros.stress_problems import SOAK_CYCLE
 from mctraj_planner.ros.stress_problems import UNREACHABLE
@@ -68,83 +71,11 @@ from mctraj_planner.ros.stress_report import check_logs
 from mctraj_planner.ros.stress_report import code_counts
 from mctraj_planner.ros.stress_report import error_name
 from mctraj_planner.ros.stress_report import percentiles
+from mctraj_planner.ros.stress_report import probe_checks
 from mctraj_planner.ros.stress_report import Report
 from mctraj_planner.ros.stress_report import rss_curve
 from mctraj_planner.ros.stress_report import write_rss
 import numpy as np
-
-SCENARIOS = ('storm', 'concurrency', 'soak', 'faults')
-# The node answers a service request and a parameter get within this during a storm, s.
-LATENCY_TARGET = 0.2
-# Solves at each end of the soak whose times are compared.
-DRIFT_WINDOW = 50
-# Caps of the waits (generous: the machine may be loaded), s.
-START_WAIT = 90.0
-CALL_WAIT = 180.0
-PLAN_WAIT = 240.0
-STOP_WAIT = 60.0
-# A frame the node does not have (the refused probes and storm goals name it).
-NO_FRAME = 'stress_no_such_frame'
-# Knots of the node's topic goals (its default_knots parameter) and of the fault solves.
-STORM_KNOTS = 21
-LONG_KNOTS = 51
-# The node's timeout parameter (requests that give none), s: the cheap solves take a second
-# on an idle machine and must not run out of time on a loaded one (30 s did, once in 300 at
-# load 30); the timeout rows give their own.
-NODE_TIMEOUT = 300.0
-
-
-@dataclasses.dataclass
-class StressOptions:
-    """
-    What a stress run does.
-
-    Attributes
-    ----------
-    only : tuple of str
-        Scenarios to run (a subset of :data:`SCENARIOS`), run in that order.
-    storm : int
-        Goals of the storm's burst.
-    spread, spread_time : int, float
-        Goals sent after the burst, evenly over ``spread_time`` s.
-    duration : float
-        Seconds the concurrent clients call.
-    clients : int
-        Concurrent service clients.
-    solves : int
-        Consecutive solves of the soak.
-    vary_goals : bool
-        Soak: each reachable goal at a random fraction of its robot's motion
-        (:meth:`Problems.random_goal`) instead of the cycle's fixed one.
-    domain_id : int
-        ROS domain of the node and of the run's clients.
-    workdir : pathlib.Path
-        Folder for the node's output and logs.
-    seed : int
-        Seed of the goals.
-
-    """
-
-    workdir: pathlib.Path
-    only: Tuple[str, ...] = SCENARIOS
-    storm: int = 500
-    spread: int = 50
-    spread_time: float = 10.0
-    duration: float = 120.0
-    clients: int = 4
-    solves: int = 300
-    vary_goals: bool = False
-    domain_id: int = 0
-    seed: int = 10
-
-
-def quick_options(workdir: pathlib.Path, domain_id: int = 0) -> StressOptions:
-    """Return the short run of the test command (every scenario, small counts)."""
-    return StressOptions(workdir=pathlib.Path(workdir), storm=50, spread=5, spread_time=1.0,
-                         duration=3.0, clients=4, solves=20, domain_id=domain_id)
-
-
-# --------------------------------------------------------------------------- scenarios
 
 
 class Run:
@@ -230,7 +161,8 @@ class Run:
             report.check('storm', 'goal topic', False, 'the node does not subscribe')
             return
         # The probe process starts (and its DDS discovery ends) before the storm.
-        probe = _Prober(self, harness)
+        probe = stress_probe.Prober(harness.fqn, options.domain_id, 'arm', NO_FRAME,
+                                    self.problems.goal('arm', 0.5), STORM_KNOTS, CALL_WAIT)
         probe.start()
         before, since = self.node.usage(), time.monotonic()
         sent = []
@@ -255,7 +187,7 @@ class Run:
                                          'refused_frame': sum(not v for _, v in goals),
                                          'burst_s': round(burst, 3),
                                          'burst_rate_hz': round(options.storm / burst, 1)})
-        probe.report('storm')
+        probe_checks(report, 'storm', probe, LATENCY_TARGET)
         ok = planned and not isinstance(result, str) and result is not None and result.success
         detail = ('no outcome' if result is None else result if isinstance(result, str)
                   else f'{result.solve_id}: {result.message}')
@@ -523,32 +455,6 @@ class Run:
             self.harness.close()
         if self.sampler is not None:
             self.sampler.stop()
-
-
-class _Prober(stress_probe.Prober):
-    """The storm's probes (:mod:`.stress_probe`: their own process) and their figures."""
-
-    def __init__(self, run: Run, harness: Harness):
-        self.run = run
-        super().__init__(harness.fqn, run.options.domain_id, 'arm', NO_FRAME,
-                         run.problems.goal('arm', 0.5), STORM_KNOTS, CALL_WAIT)
-
-    def report(self, scenario):
-        report = self.run.report
-        if self.problem is not None:
-            report.check(scenario, 'service request and parameter get answered during the storm',
-                         False, f'the probes did not run: {self.problem}')
-            return
-        service, parameter = percentiles(self.service), percentiles(self.parameter)
-        report.figure(scenario, 'service_probe', {'count': len(self.service), **service})
-        report.figure(scenario, 'parameter_get', {'count': len(self.parameter), **parameter})
-        report.check(scenario, 'service request and parameter get answered during the storm',
-                     not self.unanswered and self.service and self.parameter,
-                     f'{len(self.service)} service, {len(self.parameter)} parameter answers, '
-                     f'{self.unanswered} unanswered')
-        worst = max(service['max_ms'] or math.inf, parameter['max_ms'] or math.inf)
-        report.check(scenario, f'answered within {LATENCY_TARGET * 1000:g} ms',
-                     worst <= LATENCY_TARGET * 1000.0, f'slowest {worst:g} ms', kind='target')
 
 
 def run(options: StressOptions) -> Tuple[Report, Optional[str]]:

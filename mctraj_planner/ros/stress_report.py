@@ -7,11 +7,13 @@ A :class:`Report` holds the figures (scenario -> name -> value) and the
 :class:`Check` verdicts of a run (:mod:`.stress`); a check of kind
 ``answer`` is a guarantee, one of kind ``target`` a goal a loaded machine may
 miss. :func:`rss_curve` summarises the soak's resident memory per solve,
-which :func:`write_rss` writes out as CSV; :func:`check_logs` checks the
-stopped node's MCAP logs against the answers of the run.
+which :func:`write_rss` writes out as CSV; :func:`probe_checks` judges the
+storm's probes; :func:`check_logs` checks the stopped node's MCAP logs against
+the answers of the run.
 """
 
 import dataclasses
+import math
 import pathlib
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -104,6 +106,38 @@ def rss_curve(rss: Sequence[Tuple[float, float]], first: int,
         'growth_mb': {'first_half': round(workers[middle] - workers[first - 1], 1),
                       'second_half': round(workers[-1] - workers[middle], 1)},
     }
+
+
+def probe_checks(report: Report, scenario: str, probe, target: float) -> None:
+    """
+    Record the figures and checks of a storm's probes (a stopped :class:`.stress_probe.Prober`).
+
+    Parameters
+    ----------
+    report : Report
+        Where they go.
+    scenario : str
+        The scenario the probes ran in.
+    probe : stress_probe.Prober
+        Its ``service`` and ``parameter`` latencies (s), ``unanswered`` and ``problem``.
+    target : float
+        Latency target of both probes, s (a check of kind ``target``).
+
+    """
+    if probe.problem is not None:
+        report.check(scenario, 'service request and parameter get answered during the storm',
+                     False, f'the probes did not run: {probe.problem}')
+        return
+    service, parameter = percentiles(probe.service), percentiles(probe.parameter)
+    report.figure(scenario, 'service_probe', {'count': len(probe.service), **service})
+    report.figure(scenario, 'parameter_get', {'count': len(probe.parameter), **parameter})
+    report.check(scenario, 'service request and parameter get answered during the storm',
+                 not probe.unanswered and probe.service and probe.parameter,
+                 f'{len(probe.service)} service, {len(probe.parameter)} parameter answers, '
+                 f'{probe.unanswered} unanswered')
+    worst = max(service['max_ms'] or math.inf, parameter['max_ms'] or math.inf)
+    report.check(scenario, f'answered within {target * 1000:g} ms',
+                 worst <= target * 1000.0, f'slowest {worst:g} ms', kind='target')
 
 
 def write_rss(path: pathlib.Path, rss: Sequence[Tuple[float, float]]) -> None:

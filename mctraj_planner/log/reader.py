@@ -39,6 +39,7 @@ from mctraj_planner.log.metadata import METADATA_FILE
 from mctraj_planner.log.metadata import METADATA_ROBOT_PREFIX
 from mctraj_planner.log.schema import KIND_TYPES
 from mctraj_planner.log.schema import RESULT_KINDS
+from mctraj_planner.log.schema import split_type_name
 import yaml
 
 LOG = logging.getLogger(__name__)
@@ -287,14 +288,14 @@ def message_class(type_name):
     Raises
     ------
     MctrajError
-        ``INVALID_REQUEST`` if the type is not installed.
+        ``INVALID_REQUEST`` if the type is not installed (or the name is not
+        ``pkg/Type`` or ``pkg/msg/Type``, :func:`~.schema.split_type_name`).
 
     """
-    package, _, name = type_name.rpartition('/')
-    module_name = package.replace('/', '.')
     try:
-        return getattr(importlib.import_module(module_name), name)
-    except (ImportError, AttributeError, ValueError) as exc:
+        package, namespace, name = split_type_name(type_name)
+        return getattr(importlib.import_module(f'{package}.{namespace}'), name)
+    except (MctrajError, ImportError, AttributeError, ValueError) as exc:
         raise MctrajError(ErrorCode.INVALID_REQUEST, f'message type {type_name} is not '
                           f'installed: {exc}', type=type_name) from exc
 

@@ -35,6 +35,7 @@ import json
 import os
 import pathlib
 import re
+from typing import Tuple
 
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
@@ -107,8 +108,8 @@ def topic_name(kind, robot='', namespace=DEFAULT_NAMESPACE):
     return f'{base}/{kind}'
 
 
-def _split_type(type_name):
-    """Return (package, namespace, name) of ``pkg/Type`` or ``pkg/msg/Type``."""
+def split_type_name(type_name: str) -> Tuple[str, str, str]:
+    """Return (package, namespace, name) of ``pkg/Type`` or ``pkg/msg/Type``, else raise."""
     match = _TYPE_NAME.match(type_name)
     if match is None:
         raise _internal(f'{type_name!r} is not a ROS type name (pkg/msg/Type)', type=type_name)
@@ -130,7 +131,7 @@ def _share_directory(package):
 
 
 def _interface_file(type_name, suffix):
-    package, namespace, name = _split_type(type_name)
+    package, namespace, name = split_type_name(type_name)
     return _share_directory(package) / namespace / f'{name}{suffix}'
 
 
@@ -186,7 +187,7 @@ def message_definition(type_name):
             raise _internal(f'message definition of {type_name} nests too deep',
                             type=type_name)
         text = _msg_text(name)
-        package = _split_type(name)[0]
+        package = split_type_name(name)[0]
         for dependency in _dependencies(text, package):
             if dependency not in seen:
                 seen.add(dependency)

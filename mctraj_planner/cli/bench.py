@@ -25,7 +25,8 @@ import math
 import os
 import statistics
 import time
-from typing import Any, List
+from types import ModuleType
+from typing import List
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_json_argument
@@ -260,7 +261,8 @@ def _table(header, rows):
     return '\n'.join(lines)
 
 
-def paper_markdown(rows: List[dict], comparison_jobs: Any, report: Any, machine: str) -> str:
+def paper_markdown(rows: List[dict], comparison_jobs: ModuleType, report: ModuleType,
+                   machine: str) -> str:
     """Tables I and II as measured here, with the paper's columns and footnotes."""
     parts = [f'## Paper suite (Tables I and II), measured here\n\n{machine}\n']
     crossed = [r for r in rows if r.get('warm_from')]
@@ -306,7 +308,7 @@ def cross_markdown(rows: List[dict]) -> str:
                       'iterations', 'cost', 'fidelity', 'status'], table) + '\n')
 
 
-def robustness_markdown(rows: List[dict], report: Any, machine: str) -> str:
+def robustness_markdown(rows: List[dict], report: ModuleType, machine: str) -> str:
     """Success rate and iteration/time spread per set and formulation."""
     summary = report.robustness_summary(rows)
     table = [[s['set'], s['formulation'], f'{s["successes"]}/{s["count"]}',
@@ -324,7 +326,7 @@ def robustness_markdown(rows: List[dict], report: Any, machine: str) -> str:
     return text
 
 
-def scaling_markdown(rows: List[dict], report: Any, machine: str, base_links: int,
+def scaling_markdown(rows: List[dict], report: ModuleType, machine: str, base_links: int,
                      base_knots: int) -> str:
     """Per-shape figures and the fitted exponents of CPU time per iteration."""
     table = [[r['problem'], r['formulation'], str(r['links']), str(r['knots']),

@@ -10,7 +10,7 @@ human summary goes to stderr, ``--json`` prints :func:`~.output.summary_dict`.
 import argparse
 import math
 import time
-from typing import Any, List, Optional
+from typing import List, Optional, TYPE_CHECKING, Union
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_goal_arguments
@@ -18,6 +18,11 @@ from mctraj_planner.cli.arguments import add_motion_arguments
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+
+if TYPE_CHECKING:  # for the annotations only (the core loads when a verb runs)
+    from mctraj_planner.core.mechanism import MechanismModel
+    from mctraj_planner.core.solve import Planner
+    from mctraj_planner.core.types import IterationInfo, PlanRequest, PlanResult
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,8 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--verbose', action='store_true', help='print every Ipopt iteration')
 
 
-def load_model(planner: Any, robot: Optional[str], urdf: Optional[str], ee_link: Optional[str],
-               ee_offset: Optional[List[float]]) -> Any:
+def load_model(planner: 'Planner', robot: Optional[str], urdf: Optional[str],
+               ee_link: Optional[str], ee_offset: Optional[List[float]]) -> 'MechanismModel':
     """
     Return the model that ``--robot`` or ``--urdf`` names, added to ``planner``.
 
@@ -101,7 +106,7 @@ def _request(args, planner):
         solve_id=f'cli-{time.time_ns()}')
 
 
-def human(result: Any) -> str:
+def human(result: 'PlanResult') -> str:
     """Return the human summary of a core result (three lines)."""
     s = result.stats
     head = 'OK' if result.success else result.code.name
@@ -120,7 +125,8 @@ def _print_iteration(info):
                f'  alpha {info.alpha_pr:.2e}')
 
 
-def write_mcap(path: str, request: Any, outcome: Any, model: Any, iterations: List) -> int:
+def write_mcap(path: str, request: 'PlanRequest', outcome: Union['PlanResult', MctrajError],
+               model: 'MechanismModel', iterations: List['IterationInfo']) -> int:
     """Write one solve's log to ``path``; return 0, or 3 after saying why not."""
     from mctraj_planner.core import settings as robot_settings
     from mctraj_planner.log.plan_record import record_plan

@@ -45,14 +45,14 @@ import argparse
 import datetime
 import math
 import pathlib
-from typing import Any, List, Tuple
+from typing import List, Tuple
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_json_argument
 from mctraj_planner.errors import MctrajError
 from mctraj_planner.log.compare import resolve
 from mctraj_planner.log.plots import plot_solve
-from mctraj_planner.log.reader import read_log
+from mctraj_planner.log.reader import LoggedSolve, read_log
 from mctraj_planner.ros.republish import DISCOVERY_WAIT
 
 
@@ -93,7 +93,7 @@ def _err(text=''):
 # --------------------------------------------------------------------------- listing
 
 
-def solve_row(solve: Any) -> dict:
+def solve_row(solve: LoggedSolve) -> dict:
     """
     Return the listing entry of a solve as plain JSON-safe data.
 

@@ -21,12 +21,19 @@ is honoured at the same points.
 """
 
 import time
-from typing import Any, Callable, Optional
+from typing import Callable, Optional, Protocol
 
 from mctraj_planner.errors import ErrorCode, MctrajError
 
 # Knots between two checks inside a per-knot loop of the set-up.
 CHECK_EVERY = 64
+
+
+class CancelEvent(Protocol):
+    """What a request's cancel is: a ``threading.Event``, a ``multiprocessing.Event``."""
+
+    def is_set(self) -> bool:
+        """Tell whether the request is cancelled."""
 
 
 class Deadline:
@@ -37,7 +44,7 @@ class Deadline:
     ----------
     timeout : float
         Seconds the request may take, from now.
-    cancel : threading.Event-like, optional
+    cancel : CancelEvent, optional
         ``cancel.is_set()`` stops the request at the next check.
     start : float, optional
         When the request started, on ``clock``; now if None.
@@ -46,7 +53,8 @@ class Deadline:
 
     """
 
-    def __init__(self, timeout: float, cancel: Any = None, start: Optional[float] = None,
+    def __init__(self, timeout: float, cancel: Optional[CancelEvent] = None,
+                 start: Optional[float] = None,
                  clock: Callable[[], float] = time.perf_counter) -> None:
         self.timeout = float(timeout)
         self.cancel = cancel

@@ -14,10 +14,11 @@ return codes, :data:`IPOPT_FAILURE_CAUSES` says what the failures mean.
 """
 
 import time
-from typing import Any, Callable, Mapping, Optional, Tuple, TYPE_CHECKING, Union
+from typing import Callable, Mapping, Optional, Tuple, TYPE_CHECKING, Union
 
 import cyipopt
 from mctraj_planner.core import ipopt_options
+from mctraj_planner.core.deadline import CancelEvent
 from mctraj_planner.core.types import IterationInfo
 from mctraj_planner.errors import ErrorCode
 import numpy as np
@@ -59,7 +60,8 @@ class IpoptAdapter:
     """cyipopt's problem object: times our callbacks, streams iterations, stops on request."""
 
     def __init__(self, problem: Problem,
-                 on_iteration: Optional[Callable[[IterationInfo], None]], cancel: Any,
+                 on_iteration: Optional[Callable[[IterationInfo], None]],
+                 cancel: Optional[CancelEvent],
                  deadline: float, exact_hessian: bool) -> None:
         self.problem = problem
         self.on_iteration = on_iteration

@@ -44,7 +44,7 @@ module; ``auto`` takes the robot setting):
 import logging
 import threading
 import time
-from typing import Any, Callable, Iterable, Optional, Tuple
+from typing import Callable, Iterable, Optional, Tuple
 
 from mctraj_planner.core import fidelity
 from mctraj_planner.core import guess as guesses
@@ -60,9 +60,9 @@ from mctraj_planner.core import request as requests
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import simulate
 from mctraj_planner.core import validation as checks
-from mctraj_planner.core.deadline import Deadline
+from mctraj_planner.core.deadline import CancelEvent, Deadline
 from mctraj_planner.core.lru import LRU
-from mctraj_planner.core.types import PlanRequest, PlanResult, SolveStats
+from mctraj_planner.core.types import IterationInfo, PlanRequest, PlanResult, SolveStats
 from mctraj_planner.errors import clip_text, ErrorCode, invalid, MctrajError
 import numpy as np
 
@@ -183,8 +183,9 @@ class Planner:
                 self._problems[key] = built
             return self._problems[key], key
 
-    def plan(self, request: PlanRequest, on_iteration: Optional[Callable] = None,
-             cancel: Any = None) -> PlanResult:
+    def plan(self, request: PlanRequest,
+             on_iteration: Optional[Callable[[IterationInfo], None]] = None,
+             cancel: Optional[CancelEvent] = None) -> PlanResult:
         """
         Plan a trajectory.
 
@@ -194,8 +195,9 @@ class Planner:
             What to plan.
         on_iteration : callable, optional
             Called with an :class:`IterationInfo` after every Ipopt iteration.
-        cancel : threading.Event-like, optional
-            ``cancel.is_set()`` stops the solve within one iteration.
+        cancel : CancelEvent, optional
+            ``cancel.is_set()`` (a ``threading.Event``, a ``multiprocessing.Event``)
+            stops the solve within one iteration.
 
         Returns
         -------
@@ -375,8 +377,8 @@ def _guess_angles(problem, x, prep):
 _DEFAULT = None
 
 
-def plan(request: PlanRequest, on_iteration: Optional[Callable] = None,
-         cancel: Any = None) -> PlanResult:
+def plan(request: PlanRequest, on_iteration: Optional[Callable[[IterationInfo], None]] = None,
+         cancel: Optional[CancelEvent] = None) -> PlanResult:
     """Plan with a process-wide default :class:`Planner` (shipped robots)."""
     global _DEFAULT
     if _DEFAULT is None:

@@ -185,7 +185,8 @@ def joint_wrench(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
 
 
 def joint_wrench_jacobians(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
-                           lam: np.ndarray) -> Tuple[np.ndarray, ...]:
+                           lam: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                     np.ndarray, np.ndarray, np.ndarray]:
     """
     Jacobians of :func:`joint_wrench` in q_p, q_c (as 7-columns) and lambda.
 
@@ -232,7 +233,8 @@ def joint_wrench_jacobians(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarr
 
 def joint_wrench_hessian(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
                          lam: np.ndarray, mu_p: np.ndarray,
-                         mu_c: np.ndarray) -> Tuple[np.ndarray, ...]:
+                         mu_c: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                    np.ndarray, np.ndarray]:
     """
     Hessian of ``mu_p . wp + mu_c . wc`` (see :func:`joint_wrench`).
 

@@ -351,7 +351,8 @@ class TrajectoryProblem(PoseObjective):
                       else np.array(q_ref, dtype=float))
         self._cache_key = None
 
-    def bounds(self, effort_limit: np.ndarray) -> Tuple[np.ndarray, ...]:
+    def bounds(self, effort_limit: np.ndarray
+               ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """
         Variable and constraint bounds ``(lb, ub, cl, cu)``.
 

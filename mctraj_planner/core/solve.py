@@ -160,9 +160,9 @@ class Planner:
 
     def problem(self, model: mechanism.MechanismModel, knots: int, h: float,
                 orientation_goal: bool, coordinates: str = 'maximal',
-                deadline: Optional[Deadline] = None) -> tuple:
+                deadline: Optional[Deadline] = None) -> Tuple[ipopt_run.Problem, tuple]:
         """
-        Return the cached problem of a robot, shape and formulation.
+        Return the cached problem of a robot, shape and formulation, and its cache key.
 
         :class:`nlp.TrajectoryProblem` for maximal coordinates,
         :class:`minimal.MinimalProblem` for minimal ones; both offer the same

@@ -13,13 +13,18 @@ arguments, 3 if no action server answers within ``--wait``.
 
 import argparse
 import sys
-from typing import Any, Callable, List
+from typing import Callable, List, TYPE_CHECKING
 
 from mctraj_planner.cli import output
 from mctraj_planner.cli.arguments import add_motion_arguments
 from mctraj_planner.cli.arguments import add_planner_arguments
 from mctraj_planner.cli.arguments import goal_position
 from mctraj_planner.errors import MctrajError
+
+if TYPE_CHECKING:  # for the annotations only (rclpy loads after the ROS arguments split)
+    from mctraj_msgs.action import PlanTrajectory
+    from mctraj_msgs.msg import SolveSummary
+    from mctraj_planner.ros.client import Session
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_motion_arguments(parser)
 
 
-def summary_line(summary: Any) -> str:
+def summary_line(summary: 'SolveSummary') -> str:
     """Return one human line of a ``mctraj_msgs/SolveSummary``."""
     if summary.success:
         return (f'{summary.robot}: OK in {summary.iterations} iterations, '
@@ -44,7 +49,7 @@ def no_goal(robot: str) -> int:
 
 
 def run_session(args: argparse.Namespace, name: str,
-                body: Callable[[Any, List[float]], int]) -> int:
+                body: Callable[['Session', List[float]], int]) -> int:
     """
     Run ``body(session, goal position)`` in a client session; return its exit code.
 
@@ -72,7 +77,7 @@ def run_session(args: argparse.Namespace, name: str,
         session.close()
 
 
-def progress_line(feedback: Any) -> str:
+def progress_line(feedback: 'PlanTrajectory.Feedback') -> str:
     """Return the progress line of one ``PlanTrajectory.Feedback``."""
     return (f'iteration {feedback.iteration:4d}  objective {feedback.objective:12.6g}  '
             f'inf_pr {feedback.inf_pr:9.2e}  inf_du {feedback.inf_du:9.2e}')

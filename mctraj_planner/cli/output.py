@@ -12,10 +12,15 @@ but failed (or a ``replay --resolve`` difference); 2 usage or input error
 import json
 import math
 import sys
-from typing import Any, Optional
+from typing import Any, Optional, TYPE_CHECKING, Union
 
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
+
+if TYPE_CHECKING:  # for the annotations only (neither loads unless a verb needs it)
+    from mctraj_msgs.msg import SolveSummary
+    from mctraj_planner.core.types import PlanResult
+    from trajectory_msgs.msg import JointTrajectory
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -167,7 +172,8 @@ def _from_trajectory(trajectory) -> dict:
                                         (float(a) for a in last.positions)))}
 
 
-def summary_dict(outcome: Any = None, trajectory: Any = None, *, robot: str = '',
+def summary_dict(outcome: Union['PlanResult', MctrajError, 'SolveSummary', None] = None,
+                 trajectory: Optional['JointTrajectory'] = None, *, robot: str = '',
                  solve_id: str = '') -> dict:
     """
     Return the JSON form of a solve's outcome, the one key set of every verb.

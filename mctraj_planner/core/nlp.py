@@ -171,14 +171,43 @@ class _Assembler:
         self.rows = (uniq // self.n_cols).astype(np.int32)
         self.cols = (uniq % self.n_cols).astype(np.int32)
         self.nnz = uniq.size
+        self._bounds = np.concatenate([[0], np.cumsum([sel.size for sel in self._sel])])
+        self._entries = np.empty(rows.size)
+        self._sources = {}
 
     def assemble(self, values):
-        """Sum the piece values (a list in registration order, each broadcastable to (K, a, b))."""
+        """
+        Sum the piece values (a list in registration order, each broadcastable to (K, a, b)).
+
+        Each piece's selected entries are gathered straight into their slice of
+        one preallocated entry vector (a scalar fills it, a smaller array is
+        read through a cached index instead of being broadcast first), and
+        ``bincount`` sums the entries into the nonzeros in registration
+        order: the sums, bit for bit, of gathering every piece and
+        concatenating.
+        """
         if len(values) != len(self.shapes):
             raise ValueError(f'{len(values)} block values for {len(self.shapes)} pieces')
-        parts = [np.broadcast_to(value, shape).reshape(-1)[sel]
-                 for value, shape, sel in zip(values, self.shapes, self._sel)]
-        return np.bincount(self.inverse, weights=np.concatenate(parts), minlength=self.nnz)
+        entries = self._entries
+        bounds = self._bounds
+        for i, value in enumerate(values):
+            out = entries[bounds[i]:bounds[i + 1]]
+            value = np.asarray(value, dtype=float)
+            if value.ndim == 0:
+                out[...] = value
+            elif value.shape == self.shapes[i]:
+                np.take(value.reshape(-1), self._sel[i], out=out)
+            else:
+                np.take(value.reshape(-1), self._source(i, value.shape), out=out)
+        return np.bincount(self.inverse, weights=entries, minlength=self.nnz)
+
+    def _source(self, i, shape):
+        """Flat indices into a value of ``shape`` that piece ``i`` broadcasts (cached)."""
+        key = (i, shape)
+        if key not in self._sources:
+            flat = np.arange(int(np.prod(shape))).reshape(shape)
+            self._sources[key] = np.broadcast_to(flat, self.shapes[i]).reshape(-1)[self._sel[i]]
+        return self._sources[key]
 
 
 class TrajectoryProblem(PoseObjective):

@@ -34,7 +34,6 @@ import time
 
 from mctraj_planner.errors import ErrorCode
 from mctraj_planner.errors import MctrajError
-from mctraj_planner.ros import worker_child
 from mctraj_planner.ros.job_queue import JobQueue
 from mctraj_planner.ros.worker_child import DEFAULT_PLANNER, SolverProcess, STOP_GRACE
 
@@ -139,11 +138,6 @@ class RobotWorker:
         return self._child.restarts
 
     @property
-    def last_restart(self):
-        """Return ``time.monotonic()`` of the latest restart, or None."""
-        return self._child.last_restart
-
-    @property
     def pid(self):
         """Return the process id of the current child, or None."""
         with self._lock:
@@ -165,12 +159,8 @@ class RobotWorker:
 
         """
         with self._lock:
-            child = self._child
-            alive = child.ready and child.process is not None and child.process.exitcode is None
             return {
-                'alive': alive, 'pid': child.pid if alive else None,
-                'restarts': child.restarts, 'last_restart': child.last_restart,
-                'fatal': child.fatal, 'start_error': child.start_error,
+                **self._child.health(),
                 'current': self._current.solve_id if self._current is not None else '',
                 'queue_length': len(self._jobs),
             }
@@ -214,12 +204,9 @@ class RobotWorker:
         with self._lock:
             if self._stopping:
                 raise MctrajError(ErrorCode.CANCELLED, SHUTDOWN)
-            if self._child.fatal:
-                raise MctrajError(ErrorCode.INTERNAL,
-                                  f'the solver process of {self.robot} cannot start: '
-                                  f'{self._child.fatal}')
-            if self._child.start_error and not self._child.ready:
-                raise self._child.not_running()
+            refusal = self._child.refusal()
+            if refusal is not None:
+                raise refusal
             superseded = self._jobs.add(job, self._current)
         if superseded is not None:
             self._finish(superseded, MctrajError(
@@ -399,14 +386,11 @@ class RobotWorker:
     def _handle(self, message):
         kind = message[0]
         if kind == 'ready':
-            with self._lock:
-                self._child.ready, self._child.pid, self._child.failures = True, message[1], 0
-                self._child.start_error = ''
+            self._child.mark_ready(message[1])
             self._notify_state()
             return
         if kind == 'fatal':
-            with self._lock:
-                self._child.fatal = message[1]
+            self._child.mark_fatal(message[1])
             return
         job_id = message[1]
         with self._lock:
@@ -428,15 +412,9 @@ class RobotWorker:
 
     def _child_died(self):
         process = self._child.process
-        exit_text = worker_child.describe_exit(process.exitcode)
         with self._lock:
             job = self._current
-            was_ready = self._child.ready
-            died_starting = not was_ready and not self._child.fatal
-            if not was_ready:
-                self._child.failures += 1
-            if died_starting:
-                self._child.start_error = f'pid {process.pid}, {exit_text}'
+            exit_text, died_starting = self._child.count_death()
         self._child.restart()
         if died_starting:
             # Nothing waits for a child that cannot start: the queue is answered now.
@@ -454,20 +432,15 @@ class RobotWorker:
     def _fail_open_jobs(self):
         """After a fatal start-up error, answer everything that waits."""
         with self._lock:
-            jobs = self._jobs.drain()
-            fatal = self._child.fatal
-        for job in jobs:
-            self._finish(job, MctrajError(
-                ErrorCode.INTERNAL, f'the solver process of {self.robot} cannot start: {fatal}'),
-                current=False)
+            refusals = [(job, self._child.refusal()) for job in self._jobs.drain()]
+        for job, refusal in refusals:
+            self._finish(job, refusal, current=False)
 
     def _swap_model(self):
         """Rebuild the child with the model of :meth:`set_model` (no solve is running)."""
         with self._lock:
             self.model, self._next_model = self._next_model, None
-            self._child.fatal = self._child.start_error = ''
-        self._child.halt(STOP_GRACE)
-        self._child.spawn(self.model)
+        self._child.respawn(self.model)
 
     def _supervise(self):
         child = self._child

@@ -267,6 +267,71 @@ class SolverProcess:
         """Ask the child to stop; kill it if it has not within ``timeout`` s."""
         halt_child(self.process, self.conn, timeout)
 
+    def respawn(self, model):
+        """Replace the child by one for ``model``, forgetting why the old one could not start."""
+        with self._lock:
+            self.fatal = self.start_error = ''
+        self.halt(STOP_GRACE)
+        self.spawn(model)
+
+    def mark_ready(self, pid):
+        """Take the child's ``('ready', pid)``: it has built its planner."""
+        with self._lock:
+            self.ready, self.pid, self.failures = True, pid, 0
+            self.start_error = ''
+
+    def mark_fatal(self, reason):
+        """Take the child's ``('fatal', reason)``: it cannot start, and no restart helps."""
+        with self._lock:
+            self.fatal = reason
+
+    def count_death(self):
+        """
+        Record that the child died (lock held; before :meth:`restart`).
+
+        Returns
+        -------
+        exit_text : str
+            How it ended (:func:`describe_exit`).
+        died_starting : bool
+            It died before it was ready (and not of a fatal error):
+            :attr:`start_error` now says how.
+
+        """
+        exit_text = describe_exit(self.process.exitcode)
+        died_starting = not self.ready and not self.fatal
+        if not self.ready:
+            self.failures += 1
+        if died_starting:
+            self.start_error = f'pid {self.process.pid}, {exit_text}'
+        return exit_text, died_starting
+
+    def health(self):
+        """Return the child's share of ``RobotWorker.health``; the lock is held."""
+        alive = self.ready and self.process is not None and self.process.exitcode is None
+        return {'alive': alive, 'pid': self.pid if alive else None,
+                'restarts': self.restarts, 'last_restart': self.last_restart,
+                'fatal': self.fatal, 'start_error': self.start_error}
+
+    def refusal(self):
+        """
+        Return why a job cannot be taken now (lock held), or None if it can.
+
+        Returns
+        -------
+        MctrajError or None
+            ``INTERNAL``: the child cannot start (:attr:`fatal`), or it died
+            before it was ready and none has been ready since
+            (:meth:`not_running`).
+
+        """
+        if self.fatal:
+            return MctrajError(ErrorCode.INTERNAL,
+                               f'the solver process of {self._robot} cannot start: {self.fatal}')
+        if self.start_error and not self.ready:
+            return self.not_running()
+        return None
+
     def not_running(self):
         """
         Return the answer of a job while the child dies before it is ready (lock held).

@@ -41,6 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='solves per problem (median reported)')
     parser.add_argument('--hessian', choices=('exact', 'lbfgs'), default='exact',
                         help='without --suite: the Hessian of every solve')
+    parser.add_argument('--option', action='append', default=[], metavar='NAME=VALUE',
+                        help='without --suite: Ipopt option of every solve, over the '
+                        "robot's option set (repeatable), e.g. linear_solver=mumps")
     parser.add_argument('--suite',
                         choices=('paper', 'robustness', 'scaling', 'shipped', 'robots', 'warm'),
                         help='maximal against minimal coordinates: the paper tables, random '
@@ -82,6 +85,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _line(name, entry):
     cost = float('nan') if entry['cost'] is None else entry['cost']
     return (f'{name}: {"OK" if entry["all_success"] else "FAILED"}  {entry["iterations"]} it'
+            f' on {entry["linear_solver"]}'
             f'  median {entry["median_wall_time_s"]:.3f} s  (callbacks '
             f'{entry["median_time_callbacks_s"]:.3f}, Ipopt {entry["median_time_ipopt_s"]:.3f}'
             f'; of which copies ~{entry["time_cyipopt_copies_s"]:.3f}, linear solver '
@@ -209,15 +213,24 @@ def main(args: argparse.Namespace) -> int:
     if args.suite:
         return run_suite(args)
     from mctraj_planner.core import bench
+    from mctraj_planner.core import ipopt_options
+    from mctraj_planner.errors import MctrajError
 
     unknown = [name for name in args.robot or () if name not in bench.BENCH_PROBLEMS]
     if unknown:
         output.say(f'mctraj bench: error: unknown problem {unknown[0]!r} (choose from '
                    f'{", ".join(bench.BENCH_PROBLEMS)})')
         return output.EXIT_USAGE
+    try:
+        options = ipopt_options.check(ipopt_options.parse(args.option, field='--option'),
+                                      field='--option')
+    except MctrajError as exc:
+        output.say(f'mctraj bench: error: {exc}')
+        return output.EXIT_USAGE
     report = {}
     for name in args.robot or bench.BENCH_PROBLEMS:
-        run = bench.run_problem(name, repeat=args.repeat, hessian=args.hessian)
+        run = bench.run_problem(name, repeat=args.repeat, hessian=args.hessian,
+                                options=options)
         entry = output.summary_dict(run.results[0])
         entry.update(bench.figures(run))
         report[name] = entry

@@ -157,7 +157,8 @@ def cpu_split(cpu: dict, stats: SolveStats) -> dict:
 
 
 def run_problem(problem: str, repeat: int = 3, hessian: str = 'exact',
-                planner: Optional[Planner] = None) -> BenchRun:
+                planner: Optional[Planner] = None,
+                options: Optional[dict] = None) -> BenchRun:
     """
     Solve a paper problem ``repeat`` times, then once instrumented.
 
@@ -171,6 +172,9 @@ def run_problem(problem: str, repeat: int = 3, hessian: str = 'exact',
         ``exact`` or ``lbfgs``.
     planner : Planner, optional
         A fresh one if None (so that the first solve builds the problem).
+    options : dict, optional
+        Ipopt options of every solve, over the robot's option set (``mctraj
+        bench --option``; e.g. ``linear_solver``).
 
     Returns
     -------
@@ -188,7 +192,8 @@ def run_problem(problem: str, repeat: int = 3, hessian: str = 'exact',
     def request():
         return PlanRequest(robot=robot, goal_position=mechanism.default_goal(model),
                            gravity=gravity, hessian=hessian, terminal='free',
-                           initial_guess=guess, solve_id=f'bench-{problem}')
+                           initial_guess=guess, solve_id=f'bench-{problem}',
+                           options=dict(options or {}))
 
     results = [planner.plan(request()) for _ in range(max(1, repeat))]
     _, split = instrumented_split(planner, request())
@@ -210,7 +215,9 @@ def figures(run: BenchRun) -> dict:
         ``problem``, ``repeat``, ``median_wall_time_s``, ``min_wall_time_s``,
         ``all_success``, ``iterations_all``, ``median_time_callbacks_s``,
         ``median_time_ipopt_s``, ``first_build_s``, ``repeat_build_s`` (nan
-        for one solve) and the keys of :func:`instrumented_split`.
+        for one solve), ``linear_solver`` (the one Ipopt ran, after
+        :func:`~mctraj_planner.core.linsolve.kkt_solver_options` and any
+        fallback) and the keys of :func:`instrumented_split`.
 
     """
     results = run.results
@@ -225,5 +232,6 @@ def figures(run: BenchRun) -> dict:
         'first_build_s': results[0].stats.time_build,
         'repeat_build_s': statistics.median(r.stats.time_build for r in results[1:])
         if len(results) > 1 else float('nan'),
+        'linear_solver': str(results[0].stats.options.get('linear_solver', '')),
         **run.split,
     }

@@ -5,17 +5,23 @@ The run-time KKT solver (core/linsolve): MKL PARDISO behind the pardiso-project 
 
 What is checked: the library ``make setup`` builds loads and passes its
 self-test; the inertia it reports for Ipopt's own KKT matrices (acrobot)
-equals the inertia of their dense eigenvalues; the option resolution
-(automatic, explicit, absent library); the fallback to MUMPS when the library
-refuses at start or fails inside a solve.
+equals the inertia of their dense eigenvalues, and on the KKT matrices of a
+quadratic program built from the acrobot's Hessian and Jacobian it equals what
+MUMPS reports to Ipopt, trial factorization by trial factorization; the option
+resolution (MUMPS by default, explicit, absent library); the fallback to MUMPS
+when the library refuses at start or fails inside a solve.
 """
 
 import ctypes
 import logging
+import re
 import subprocess
 
+import cyipopt
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import linsolve
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import nlp
 from mctraj_planner.core.request_limits import MAX_TIMEOUT
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
@@ -58,6 +64,19 @@ void pardiso_ipopt_newinterface(void) {}
 """
 
 
+# Ipopt's detailed output (print level 6) on a trial factorization of the wrong inertia, from
+# IpMumpsSolverInterface.cpp and IpPardisoSolverInterface.cpp: the negative eigenvalues found.
+_WRONG_INERTIA = re.compile(r'negevals_ = (\d+), but numberOfNegEVals = \d+'
+                            r'|Wrong inertia: required are \d+, but we got (\d+)')
+_PERTURBATION = re.compile(r'Perturbation parameters: delta_x=(\S+) delta_s=\S+\s+delta_c=(\S+)')
+# The quadratic program of test_inertia_equals_mumps: an acrobot of QP_KNOTS knots at a random
+# point, its Hessian of the Lagrangian (random multipliers) less QP_SHIFT I, so that Ipopt's
+# first trial factorizations have the wrong inertia and it raises delta_w several times.
+QP_KNOTS = 11
+QP_SEED = 1
+QP_SHIFT = 10.0
+
+
 def _faulty_library(folder, fail_init, fail_above):
     source = folder / 'faulty.c'
     source.write_text(_FAULTY_C)
@@ -86,17 +105,12 @@ def test_library_is_built_and_passes_its_self_test():
 
 def test_option_resolution(tmp_path, caplog):
     own = str(linsolve.library_path())
-    small, large = linsolve.AUTO_MIN_ROWS - 1, linsolve.AUTO_MIN_ROWS
-    assert linsolve.kkt_solver_options({'tol': 1e-6}, small) == {
-        'tol': 1e-6, 'linear_solver': 'mumps'}
-    assert linsolve.kkt_solver_options({}, large) == {
-        'linear_solver': 'pardiso', 'pardisolib': own}
-    # Explicit choices: MUMPS (or any other solver) is left alone, pardiso at any size.
-    assert linsolve.kkt_solver_options({'linear_solver': 'mumps'}, large) == {
-        'linear_solver': 'mumps'}
-    assert linsolve.kkt_solver_options({'linear_solver': 'ma27'}, small) == {
-        'linear_solver': 'ma27'}
-    assert linsolve.kkt_solver_options({'linear_solver': 'pardiso'}, 10) == {
+    # No linear_solver means MUMPS at every size; other solvers are left alone.
+    assert linsolve.kkt_solver_options({'tol': 1e-6}) == {'tol': 1e-6, 'linear_solver': 'mumps'}
+    assert linsolve.kkt_solver_options({'linear_solver': 'mumps'}) == {'linear_solver': 'mumps'}
+    assert linsolve.kkt_solver_options({'linear_solver': 'ma27'}) == {'linear_solver': 'ma27'}
+    # pardiso: this package's library, with its path for Ipopt's pardisolib.
+    assert linsolve.kkt_solver_options({'linear_solver': 'pardiso'}) == {
         'linear_solver': 'pardiso', 'pardisolib': own}
     # A library that is not there, or refuses to start: MUMPS, logged once with the reason.
     missing = str(tmp_path / 'libnothing.so')
@@ -106,7 +120,7 @@ def test_option_resolution(tmp_path, caplog):
         with caplog.at_level(logging.WARNING, logger=linsolve.__name__):
             for _ in range(2):
                 resolved = linsolve.kkt_solver_options(
-                    {'linear_solver': 'pardiso', 'pardisolib': path}, large)
+                    {'linear_solver': 'pardiso', 'pardisolib': path})
                 assert resolved == {'linear_solver': 'mumps'}
         assert len(caplog.records) == 1
         assert reason in caplog.records[0].getMessage()
@@ -116,7 +130,7 @@ def test_option_resolution(tmp_path, caplog):
 def test_no_library_means_mumps(monkeypatch):
     monkeypatch.setattr(linsolve, 'library_path', lambda: None)
     for asked in ({}, {'linear_solver': 'pardiso'}):
-        assert linsolve.kkt_solver_options(asked, 10 ** 6)['linear_solver'] == 'mumps'
+        assert linsolve.kkt_solver_options(asked)['linear_solver'] == 'mumps'
     # The planner still plans (a small arm: a colcon install without the library).
     result = Planner().plan(_request('arm', knots=11, options={'linear_solver': 'pardiso'}))
     assert result.stats.options['linear_solver'] == 'mumps'
@@ -132,6 +146,96 @@ def test_fallback_options():
     for status in (0, 1, -1, -4, -5, 2):
         assert linsolve.fallback_options(on_pardiso, status) is None
     assert linsolve.fallback_options({'linear_solver': 'mumps'}, -3) is None
+
+
+class _QuadraticProgram:
+    """min 1/2 (x - z)^T H (x - z) s.t. J x = J z: Ipopt's KKT matrix [[H, J^T], [J, 0]]."""
+
+    def __init__(self, hessian, jacobian, z):
+        self.hessian_full = hessian.tocsr()
+        self.lower = sp.tril(hessian).tocoo()
+        self.jac = jacobian.tocoo()
+        self.z = z
+
+    def objective(self, x):
+        d = x - self.z
+        return 0.5 * float(d @ (self.hessian_full @ d))
+
+    def gradient(self, x):
+        return self.hessian_full @ (x - self.z)
+
+    def constraints(self, x):
+        return self.jac.tocsr() @ x
+
+    def jacobianstructure(self):
+        return self.jac.row, self.jac.col
+
+    def jacobian(self, x):
+        return self.jac.data
+
+    def hessianstructure(self):
+        return self.lower.row, self.lower.col
+
+    def hessian(self, x, lagrange, obj_factor):
+        return obj_factor * self.lower.data
+
+
+def _acrobot_qp():
+    rng = np.random.default_rng(QP_SEED)
+    model = mechanism.load_robot('acrobot')
+    weights = nlp.CostWeights(ee=1.3, velocity_linear=0.2, velocity_angular=0.3, control=0.1,
+                              attitude=0.4)
+    problem = nlp.TrajectoryProblem(model, QP_KNOTS, 0.1, weights, False)
+    x = kinematics.forward_kinematics(
+        model, model.start_positions + rng.uniform(-1.0, 1.0, (QP_KNOTS, model.nj)))
+    problem.set_parameters(x[:2], rng.normal(scale=0.5, size=3), 1e-4, None, x[..., 3:],
+                           max_step=0.4, constr_viol_tol=1e-6)
+    z = problem.pack(x, rng.normal(size=(QP_KNOTS - 1, model.nu)),
+                     rng.normal(size=(QP_KNOTS - 2, model.nj, 5)))
+    _, _, cl, cu = problem.bounds(model.effort_limit)
+    rows, cols = problem.jacobianstructure()
+    jacobian = sp.csr_matrix((problem.jacobian(z), (rows, cols)),
+                             shape=(problem.m, problem.n))[np.flatnonzero(cl == cu)]
+    rows, cols = problem.hessianstructure()
+    lower = sp.csr_matrix((problem.hessian(z, rng.normal(size=problem.m), 1.0), (rows, cols)),
+                          shape=(problem.n, problem.n))
+    hessian = lower + sp.tril(lower, -1).T - QP_SHIFT * sp.identity(problem.n)
+    return _QuadraticProgram(hessian, jacobian, z), z + 0.01 * rng.normal(size=problem.n)
+
+
+def _first_iteration(qp, start, folder, options):
+    """Ipopt's first iteration on the QP: the negative eigenvalues of each rejected trial."""
+    out = folder / f'ipopt-{len(list(folder.iterdir()))}.out'
+    b = qp.constraints(qp.z)
+    n = len(qp.z)
+    solver = cyipopt.Problem(n=n, m=len(b), problem_obj=qp, lb=np.full(n, -1e20),
+                             ub=np.full(n, 1e20), cl=b, cu=b)
+    # No least-squares multipliers (another matrix); one iteration: its trial factorizations.
+    for name, value in {'max_iter': 1, 'constr_mult_init_max': 0.0, 'print_level': 0, 'sb': 'yes',
+                        'output_file': str(out), 'file_print_level': 6, **options}.items():
+        solver.add_option(name, value)
+    try:
+        solver.solve(start)
+    finally:
+        solver.close()
+    text = out.read_text()
+    negatives = [int(a or b) for a, b in _WRONG_INERTIA.findall(text)]
+    singular = text.count('Factorization failed with retval = 1')
+    return negatives, _PERTURBATION.findall(text), singular
+
+
+def test_inertia_equals_mumps(tmp_path):
+    qp, start = _acrobot_qp()
+    mumps = _first_iteration(qp, start, tmp_path, {'linear_solver': 'mumps'})
+    negatives, deltas, singular = mumps
+    # The QP is built so that there is something to compare: rejected trials, then delta_w > 0.
+    assert len(negatives) >= 3 and singular == 0 and float(deltas[-1][0]) > 0.0, mumps
+    # PARDISO as linear_solver pardiso runs it: Ipopt's default strategy, MKL's matching and
+    # scaling. (Without them, pardiso_matching_strategy complete, MKL reports 248 negative
+    # eigenvalues of this 480 x 480 matrix with 244 variables, more than it can have.)
+    pardiso = _first_iteration(qp, start, tmp_path, {
+        'linear_solver': 'pardiso', 'pardisolib': str(linsolve.library_path())})
+    assert pardiso == mumps, (pardiso, mumps)
 
 
 def _read_iajaa(path):

@@ -18,12 +18,14 @@ nlp_scaling_method: user-scaling
 # reach 1.10-1.35 s instead of 1.53-1.90 s, same iterations and optimum).
 mumps_pivot_order: 0
 mumps_scaling: 8
-# The linear solver: MUMPS. linear_solver: pardiso (here, in a robot's set or as a request
-# option) takes MKL PARDISO (libmctraj_pardiso, built by make setup; MUMPS if it is missing or
-# fails), and a set without linear_solver lets mctraj_planner.core.linsolve choose by size.
-# PARDISO factors 1.6-3.5x faster, but its static pivoting changes Ipopt's path on these
-# problems (acrobot 51 -> 82-91 iterations; the arm with terminal rest and limits: 106
-# iterations on MUMPS, no convergence on PARDISO), so it is not the default.
+# The linear solver: MUMPS, for every robot and size (a set without linear_solver means it too).
+# linear_solver: pardiso (here, in a robot's set or as a request option) takes MKL PARDISO
+# (libmctraj_pardiso, built by make setup; MUMPS if it is missing or fails). PARDISO factors
+# 1.5-3x faster, but its static pivoting changes Ipopt's path (mctraj_planner/core/linsolve;
+# README "Linear solver"): the paper acrobot 87 iterations instead of 98 to the same optimum,
+# but the shipped arm at rest 246 instead of 106 (no convergence without MKL's matching), the
+# acrobot at rest 181 instead of 168 to another optimum, and suite goals up to 3.6x the
+# iterations, so it is not the default anywhere.
 linear_solver: mumps
 # PARDISO with approximate minimum degree ordering (measured on the arm: 24 ms per
 # factorization and 30 ms analysis, against 70-100 ms and 130-330 ms with METIS).

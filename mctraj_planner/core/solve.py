@@ -246,7 +246,7 @@ class Planner:
         nonzeros = problem.jac.nnz + (problem.hess.nnz if request.hessian == 'exact' else 0)
         deadline.check('setting up Ipopt', needed=nonzeros * (self._first_iteration_rate or 0.0))
         options.setdefault('max_wall_time', max(deadline.remaining(), 1e-3))
-        options = linsolve.kkt_solver_options(options, problem.n + problem.m)
+        options = linsolve.kkt_solver_options(options)
         adapter = ipopt_run.IpoptAdapter(problem, on_iteration, cancel, deadline.at,
                                          request.hessian == 'exact')
         z, info, t_setup, t_solve = ipopt_run.run_ipopt(problem, adapter, options, z0, warm,

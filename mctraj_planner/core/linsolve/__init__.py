@@ -16,13 +16,22 @@ install without it (colcon, ``pip install .``) plans on MUMPS.
 How a solve picks its solver (:func:`kkt_solver_options`, the one hook in
 :meth:`Planner.plan <mctraj_planner.core.solve.Planner.plan>`):
 
-- ``linear_solver`` not set in the option set (``config/solver/*.yaml``, the
-  request): automatic, PARDISO for KKT systems of at least
-  :data:`AUTO_MIN_ROWS` rows (variables plus constraints) if the library
-  works, MUMPS otherwise;
-- ``linear_solver: pardiso``: PARDISO whenever the library works (this
-  package's own unless ``pardisolib`` names another), MUMPS otherwise;
-- any other value (``mumps``, the HSL names): passed to Ipopt as it is.
+- ``linear_solver: pardiso`` (in the option set, ``config/solver/*.yaml``, or
+  the request): PARDISO whenever the library works (this package's own unless
+  ``pardisolib`` names another), MUMPS otherwise. Ipopt's
+  ``pardiso_matching_strategy`` picks MKL's weighted matching and scaling
+  (Ipopt's default, ``complete+2x2``) or none (``complete``; see the
+  library's header for why);
+- anything else (``mumps``, the HSL names): passed to Ipopt as it is; no
+  ``linear_solver`` at all means MUMPS, at every size.
+
+No size or shape takes PARDISO automatically: measured on the paper problems,
+the robot suite and the shipped robots' defaults (README, "Linear solver"),
+its static pivoting perturbs pivots of KKT matrices that MUMPS factors with
+delayed pivots, Ipopt then regularises them as singular, and its path leaves
+MUMPS's: fewer iterations on the paper acrobot (87 against 98, the same
+optimum) but more, or another optimum, or no convergence on the shipped arm
+and acrobot at rest and on suite robots of every size.
 
 "Works" means the library loads and passes a self-test the first time it is
 asked for (it factors a 4 x 4 saddle-point matrix through the same entry points
@@ -49,14 +58,6 @@ import numpy as np
 LOG = logging.getLogger(__name__)
 
 LIBRARY_NAME = 'libmctraj_pardiso.so'
-
-# KKT rows (variables + constraints) from which the automatic choice (a set without
-# linear_solver; the shipped default.yaml names MUMPS) takes PARDISO. Not a crossover of
-# factorization times: PARDISO factored 1.6-3.5 times faster than MUMPS at every size measured
-# (acrobot and arm, 11 to 101 knots, 0.5k-7.9k rows), but its pivoting changes Ipopt's path,
-# for better or worse (arm without terminal rest: 17 -> 15-17 iterations at 51 knots, 123 -> 70
-# at 21; acrobot: 51 -> 82-91); small problems keep MUMPS's path.
-AUTO_MIN_ROWS = 4000
 
 # Ipopt's statuses after which a PARDISO solve is repeated on MUMPS: Restoration_Failed (what
 # a factorization that keeps failing ends in), Error_In_Step_Computation, Invalid_Option (what
@@ -205,7 +206,7 @@ def probe(path: str) -> Backend:
     return Backend(path, True, '', version)
 
 
-def kkt_solver_options(options: Mapping, kkt_rows: int) -> dict:
+def kkt_solver_options(options: Mapping) -> dict:
     """
     Return Ipopt options with the linear solver resolved (module docstring).
 
@@ -213,9 +214,6 @@ def kkt_solver_options(options: Mapping, kkt_rows: int) -> dict:
     ----------
     options : mapping
         The solve's Ipopt options (option set merged with the request's).
-    kkt_rows : int
-        Variables plus constraints of the NLP, the size the automatic choice
-        compares with :data:`AUTO_MIN_ROWS`.
 
     Returns
     -------
@@ -226,17 +224,14 @@ def kkt_solver_options(options: Mapping, kkt_rows: int) -> dict:
     """
     resolved = dict(options)
     asked = str(resolved.get('linear_solver', '')).strip().lower()
-    if asked not in ('', 'pardiso'):
-        return resolved
-    if not asked and kkt_rows < AUTO_MIN_ROWS:
-        resolved['linear_solver'] = 'mumps'
+    if asked != 'pardiso':
+        resolved['linear_solver'] = resolved.get('linear_solver') or 'mumps'
         return resolved
     named = resolved.get('pardisolib')
     path = str(named) if named else library_path()
     if path is None:
-        if asked:
-            _log_once(('missing',), 'linear solver: %s is not built (make setup builds it); '
-                      'solving on MUMPS', LIBRARY_NAME)
+        _log_once(('missing',), 'linear solver: %s is not built (make setup builds it); '
+                  'solving on MUMPS', LIBRARY_NAME)
         resolved['linear_solver'] = 'mumps'
         resolved.pop('pardisolib', None)
         return resolved
@@ -293,7 +288,7 @@ def pardiso_stats(path: Optional[str] = None) -> Optional[dict]:
     Returns
     -------
     dict or None
-        ``analysis_s``, ``factorization_s``, ``solve_s`` (seconds in MKL's
+        ``analysis_s``, ``factorization_s``, ``solve_s`` (CPU seconds in MKL's
         phases 11, 22, 33), ``analyses``, ``factorizations``, ``solves``,
         ``perturbed_factorizations``, ``refinement_steps``, ``errors``,
         ``last_error``; None if the library is not loaded.

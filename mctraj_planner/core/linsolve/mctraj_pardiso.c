@@ -24,8 +24,11 @@
  *   [7]    max. iterative refinement steps        same (0: two steps after
  *                                                 perturbed pivots)
  *   [9]    pivot perturbation 10^-IPARM[9] (12)   same
- *   [10]   scaling (Ipopt: 2)                     0: off (MKL's default for
- *   [12]   matching 1/2/3 (Ipopt: 2)              0:  symmetric indefinite)
+ *   [10]   scaling (Ipopt: 2)                     [10] = [12] = 1 (MKL's weighted
+ *   [12]   matching, 0 off (what Ipopt sends:     matching and scaling) unless
+ *          pardiso_matching_strategy's index:     [12] is 0: then both 0 (MKL's
+ *          complete 0, complete+2x2 1, the        default for symmetric
+ *          default, constraints 2)                indefinite matrices)
  *   [20]   pivoting 0 1x1, else 1x1+2x2 (Ipopt 3) 0 -> 0, else 1 (Bunch-
  *                                                 Kaufman 1x1 and 2x2)
  *   [23]   parallel factorization (Ipopt: 1)      0 (classic, one thread)
@@ -44,9 +47,18 @@
  * Two choices differ from what Ipopt asks of pardiso-project's library, both
  * measured on the planner's KKT matrices (acrobot 5.3k rows, arm 7.9k):
  *
- * - MKL's weighted matching and scaling stay off: they made each numerical
- *   factorization 2.5 to 4 times slower and the solves no shorter (Ipopt's
- *   pardiso_matching_strategy therefore has no effect);
+ * - Ipopt 3.14 writes the index of its pardiso_matching_strategy into
+ *   IPARM[12] (complete 0, complete+2x2 1, constraints 2), not the IPAR(13)
+ *   value its documentation names (1, 2, 3); in pardiso-project's own
+ *   meaning 0 is "no matching". That is what this library does with it: 0
+ *   (`pardiso_matching_strategy complete`) factors without MKL's weighted
+ *   matching and scaling, each numerical factorization 1.3 to 1.6 times
+ *   faster; anything else (Ipopt's default) with them (MKL has one symmetric
+ *   weighted matching). Without them MKL's inertia can be wrong (248
+ *   negative eigenvalues reported for a KKT matrix of 244 variables and 236
+ *   constraints, which has 244; test_linsolve), and Ipopt's path leaves
+ *   MUMPS's further (the paper acrobot 101 iterations to another optimum,
+ *   87 to MUMPS's with them; the shipped arm at rest no convergence);
  * - a factorization with perturbed pivots (MKL's static pivoting replaces
  *   pivots below 10^-IPARM[9] |A| instead of delaying them as MUMPS does) is
  *   reported as a zero pivot (-4), so Ipopt treats the matrix as singular and
@@ -55,7 +67,13 @@
  *   up to 1e27 that refinement could not repair, and solves that did not
  *   converge in 300 iterations; redoing the analysis first
  *   (pardiso_repeated_perturbation_means_singular) ends the same way at the
- *   price of one more analysis per such matrix.
+ *   price of one more analysis per such matrix (with the matching, which the
+ *   analysis computes from the values: the paper arm 23 iterations instead
+ *   of 20, 2.7 times the CPU time). These zero pivots are where PARDISO's
+ *   path leaves MUMPS's, which factors the same matrices with delayed
+ *   pivots: on the paper arm 10 of them in the first two iterations, where
+ *   Ipopt then takes delta_w = 1e-2 and, after three such iterations, keeps
+ *   delta_c > 0 for the rest of the solve.
  *
  * MKL is opened with dlopen from this library's own folder (the venv's lib/,
  * where the mkl wheel installs libmkl_rt) and its symbols are looked up in
@@ -64,7 +82,7 @@
  * opened, pardisoinit reports error -10 ("no license", in pardiso-project's
  * codes) and Ipopt stops cleanly; the planner then falls back to MUMPS.
  *
- * Besides the API, the library counts what it did (calls, seconds per phase,
+ * Besides the API, the library counts what it did (calls, CPU seconds per phase,
  * the inertia of recent factorizations) for benchmarks and tests:
  * mctraj_pardiso_stats, mctraj_pardiso_inertia_log, mctraj_pardiso_reset.
  */
@@ -111,7 +129,7 @@ static long inertia_count;
 static double now(void)
 {
   struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
@@ -173,8 +191,8 @@ static void mkl_iparm_from(const int *ip, int *mk)
   mk[5] = ip[5] ? 1 : 0;
   mk[7] = ip[7];
   mk[9] = ip[9] > 0 ? ip[9] : 8;
-  mk[10] = 0;
-  mk[12] = 0;
+  mk[10] = ip[12] != 0 ? 1 : 0;
+  mk[12] = ip[12] != 0 ? 1 : 0;
   mk[17] = -1;   /* report the number of non-zeros in the factor */
   mk[20] = ip[20] ? 1 : 0;
   mk[27] = ip[28] ? 1 : 0;
@@ -291,7 +309,7 @@ void pardiso_ipopt_newinterface(void)
 
 /*
  * Counters since load or the last mctraj_pardiso_reset, into out[0..len):
- * seconds in analysis, factorization, solve; calls of each; factorizations
+ * CPU seconds (this thread) in analysis, factorization, solve; calls of each; factorizations
  * with perturbed pivots; refinement steps; errors; last error code.
  * Returns the number of values written.
  */

@@ -6,8 +6,9 @@ Where a solve log's files go: the directory, the file names, opening and syncing
 :func:`default_directory` is ``$ROS_HOME/mctraj_logs``; :func:`check_directory`
 creates a log directory and proves it writable; :func:`file_name` names a
 log's next file (sortable by time); :func:`open_stream` is the one place a
-file is opened (the tests replace it to inject disk errors). Errors name the
-path (:func:`internal`, :func:`describe`).
+file is opened (the tests replace it to inject disk errors), :func:`discard`
+closes and removes one that could not be started. Errors name the path
+(:func:`internal`, :func:`describe`).
 """
 
 import datetime
@@ -61,6 +62,20 @@ def file_name(sequence):
 def open_stream(path, exclusive):
     """Open a log file for writing (a seam the tests replace to inject disk errors)."""
     return open(path, 'xb' if exclusive else 'wb')
+
+
+def discard(stream, path):
+    """Close a file that could not be started and remove it (either may be None; best effort)."""
+    if stream is not None:
+        try:
+            stream.close()
+        except (OSError, ValueError):
+            pass
+    if path is not None:
+        try:
+            path.unlink()
+        except OSError:
+            pass
 
 
 def fsync_directory(directory):

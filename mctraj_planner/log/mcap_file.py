@@ -3,15 +3,21 @@
 """
 One open MCAP solve-log file: the low-level writer, its schemas and channels, its counts.
 
-:class:`LogFile` registers each channel on first use (schema ``ros2msg`` with
-the complete definition, encoding ``cdr``, metadata ``offered_qos_profiles``
-and ``topic_type_hash``), numbers each channel's messages from 1, keeps the
-first and last log times and the solves open in the file, and on
-:meth:`LogFile.finish` writes rosbag2's ``rosbag2`` metadata record
-(``serialized_metadata``: the YAML of rosbag2's ``BagMetadata``, version 9,
-as ``MCAPStorage::update_metadata`` of ros2/rosbag2 jazzy writes it on
-close), then the summary section and the footer. :mod:`.writer` decides what
-goes in which file and when.
+The format is the ``ros2`` MCAP profile as rosbag2's MCAP storage writes it.
+:class:`LogFile` registers each channel on first use (schema encoding
+``ros2msg``, name ``pkg/msg/Type``, data the complete definition,
+:func:`.schema.message_definition`; message encoding ``cdr``; channel metadata
+``offered_qos_profiles`` and ``topic_type_hash``), numbers each channel's
+messages from 1, keeps the first and last log times and the solves open in
+the file. The file is chunked (1 MiB), zstd-compressed, with chunk CRCs and
+the data-section CRC, message indexes, chunk indexes, statistics, repeated
+schemas and channels and summary offsets in the summary section. On
+:meth:`LogFile.finish` it writes rosbag2's ``rosbag2`` metadata record
+(``serialized_metadata``: the YAML of rosbag2's ``BagMetadata``, version 9:
+``ros_distro``, topics with message counts and QoS, the file; as
+``MCAPStorage::update_metadata`` of ros2/rosbag2 jazzy writes it on close),
+then the summary section and the footer. :mod:`.writer` decides what goes in
+which file and when.
 """
 
 import os

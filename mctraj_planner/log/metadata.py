@@ -3,10 +3,11 @@
 """
 The metadata records of a solve log: the file's and each robot's.
 
-Each file starts with a ``mctraj_planner`` record (:func:`file_metadata`) and
-one ``mctraj_planner.robot.<name>`` record per robot (:func:`robot_record`:
-its URDF and its settings as YAML, :func:`settings_yaml`); the reader finds
-them by these names.
+Each file starts with a ``mctraj_planner`` record (:func:`file_metadata`:
+``version``, ``format``, ``namespace``, ``created``, ``pid``, ``host``,
+``file_index``) and one ``mctraj_planner.robot.<name>`` record per robot
+(:func:`robot_record`: ``robot``, ``urdf``, ``settings`` as YAML
+(:func:`settings_yaml`), ``version``); the reader finds them by these names.
 """
 
 import datetime

@@ -25,24 +25,10 @@ is the message's ``header.stamp`` (the first marker's for a ``MarkerArray``),
 ``log_time`` where there is none or it is zero. ``sequence`` counts the
 messages of each channel within a file from 1.
 
-Format (``ros2`` MCAP profile, as rosbag2's MCAP storage writes it):
-
-- schema encoding ``ros2msg``, name ``pkg/msg/Type``, data the complete
-  definition (:func:`.schema.message_definition`);
-- message encoding ``cdr``, data exactly the message's CDR bytes
-  (:func:`.cdr.serialize`: no trailing byte, padding zeroed);
-- channel metadata ``offered_qos_profiles`` and ``topic_type_hash``;
-- chunked (1 MiB), zstd-compressed, chunk CRCs and data-section CRC, message
-  indexes, chunk indexes, statistics, repeated schemas and channels and
-  summary offsets in the summary section;
-- metadata records: ``mctraj_planner`` (``version``, ``format``,
-  ``namespace``, ``created``, ``pid``, ``host``, ``file_index``) and per robot
-  ``mctraj_planner.robot.<name>`` (``robot``, ``urdf``, ``settings`` as YAML,
-  ``version``), at the start of each file; and, when a file is finished,
-  ``rosbag2`` with ``serialized_metadata``: the YAML of rosbag2's
-  ``BagMetadata`` (version 9, ``ros_distro``, topics with message counts and
-  QoS, the file), as rosbag2's MCAP storage plugin writes it on close
-  (``MCAPStorage::update_metadata``, ros2/rosbag2 jazzy).
+Format: the ``ros2`` MCAP profile as rosbag2's MCAP storage writes it, each
+message exactly its CDR bytes (:func:`.cdr.serialize`: no trailing byte,
+padding zeroed); the schemas, channels, chunks, summary and rosbag2 metadata
+are :mod:`.mcap_file`'s, the ``mctraj_planner`` metadata records :mod:`.metadata`'s.
 
 Durability. Every record is handed to the operating system as it is written
 (the chunk is ended, :meth:`mcap.writer.Writer.flush`), so a ``kill -9``
@@ -205,16 +191,6 @@ class SolveLog:
     def paths(self):
         """Return every file this log has created, oldest first (pathlib.Path)."""
         return list(self._paths)
-
-    @property
-    def directory(self):
-        """Return the directory the files go to (None for a single-file log)."""
-        return self._directory
-
-    @property
-    def namespace(self):
-        """Return the prefix of the logged topics."""
-        return self._namespace
 
     @property
     def clock(self):
@@ -473,16 +449,8 @@ class SolveLog:
                 self._directory if self._directory is not None else self._describe_target())
             if isinstance(exc, FileExistsError) and path is None:
                 exc = OSError(exc.errno, 'the path exists and is not a directory')
-            if stream is not None and owns:
-                try:
-                    stream.close()
-                except (OSError, ValueError):
-                    pass
-            if path is not None and owns and self._directory is not None:
-                try:
-                    path.unlink()
-                except OSError:
-                    pass
+            files.discard(stream if owns else None,
+                          path if owns and self._directory is not None else None)
             return self._error(f'solve log {where}: cannot start the file: {files.describe(exc)}')
         self._file = current
         self._opened = True

@@ -43,7 +43,6 @@ import types
 from typing import Callable, Mapping, Optional, Tuple, Union
 
 from mctraj_planner.core import kinematics
-from mctraj_planner.core import quaternion
 from mctraj_planner.core import settings as robot_settings
 from mctraj_planner.core import urdf as urdf_io
 from mctraj_planner.core.lru import LRU
@@ -316,61 +315,48 @@ def _build_physics(parsed, full, auto_locked=()):
     """
     Build the model's read-only arrays from a parsed URDF; see :func:`_physics`.
 
-    One pass over the URDF's joints in pinocchio's order: bodies, joint
-    frames and axes, limits, actuation, end effector and gravity. It stays in
-    one function (about 90 lines) because every array comes from the same
-    pinocchio model and joint loop.
+    In pinocchio's joint order: the bodies and the joints (:func:`.urdf.bodies`,
+    :func:`.urdf.joint_frames`), then the actuation and the end effector that
+    the settings name (:func:`_actuation`, :func:`_end_effector`), and gravity.
     """
     pin_model = parsed.pin_model.copy()
-    root_frame = parsed.root_frame
     nj = pin_model.njoints - 1
     if nj == 0:
         raise invalid('the URDF has no revolute or continuous joint')
     joint_names = tuple(pin_model.names[jid] for jid in range(1, nj + 1))
-    index = {name: j for j, name in enumerate(joint_names)}
-    inertias = [pin_model.inertias[jid] for jid in range(1, nj + 1)]
-    levers = np.array([inertia.lever for inertia in inertias])
-    link_names = tuple(urdf_io.child_link(pin_model, jid) for jid in range(1, nj + 1))
-    mass = np.array([inertia.mass for inertia in inertias])
-    rot_inertia = np.array([inertia.inertia for inertia in inertias])
-    for b, link in enumerate(link_names):
-        if not mass[b] > 0 or np.linalg.eigvalsh(rot_inertia[b]).min() <= 0:
-            raise invalid(f'link {link!r} (with its fixed children) has mass {mass[b]} and '
-                          'a singular inertia; every moving body needs mass and inertia',
-                          link=link)
+    link_names, mass, rot_inertia, levers = urdf_io.bodies(pin_model)
+    joints = urdf_io.joint_frames(pin_model, levers)
+    actuated_names, actuated, effort = _actuation(pin_model, full, joint_names)
+    ee_body, ee_offset = _end_effector(pin_model, full, levers)
+    gravity = robot_settings.vector(full, 'gravity', 3)
+    pin_model.gravity = pinocchio.Motion(gravity, np.zeros(3))
+    arrays = {
+        'root_frame': parsed.root_frame, 'nb': nj, 'nj': nj, 'nu': len(actuated),
+        'link_names': link_names, 'mass': _read_only(mass), 'inertia': _read_only(rot_inertia),
+        'joint_names': joint_names, 'joint_parent': _read_only(joints['parent'], int),
+        'joint_child': _read_only(np.arange(nj), int), 'joint_p1': _read_only(joints['p1']),
+        'joint_p2': _read_only(0.0 - levers), 'joint_q0': _read_only(joints['q0']),
+        'joint_axis': _read_only(joints['axis']), 'joint_perp': _read_only(joints['perp']),
+        'joint_continuous': _read_only(joints['continuous'], bool),
+        'actuated': _read_only(actuated, int),
+        'actuated_names': actuated_names, 'effort_limit': _read_only(effort),
+        'lower': _read_only(joints['lower']), 'upper': _read_only(joints['upper']),
+        'velocity_limit': _read_only(joints['velocity']), 'ee_body': int(ee_body),
+        'ee_offset': _read_only(ee_offset), 'gravity': _read_only(gravity),
+        'pin_model': pin_model}
+    arrays['auto_locked'] = tuple(auto_locked)
+    return _Physics(robot_name=parsed.robot_name, locked=robot_settings.freeze(parsed.locked),
+                    defaults=parsed.defaults, arrays=arrays)
 
-    parent = np.array([pin_model.parents[jid] - 1 for jid in range(1, nj + 1)], dtype=int)
-    p1 = np.empty((nj, 3))
-    q0 = np.empty((nj, 4))
-    axis = np.empty((nj, 3))
-    continuous = np.zeros(nj, dtype=bool)
-    lower = np.full(nj, -np.inf)
-    upper = np.full(nj, np.inf)
-    q_neutral = pinocchio.neutral(pin_model)
-    for j in range(nj):
-        jid = j + 1
-        placement = pin_model.jointPlacements[jid]
-        p1[j] = placement.translation - (levers[parent[j]] if parent[j] >= 0 else 0.0)
-        q0[j] = quaternion.from_rotmat(placement.rotation)
-        joint = pin_model.joints[jid]
-        jdata = joint.createData()
-        joint.calc(jdata, q_neutral)
-        motion = np.asarray(jdata.S).reshape(6)
-        axis[j] = motion[3:] / np.linalg.norm(motion[3:])
-        continuous[j] = urdf_io.joint_kind(pin_model, jid) == 'continuous'
-        if not continuous[j]:
-            lower[j] = pin_model.lowerPositionLimit[joint.idx_q]
-            upper[j] = pin_model.upperPositionLimit[joint.idx_q]
-    perp = urdf_io.perpendiculars(axis)
-    velocity = np.array([pin_model.velocityLimit[pin_model.joints[jid].idx_v]
-                         for jid in range(1, nj + 1)], dtype=float)
-    velocity[~(velocity > 0.0)] = np.inf
 
+def _actuation(pin_model, full, joint_names):
+    """Return the settings' actuated joints, their indices, their effort limits (inf: none)."""
     if isinstance(full['actuated_joints'], str) or not isinstance(
             full['actuated_joints'], (list, tuple)):
         raise invalid(f'actuated_joints must be a list of joint names, got '
                       f'{clip_text(repr(full["actuated_joints"]))}', field='actuated_joints')
     actuated_names = tuple(full['actuated_joints'])
+    index = {name: j for j, name in enumerate(joint_names)}
     for name in actuated_names:
         if name not in index:
             raise invalid(f'actuated joint {name!r} is not a revolute/continuous joint of '
@@ -381,7 +367,11 @@ def _build_physics(parsed, full, auto_locked=()):
     effort = np.array([pin_model.upperEffortLimit[pin_model.joints[int(j) + 1].idx_v]
                        for j in actuated], dtype=float)
     effort[effort == 0.0] = np.inf
+    return actuated_names, actuated, effort
 
+
+def _end_effector(pin_model, full, levers):
+    """Return the body of the settings' ``ee_link`` and the offset in its body frame."""
     ee_link = full['ee_link']
     if not pin_model.existFrame(ee_link, pinocchio.FrameType.BODY):
         raise invalid(f'ee_link {ee_link!r} is not a link of the URDF', field='ee_link',
@@ -392,25 +382,7 @@ def _build_physics(parsed, full, auto_locked=()):
                       field='ee_link', value=ee_link)
     ee_body = frame.parentJoint - 1
     ee_offset = frame.placement.act(robot_settings.vector(full, 'ee_offset', 3)) - levers[ee_body]
-
-    gravity = robot_settings.vector(full, 'gravity', 3)
-    pin_model.gravity = pinocchio.Motion(gravity, np.zeros(3))
-    arrays = {
-        'root_frame': root_frame, 'nb': nj, 'nj': nj, 'nu': len(actuated),
-        'link_names': link_names, 'mass': _read_only(mass), 'inertia': _read_only(rot_inertia),
-        'joint_names': joint_names, 'joint_parent': _read_only(parent, int),
-        'joint_child': _read_only(np.arange(nj), int), 'joint_p1': _read_only(p1),
-        'joint_p2': _read_only(0.0 - levers), 'joint_q0': _read_only(q0),
-        'joint_axis': _read_only(axis), 'joint_perp': _read_only(perp),
-        'joint_continuous': _read_only(continuous, bool), 'actuated': _read_only(actuated, int),
-        'actuated_names': actuated_names, 'effort_limit': _read_only(effort),
-        'lower': _read_only(lower), 'upper': _read_only(upper),
-        'velocity_limit': _read_only(velocity), 'ee_body': int(ee_body),
-        'ee_offset': _read_only(ee_offset), 'gravity': _read_only(gravity),
-        'pin_model': pin_model}
-    arrays['auto_locked'] = tuple(auto_locked)
-    return _Physics(robot_name=parsed.robot_name, locked=robot_settings.freeze(parsed.locked),
-                    defaults=parsed.defaults, arrays=arrays)
+    return ee_body, ee_offset
 
 
 def _rebuild(urdf, settings):

@@ -7,8 +7,9 @@ The first half of building a :class:`~mctraj_planner.core.mechanism.MechanismMod
 (which assembles the model's arrays from what these functions return): the
 URDF text from a path or XML, its tree (one root link, one parent per link),
 the pinocchio model with locked joints frozen, the revolute/continuous
-classification of pinocchio's joint models, and the map between joint angles
-and pinocchio configurations (continuous joints as cos, sin).
+classification of pinocchio's joint models, the bodies and joint frames read
+from it (:func:`bodies`, :func:`joint_frames`), and the map between joint
+angles and pinocchio configurations (continuous joints as cos, sin).
 """
 
 import math
@@ -17,6 +18,7 @@ import re
 from typing import Dict, Mapping, Optional, Tuple, TYPE_CHECKING, Union
 import xml.etree.ElementTree as ElementTree
 
+from mctraj_planner.core import quaternion
 from mctraj_planner.errors import invalid
 import numpy as np
 from numpy.typing import ArrayLike
@@ -341,6 +343,100 @@ def from_pinocchio_q(model: Union['MechanismModel', pinocchio.Model],
         else:
             out[..., joint.idx_v] = np.arctan2(q[..., joint.idx_q + 1], q[..., joint.idx_q])
     return out
+
+
+def bodies(pin_model: pinocchio.Model
+           ) -> Tuple[Tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return the moving bodies of a pinocchio model, one per joint in its order.
+
+    Parameters
+    ----------
+    pin_model : pinocchio.Model
+        Revolute and continuous joints only (fixed children merged).
+
+    Returns
+    -------
+    link_names : tuple of str
+        Each body's link.
+    mass : ndarray, shape (nb,)
+    inertia : ndarray, shape (nb, 3, 3)
+        About the centre of mass, in the link frame.
+    levers : ndarray, shape (nb, 3)
+        The centre of mass in the link frame.
+
+    Raises
+    ------
+    MctrajError
+        ``INVALID_REQUEST`` naming a link without mass or with a singular inertia.
+
+    """
+    nj = pin_model.njoints - 1
+    inertias = [pin_model.inertias[jid] for jid in range(1, nj + 1)]
+    levers = np.array([inertia.lever for inertia in inertias])
+    link_names = tuple(child_link(pin_model, jid) for jid in range(1, nj + 1))
+    mass = np.array([inertia.mass for inertia in inertias])
+    rot_inertia = np.array([inertia.inertia for inertia in inertias])
+    for b, link in enumerate(link_names):
+        if not mass[b] > 0 or np.linalg.eigvalsh(rot_inertia[b]).min() <= 0:
+            raise invalid(f'link {link!r} (with its fixed children) has mass {mass[b]} and '
+                          'a singular inertia; every moving body needs mass and inertia',
+                          link=link)
+    return link_names, mass, rot_inertia, levers
+
+
+def joint_frames(pin_model: pinocchio.Model, levers: np.ndarray) -> Dict[str, np.ndarray]:
+    """
+    Return every joint's frame, axis and limits in the model's body frames.
+
+    The conventions are :class:`~mctraj_planner.core.mechanism.MechanismModel`'s
+    (docs/method.md §5): body frames at the centre of mass, not rotated.
+
+    Parameters
+    ----------
+    pin_model : pinocchio.Model
+        Revolute and continuous joints only.
+    levers : ndarray, shape (nj, 3)
+        Each body's centre of mass in its link frame (:func:`bodies`).
+
+    Returns
+    -------
+    dict
+        ``parent`` (nj,) int (-1: the root), ``p1`` (nj, 3), ``q0`` (nj, 4),
+        ``axis`` (nj, 3) unit, ``perp`` (nj, 2, 3) (:func:`perpendiculars`),
+        ``continuous`` (nj,) bool, ``lower``, ``upper`` (nj,) rad (infinite for
+        a continuous joint) and ``velocity`` (nj,) rad/s (inf where the URDF
+        gives none).
+
+    """
+    nj = pin_model.njoints - 1
+    parent = np.array([pin_model.parents[jid] - 1 for jid in range(1, nj + 1)], dtype=int)
+    p1 = np.empty((nj, 3))
+    q0 = np.empty((nj, 4))
+    axis = np.empty((nj, 3))
+    continuous = np.zeros(nj, dtype=bool)
+    lower = np.full(nj, -np.inf)
+    upper = np.full(nj, np.inf)
+    q_neutral = pinocchio.neutral(pin_model)
+    for j in range(nj):
+        jid = j + 1
+        placement = pin_model.jointPlacements[jid]
+        p1[j] = placement.translation - (levers[parent[j]] if parent[j] >= 0 else 0.0)
+        q0[j] = quaternion.from_rotmat(placement.rotation)
+        joint = pin_model.joints[jid]
+        jdata = joint.createData()
+        joint.calc(jdata, q_neutral)
+        motion = np.asarray(jdata.S).reshape(6)
+        axis[j] = motion[3:] / np.linalg.norm(motion[3:])
+        continuous[j] = joint_kind(pin_model, jid) == 'continuous'
+        if not continuous[j]:
+            lower[j] = pin_model.lowerPositionLimit[joint.idx_q]
+            upper[j] = pin_model.upperPositionLimit[joint.idx_q]
+    velocity = np.array([pin_model.velocityLimit[pin_model.joints[jid].idx_v]
+                         for jid in range(1, nj + 1)], dtype=float)
+    velocity[~(velocity > 0.0)] = np.inf
+    return {'parent': parent, 'p1': p1, 'q0': q0, 'axis': axis, 'perp': perpendiculars(axis),
+            'continuous': continuous, 'lower': lower, 'upper': upper, 'velocity': velocity}
 
 
 def perpendiculars(axis: np.ndarray) -> np.ndarray:

@@ -28,6 +28,23 @@ READY_WAIT = 90.0
 DONE_WAIT = 60.0
 
 
+def timed_call(client, request, wait: float) -> Optional[float]:
+    """
+    Call a service and return its latency, s; None if no answer came within ``wait`` s.
+
+    The executor spins in another thread; the call waits for its done callback.
+    An unanswered call is withdrawn (``remove_pending_request``).
+    """
+    answered = threading.Event()
+    sent = time.monotonic()
+    future = client.call_async(request)
+    future.add_done_callback(lambda _future: answered.set())
+    if not answered.wait(wait):
+        client.remove_pending_request(future)
+        return None
+    return time.monotonic() - sent
+
+
 def serve(conn, stop, fqn: str, domain_id: int, robot: str, frame: str,
           position: Sequence[float], knots: int, wait: float) -> None:
     """
@@ -86,23 +103,13 @@ def serve(conn, stop, fqn: str, domain_id: int, robot: str, frame: str,
             return
         conn.send(('ready',))
 
-        def timed(client, request):
-            answered = threading.Event()
-            sent = time.monotonic()
-            future = client.call_async(request)
-            future.add_done_callback(lambda _future: answered.set())
-            if not answered.wait(wait):
-                client.remove_pending_request(future)
-                return None
-            return time.monotonic() - sent
-
         while True:
             started = time.monotonic()
             goal = ros_client.pose_stamped(frame, position)
             for client, request, into in (
                     (plan, ros_client.plan_request(robot, goal, False, 0.0, knots, 0.0), service),
                     (get, GetParameters.Request(names=['timeout']), parameter)):
-                latency = timed(client, request)
+                latency = timed_call(client, request, wait)
                 if latency is None:
                     unanswered += 1
                 else:

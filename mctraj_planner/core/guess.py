@@ -215,25 +215,12 @@ def initial_guess(prep: 'Prepared', problem: 'Problem', request: PlanRequest,
     and torque slope), so a repeat solve redoes none. ``deadline`` is checked
     between the steps of the per-knot loops (:mod:`.deadline`).
     """
-    model, n, h = prep.model, prep.knots, prep.h
+    model, h = prep.model, prep.h
     lim = np.where(np.isfinite(model.effort_limit), model.effort_limit, np.inf)
     warm = None
     ref_theta = None
     if prep.guess == 'warm':
-        prev = request.warm_start
-        if prev.solution.get('shape') == problem_key(problem) and 'z' in prev.solution:
-            x, u, lam = problem.unpack(prev.solution['z'])
-            x[:2] = prep.x_start
-            warm = prev.solution
-        else:
-            t = np.arange(n) * h
-            theta = np.stack([np.interp(t * prev.times[-1] / t[-1], prev.times,
-                                        prev.joint_positions[:, j]) for j in range(model.nj)],
-                             axis=-1)
-            theta[0] = prep.theta0
-            x = kinematics.forward_kinematics(model, theta)
-            u, lam = static_guess(model, x[1:-1], deadline)
-            u = np.concatenate([u, u[-1:]])
+        x, u, lam, warm = _warm_guess(prep, problem, request.warm_start, deadline)
     elif prep.guess in ('interpolation', 'rest_to_rest'):
         ref_theta = interpolated_angles(prep, prep.guess)
         x = kinematics.forward_kinematics(model, ref_theta)
@@ -245,30 +232,64 @@ def initial_guess(prep: 'Prepared', problem: 'Problem', request: PlanRequest,
             u, lam = static_guess(model, x[1:-1], deadline)
             u = np.concatenate([u, u[-1:]])
     else:
-        x = np.broadcast_to(prep.x_start[0], (n, model.nb, 7)).copy()
-        x[1] = prep.x_start[1]
-        if prep.guess == 'paper':
-            slope = float(model.settings['initial_guess']['torque_slope'])
-            u = slope * np.arange(n - 1)[:, None] * h * np.ones(model.nu)
-            key = (problem_key(problem), prep.x_start.tobytes(), slope)
-            if key not in sim_cache:
-                try:
-                    sim_cache[key] = simulate.simulate(
-                        model, prep.x_start[0], prep.x_start[1], u, h,
-                        check=lambda: deadline_check(deadline, GUESS_PHASE))[1]
-                except MctrajError as exc:
-                    if exc.code in (ErrorCode.TIMEOUT, ErrorCode.CANCELLED):
-                        raise  # the request's deadline, not a failed simulation
-                    sim_cache[key] = np.broadcast_to(
-                        simulate.gravity_compensation(model, x[1])[1], (n - 2, model.nj, 5))
-            lam = sim_cache[key].copy()
-        else:
-            ug, lg = simulate.gravity_compensation(model, x[1])
-            u = np.broadcast_to(ug, (n - 1, model.nu)).copy()
-            lam = np.broadcast_to(lg, (n - 2, model.nj, 5)).copy()
+        x, u, lam = _guess_at_start(prep, problem, sim_cache, deadline)
     u = np.clip(u, -lim, lim)
     q_ref = _reference_attitudes(prep, x, ref_theta) if problem.weights.attitude else None
     return x, u, lam, q_ref, warm
+
+
+def _warm_guess(prep, problem, prev, deadline):
+    """
+    Return ``(x, u, lam, warm)`` from a previous plan ``prev`` (``initial_guess: warm``).
+
+    Its optimum and duals when it solved the same problem shape; else its
+    joint path stretched over this horizon, with static torques along it
+    (``warm`` None).
+    """
+    model, n, h = prep.model, prep.knots, prep.h
+    if prev.solution.get('shape') == problem_key(problem) and 'z' in prev.solution:
+        x, u, lam = problem.unpack(prev.solution['z'])
+        x[:2] = prep.x_start
+        return x, u, lam, prev.solution
+    t = np.arange(n) * h
+    theta = np.stack([np.interp(t * prev.times[-1] / t[-1], prev.times,
+                                prev.joint_positions[:, j]) for j in range(model.nj)],
+                     axis=-1)
+    theta[0] = prep.theta0
+    x = kinematics.forward_kinematics(model, theta)
+    u, lam = static_guess(model, x[1:-1], deadline)
+    return x, np.concatenate([u, u[-1:]]), lam, None
+
+
+def _guess_at_start(prep, problem, sim_cache, deadline):
+    """
+    Return ``(x, u, lam)`` of a guess that holds the start pose (``paper`` or ``static``).
+
+    ``paper``: the torque ramp ``u(t) = slope t`` and the multipliers of its
+    forward simulation (cached in ``sim_cache``; gravity compensation's if the
+    simulation fails); otherwise gravity compensation at the start.
+    """
+    model, n, h = prep.model, prep.knots, prep.h
+    x = np.broadcast_to(prep.x_start[0], (n, model.nb, 7)).copy()
+    x[1] = prep.x_start[1]
+    if prep.guess != 'paper':
+        ug, lg = simulate.gravity_compensation(model, x[1])
+        return (x, np.broadcast_to(ug, (n - 1, model.nu)).copy(),
+                np.broadcast_to(lg, (n - 2, model.nj, 5)).copy())
+    slope = float(model.settings['initial_guess']['torque_slope'])
+    u = slope * np.arange(n - 1)[:, None] * h * np.ones(model.nu)
+    key = (problem_key(problem), prep.x_start.tobytes(), slope)
+    if key not in sim_cache:
+        try:
+            sim_cache[key] = simulate.simulate(
+                model, prep.x_start[0], prep.x_start[1], u, h,
+                check=lambda: deadline_check(deadline, GUESS_PHASE))[1]
+        except MctrajError as exc:
+            if exc.code in (ErrorCode.TIMEOUT, ErrorCode.CANCELLED):
+                raise  # the request's deadline, not a failed simulation
+            sim_cache[key] = np.broadcast_to(
+                simulate.gravity_compensation(model, x[1])[1], (n - 2, model.nj, 5))
+    return x, u, sim_cache[key].copy()
 
 
 def _reference_attitudes(prep, x, ref_theta=None):

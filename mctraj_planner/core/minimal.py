@@ -53,6 +53,9 @@ Vectorisation: the forward kinematics, the objective, its gradient and the
 assembly are numpy over knots. pinocchio computes one configuration per call,
 so the dynamics rows and their Jacobian call pinocchio's C++ once per interval
 in a loop (the one loop over knots in a callback of this formulation).
+
+One concern, read top to bottom (about 500 lines): the problem class, from
+its structure through the callbacks Ipopt calls.
 """
 
 from typing import Optional, Tuple, TYPE_CHECKING

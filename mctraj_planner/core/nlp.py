@@ -51,6 +51,9 @@ piece is registered with its row and column indices and its structural
 pattern, and at evaluation the piece values are gathered in registration
 order and summed into the unique nonzeros with one ``bincount``. The
 callbacks loop over the pieces (a dozen), never over knots or bodies.
+
+One concern, read top to bottom (about 500 lines): the problem class, from
+its structure through the callbacks Ipopt calls.
 """
 
 import dataclasses

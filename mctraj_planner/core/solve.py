@@ -189,6 +189,11 @@ class Planner:
         """
         Plan a trajectory.
 
+        Long because it is one linear sequence of steps, each a call, joined by
+        their timings: check the request, build (or reuse) the problem, the
+        initial guess, its parameters, the Ipopt options, Ipopt (again on
+        MUMPS if the run-time linear solver failed), the result and its times.
+
         Parameters
         ----------
         request : PlanRequest

@@ -57,6 +57,9 @@ Errors: an unusable directory or target raises :class:`MctrajError`
 :attr:`SolveLog.last_error` holds a message naming the file, the file is
 dropped (what was written stays readable), and the next solve tries a new
 file.
+
+One concern, read top to bottom (about 500 lines): :class:`SolveLog`, its
+records, then its files.
 """
 
 import logging

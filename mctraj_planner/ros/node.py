@@ -18,7 +18,9 @@ separate process solves. The service callback is a coroutine that awaits the
 worker's answer, so the executor keeps spinning meanwhile. A solve's events
 go out through :class:`~.solve_outputs.SolveOutputs`; ``~/status`` and
 ``/diagnostics`` are made in :mod:`.node_status`; :func:`main` runs the node
-until a signal (:mod:`.node_run`).
+until a signal (:mod:`.node_run`). What is left (about 500 lines) is one
+concern, the node's class, read top to bottom: its interfaces, then its
+callbacks from a request to its answer, then its status.
 """
 
 import functools

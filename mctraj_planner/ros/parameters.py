@@ -15,6 +15,9 @@ one robot (``robots.<R>.*``). ``config/planner.yaml`` holds the same defaults
 An integer is accepted for a real parameter (``-p timeout:=5`` is 5.0), at
 start-up and at run time (:func:`coerce_parameters`, the node's pre-set
 callback). A value the node cannot start with raises :class:`ParameterError`.
+
+One concern, read top to bottom (about 500 lines): the spec type, the table,
+and what the node does with it.
 """
 
 import dataclasses

@@ -22,7 +22,9 @@ the pipe protocol, starting and stopping it) is :mod:`.worker_child`'s; the
 parent's handle on the child, its readiness and the restart back-off, is
 :class:`~.worker_child.SolverProcess`.
 
-This module imports no ROS package; the node passes callbacks.
+This module imports no ROS package; the node passes callbacks. It is one
+concern, read top to bottom (about 500 lines): the worker's calls, then its
+supervisor thread.
 """
 
 import itertools

@@ -22,6 +22,7 @@ from mctraj_planner.core import kinematics
 from mctraj_planner.core import linsolve
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
+from mctraj_planner.core import request
 from mctraj_planner.core.request_limits import MAX_TIMEOUT
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
@@ -125,6 +126,14 @@ def test_option_resolution(tmp_path, caplog):
         assert len(caplog.records) == 1
         assert reason in caplog.records[0].getMessage()
         assert path in caplog.records[0].getMessage()
+
+
+def test_shipped_option_sets_solve_on_mumps():
+    # The automatic choice is MUMPS for every robot (README "Linear solver": no size or shape
+    # where PARDISO keeps MUMPS's iterations and optima).
+    for path in sorted((mechanism.config_dir() / 'solver').glob('*.yaml')):
+        options = request.load_solver_options(path.stem)
+        assert linsolve.kkt_solver_options(options)['linear_solver'] == 'mumps', path
 
 
 def test_no_library_means_mumps(monkeypatch):
@@ -313,12 +322,17 @@ def test_library_failing_inside_a_solve_falls_back_to_mumps(tmp_path, caplog):
     # Passes the 4 x 4 self-test, then fails every factorization of Ipopt's KKT matrix.
     failing = _faulty_library(tmp_path, fail_init=False, fail_above=4)
     assert linsolve.probe(failing).ok
+    planner = Planner()
     with caplog.at_level(logging.WARNING, logger=linsolve.__name__):
-        result = Planner().plan(_request('arm', knots=11, options={
-            'linear_solver': 'pardiso', 'pardisolib': failing}))
-    assert result.stats.solver_status == 0 and result.stats.options['linear_solver'] == 'mumps'
+        # Twice: the fallback is logged once per process.
+        for _ in range(2):
+            result = planner.plan(_request('arm', knots=11, options={
+                'linear_solver': 'pardiso', 'pardisolib': failing}))
+            assert result.stats.solver_status == 0, result.message
+            assert result.stats.options['linear_solver'] == 'mumps'
     messages = [record.getMessage() for record in caplog.records]
-    assert any('solving again on MUMPS' in m and failing in m for m in messages), messages
+    fallbacks = [m for m in messages if 'solving again on MUMPS' in m and failing in m]
+    assert len(fallbacks) == 1, messages
     reference = Planner().plan(_request('arm', knots=11, options={'linear_solver': 'mumps'}))
     assert result.stats.iterations == reference.stats.iterations
     assert result.stats.cost == pytest.approx(reference.stats.cost, rel=1e-9)

@@ -155,15 +155,15 @@ def test_bad_options_are_refused_before_ipopt(item, needle, capfd):
 
 
 def test_apply_sets_checked_options():
-    import cyipopt
+    from mctraj_planner.core import ipopt_c
 
-    problem = cyipopt.Problem(n=1, m=0, problem_obj=ipopt_options._Probe(), lb=[-1.0],
-                              ub=[1.0])
+    problem = ipopt_c.IpoptProblem(n=1, m=0, problem_obj=ipopt_options._Probe(), lb=[-1.0],
+                                   ub=[1.0])
     try:
         ipopt_options.apply(problem, ipopt_options.parse(['tol=1', 'print_level=0',
                                                           'sb=yes', 'max_iter=20']))
         z, info = problem.solve([0.5])
     finally:
         problem.close()
-    assert info['status'] == 0, info['status_msg']
+    assert info['status'] == 0, info['status']
     np.testing.assert_allclose(z, [0.0], atol=1e-6)

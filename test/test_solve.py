@@ -406,7 +406,7 @@ def test_bad_request_raises_before_any_solve(name, planner, monkeypatch):
     def no_solve(*args, **kwargs):
         raise AssertionError(f'{name}: an Ipopt problem was created for a bad request')
 
-    monkeypatch.setattr(ipopt_run.cyipopt, 'Problem', no_solve)
+    monkeypatch.setattr(ipopt_run.ipopt_c, 'IpoptProblem', no_solve)
     calls = []
     for check in (planner.validate,
                   lambda req: planner.plan(req, on_iteration=calls.append)):

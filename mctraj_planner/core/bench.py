@@ -69,7 +69,7 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
     result : PlanResult
     split : dict
         The wall time Ipopt spent in function evaluations (our callbacks plus
-        cyipopt's value copies), in the linear solver, the rest, and the
+        the value copies of :mod:`.ipopt_c`), in the linear solver, the rest, and the
         number of factorizations (from Ipopt's detailed output, which this
         solve writes to a temporary file), with the trial factorizations
         Ipopt rejected and redid: ``inertia_corrections`` (wrong inertia: the
@@ -118,7 +118,7 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
 
 def cpu_split(cpu: dict, stats: SolveStats) -> dict:
     """
-    Split the solve's CPU time: our callbacks, cyipopt's copies, the linear solver, the rest.
+    Split the solve's CPU time: our callbacks, the value copies, the linear solver, the rest.
 
     The total is the one CPU-time measure of a solve, ``SolveStats.time_solve_cpu``
     (the process CPU time of the Ipopt solve, callbacks included), as the
@@ -138,8 +138,9 @@ def cpu_split(cpu: dict, stats: SolveStats) -> dict:
     dict
         ``cpu_total_s`` (``stats.time_solve_cpu``) and, in seconds and as a
         fraction of it, ``cpu_callbacks``, ``cpu_copies`` (Ipopt's function
-        evaluations less our callbacks: cyipopt's element-wise value copies and
-        its Python calls), ``cpu_linear_solver`` and ``cpu_ipopt_other`` (the
+        evaluations less our callbacks: the copies of x, the multipliers and
+        the values between Ipopt and numpy and the calls through
+        :mod:`.ipopt_c`), ``cpu_linear_solver`` and ``cpu_ipopt_other`` (the
         rest). Unlike wall times these hold on a loaded machine.
 
     """

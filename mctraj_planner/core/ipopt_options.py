@@ -17,7 +17,8 @@ the Ipopt that cyipopt loaded and coerces every value to that option's type:
 Names, types, ranges and listed values are all checked here, so that Ipopt
 never sees a bad option: it would print its complaint on stdout (where
 ``mctraj plan --json`` prints its one object) and cyipopt would only raise a
-bare ``TypeError``. :func:`apply` sets checked options on a ``cyipopt.Problem``.
+bare ``TypeError``. :func:`apply` sets checked options on an
+:class:`~.ipopt_c.IpoptProblem`.
 
 The option list is the documentation Ipopt prints itself
 (``print_options_documentation``, doxygen mode), read once per process from a
@@ -38,7 +39,7 @@ from typing import Iterable, Mapping, Optional, Tuple, TYPE_CHECKING, Union
 from mctraj_planner.errors import clip_text, invalid
 
 if TYPE_CHECKING:  # for the annotations only
-    import cyipopt
+    from mctraj_planner.core.ipopt_c import IpoptProblem
 
 OptionValue = Union[int, float, str]
 
@@ -99,7 +100,7 @@ UNDOCUMENTED = {'sb': OptionSpec('sb', 'string', choices=('yes', 'no'))}
 
 
 class _Probe:
-    """The smallest NLP cyipopt accepts: min z^2 on [-1, 1]."""
+    """The smallest NLP Ipopt accepts: min z^2 on [-1, 1]."""
 
     def objective(self, z):
         return float(z @ z)
@@ -148,12 +149,12 @@ def ipopt_option_specs() -> Mapping[str, OptionSpec]:
         About 270 documented options plus :data:`UNDOCUMENTED`.
 
     """
-    import cyipopt
+    from mctraj_planner.core import ipopt_c
 
     with tempfile.TemporaryDirectory(prefix='mctraj') as folder:
         # Ipopt writes the documentation into its output file, not on stdout (print_level 0).
         path = os.path.join(folder, 'options.txt')
-        probe = cyipopt.Problem(n=1, m=0, problem_obj=_Probe(), lb=[-1.0], ub=[1.0])
+        probe = ipopt_c.IpoptProblem(n=1, m=0, problem_obj=_Probe(), lb=[-1.0], ub=[1.0])
         try:
             for name, value in (('print_level', 0), ('sb', 'yes'), ('max_iter', 0),
                                 ('print_options_documentation', 'yes'),
@@ -349,13 +350,13 @@ def check(options: Optional[Mapping], field: str = 'options') -> dict:
     return {str(name): coerce(name, value, field) for name, value in (options or {}).items()}
 
 
-def apply(problem: 'cyipopt.Problem', options: Mapping) -> None:
+def apply(problem: 'IpoptProblem', options: Mapping) -> None:
     """
-    Set checked options (from :func:`check`) on a ``cyipopt.Problem``.
+    Set checked options (from :func:`check`) on an :class:`~.ipopt_c.IpoptProblem`.
 
     Parameters
     ----------
-    problem : cyipopt.Problem
+    problem : IpoptProblem
         The problem to configure.
     options : mapping of str to int, float or str
         Checked options.

@@ -3,7 +3,8 @@
 """
 One Ipopt run on a problem: the callback adapter, the iteration stream and the stop.
 
-:class:`IpoptAdapter` is the object cyipopt calls: it times the problem's
+:class:`IpoptAdapter` is the problem object Ipopt calls (through
+:class:`~.ipopt_c.IpoptProblem`, cyipopt's protocol): it times the problem's
 callbacks, turns a non-finite value into an evaluation error (Ipopt then
 shortens the step), streams an :class:`IterationInfo` after every iteration
 and stops the solve within one iteration on cancel or at its deadline (or before
@@ -17,6 +18,7 @@ import time
 from typing import Callable, Mapping, Optional, Tuple, TYPE_CHECKING, Union
 
 import cyipopt
+from mctraj_planner.core import ipopt_c
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.core.deadline import CancelEvent
 from mctraj_planner.core.types import IterationInfo
@@ -57,7 +59,7 @@ IPOPT_FAILURE_CAUSES = {
 
 
 class IpoptAdapter:
-    """cyipopt's problem object: times our callbacks, streams iterations, stops on request."""
+    """The problem object Ipopt calls: times our callbacks, streams iterations, stops."""
 
     def __init__(self, problem: Problem,
                  on_iteration: Optional[Callable[[IterationInfo], None]],
@@ -165,8 +167,8 @@ def run_ipopt(problem: Problem, adapter: IpoptAdapter,
     """
     t_setup = time.perf_counter()
     lb, ub, cl, cu = problem.bounds(effort_limit)
-    ipopt = cyipopt.Problem(n=problem.n, m=problem.m, problem_obj=adapter,
-                            lb=lb, ub=ub, cl=cl, cu=cu)
+    ipopt = ipopt_c.IpoptProblem(n=problem.n, m=problem.m, problem_obj=adapter,
+                                 lb=lb, ub=ub, cl=cl, cu=cu)
     ipopt_options.apply(ipopt, options)
     # Ipopt applies these only with nlp_scaling_method user-scaling (our default).
     ipopt.set_problem_scaling(1.0, problem.variable_scaling(), None)

@@ -131,10 +131,10 @@ class SolveStats:
 
     Times are wall seconds: ``wall_time`` is the whole ``plan`` call,
     ``time_build`` building (or fetching from the cache) the NLP structure
-    and the cyipopt problem, ``time_guess`` the initial guess (inverse
+    and the Ipopt problem, ``time_guess`` the initial guess (inverse
     kinematics, forward simulation), ``time_callbacks`` inside our Ipopt
     callbacks, ``time_ipopt`` the rest of the solve (Ipopt, MUMPS and
-    cyipopt's copies); ``time_callbacks_cpu`` is the process CPU time of the
+    the value copies); ``time_callbacks_cpu`` is the process CPU time of the
     callbacks and ``time_solve_cpu`` that of the whole Ipopt solve, callbacks
     included (both robust to a loaded machine). ``regularised_iterations``
     counts the iterations whose KKT matrix needed an inertia correction.

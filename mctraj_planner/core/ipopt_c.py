@@ -36,15 +36,17 @@ import cyipopt
 import numpy as np
 
 _C_INT, _C_DOUBLE, _PTR = ctypes.c_int, ctypes.c_double, ctypes.c_void_p
-# Callback types of IpStdCInterface.h (Index and Bool are int, Number is double).
-_EVAL_F = ctypes.CFUNCTYPE(_C_INT, _C_INT, _PTR, _C_INT, _PTR, _PTR)
-_EVAL_GRAD_F = ctypes.CFUNCTYPE(_C_INT, _C_INT, _PTR, _C_INT, _PTR, _PTR)
-_EVAL_G = ctypes.CFUNCTYPE(_C_INT, _C_INT, _PTR, _C_INT, _C_INT, _PTR, _PTR)
-_EVAL_JAC_G = ctypes.CFUNCTYPE(_C_INT, _C_INT, _PTR, _C_INT, _C_INT, _C_INT, _PTR, _PTR, _PTR,
-                               _PTR)
-_EVAL_H = ctypes.CFUNCTYPE(_C_INT, _C_INT, _PTR, _C_INT, _C_DOUBLE, _C_INT, _PTR, _C_INT,
+# Ipopt 3.14's Bool is C's bool: only the low byte of a returned register counts.
+_C_BOOL = ctypes.c_bool
+# Callback types of IpStdCInterface.h (Index is int, Number is double).
+_EVAL_F = ctypes.CFUNCTYPE(_C_BOOL, _C_INT, _PTR, _C_BOOL, _PTR, _PTR)
+_EVAL_GRAD_F = ctypes.CFUNCTYPE(_C_BOOL, _C_INT, _PTR, _C_BOOL, _PTR, _PTR)
+_EVAL_G = ctypes.CFUNCTYPE(_C_BOOL, _C_INT, _PTR, _C_BOOL, _C_INT, _PTR, _PTR)
+_EVAL_JAC_G = ctypes.CFUNCTYPE(_C_BOOL, _C_INT, _PTR, _C_BOOL, _C_INT, _C_INT, _PTR, _PTR,
+                               _PTR, _PTR)
+_EVAL_H = ctypes.CFUNCTYPE(_C_BOOL, _C_INT, _PTR, _C_BOOL, _C_DOUBLE, _C_INT, _PTR, _C_BOOL,
                            _C_INT, _PTR, _PTR, _PTR, _PTR)
-_INTERMEDIATE = ctypes.CFUNCTYPE(_C_INT, _C_INT, _C_INT, *[_C_DOUBLE] * 8, _C_INT, _PTR)
+_INTERMEDIATE = ctypes.CFUNCTYPE(_C_BOOL, _C_INT, _C_INT, *[_C_DOUBLE] * 8, _C_INT, _PTR)
 
 
 def library_path() -> str:
@@ -69,6 +71,9 @@ def _load():
     lib.AddIpoptIntOption.argtypes = [_PTR, ctypes.c_char_p, _C_INT]
     lib.SetIpoptProblemScaling.argtypes = [_PTR, _C_DOUBLE, _PTR, _PTR]
     lib.SetIntermediateCallback.argtypes = [_PTR, _INTERMEDIATE]
+    for name in ('AddIpoptStrOption', 'AddIpoptNumOption', 'AddIpoptIntOption',
+                 'SetIpoptProblemScaling', 'SetIntermediateCallback'):
+        getattr(lib, name).restype = _C_BOOL
     lib.IpoptSolve.argtypes = [_PTR] * 8
     lib.IpoptSolve.restype = _C_INT
     return lib
@@ -154,10 +159,10 @@ class IpoptProblem:
         try:
             evaluate()
         except cyipopt.CyIpoptEvaluationError:
-            return 0
+            return False
         except BaseException:  # noqa: B902 - kept and raised again after the solve
             self._exception = sys.exc_info()
-        return 1
+        return True
 
     def _eval_f(self, n, x, new_x, obj_value, user_data):
         def evaluate():
@@ -191,17 +196,17 @@ class IpoptProblem:
     def _eval_intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
                            regularization_size, alpha_du, alpha_pr, ls_trials, user_data):
         if self._exception is not None:
-            return 0
+            return False
         if self._intermediate is None:
-            return 1
+            return True
         try:
             go_on = self._intermediate(alg_mod, iter_count, obj_value, inf_pr, inf_du, mu,
                                        d_norm, regularization_size, alpha_du, alpha_pr,
                                        ls_trials)
         except BaseException:  # noqa: B902 - kept and raised again after the solve
             self._exception = sys.exc_info()
-            return 0
-        return 1 if go_on is None or go_on else 0
+            return False
+        return go_on is None or bool(go_on)
 
     # ------------------------------------------------------------------ cyipopt's methods
 

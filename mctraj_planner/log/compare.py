@@ -101,12 +101,7 @@ def compare(solve, result, error, cost_rtol, traj_atol, iter_tol):
     summary = solve.summary
     row = {'file': solve.path, 'index': solve.index, 'robot': solve.robot,
            'solve_id': solve.solve_id, 'logged_status': solve_status(solve)}
-    if error is not None:
-        new_status, new_success, new_iter, new_cost = error.code.name, False, 0, math.nan
-    else:
-        new_success = bool(result.success)
-        new_status = 'ok' if new_success else ErrorCode(result.code).name
-        new_iter, new_cost = int(result.stats.iterations), float(result.stats.cost)
+    new_status, new_iter, new_cost = _new_outcome(result, error)
     row.update({'new_status': new_status, 'new_iterations': new_iter,
                 'new_cost': _finite(new_cost), 'new_message': (
                     error.message if error is not None else result.message)})
@@ -122,15 +117,7 @@ def compare(solve, result, error, cost_rtol, traj_atol, iter_tol):
     iteration_diff = new_iter - logged_iter
     if abs(iteration_diff) > iter_tol:
         reasons.append(f'iterations {logged_iter} -> {new_iter} (tolerance {iter_tol})')
-    cost_diff = None
-    if math.isfinite(logged_cost) and math.isfinite(new_cost):
-        cost_diff = abs(new_cost - logged_cost) / max(abs(logged_cost), 1e-12)
-        if cost_diff > cost_rtol:
-            reasons.append(f'cost {logged_cost:.9g} -> {new_cost:.9g} (relative '
-                           f'{cost_diff:.3g} > {cost_rtol:g})')
-    elif math.isfinite(logged_cost) != math.isfinite(new_cost):
-        cost_diff = math.inf
-        reasons.append(f'cost {logged_cost:.9g} -> {new_cost:.9g}')
+    cost_diff = _cost_difference(logged_cost, new_cost, cost_rtol, reasons)
     traj_diff = None
     if solve.joint_trajectory is not None and solve.joint_trajectory.points:
         if result is None or not len(result.times):
@@ -148,6 +135,33 @@ def compare(solve, result, error, cost_rtol, traj_atol, iter_tol):
     if traj_diff is not None and not math.isfinite(traj_diff):
         row['max_traj_diff'] = 'mismatch'
     return row
+
+
+def _new_outcome(result, error):
+    """Return the re-solve's ``(status, iterations, cost)``: ``ok`` or its code's name."""
+    if error is not None:
+        return error.code.name, 0, math.nan
+    status = 'ok' if bool(result.success) else ErrorCode(result.code).name
+    return status, int(result.stats.iterations), float(result.stats.cost)
+
+
+def _cost_difference(logged_cost, new_cost, cost_rtol, reasons):
+    """
+    Return the relative cost difference (inf: one cost is not finite; None: neither is).
+
+    A difference over ``cost_rtol``, or a cost that became (not) finite, adds
+    its line to ``reasons``.
+    """
+    if math.isfinite(logged_cost) and math.isfinite(new_cost):
+        cost_diff = abs(new_cost - logged_cost) / max(abs(logged_cost), 1e-12)
+        if cost_diff > cost_rtol:
+            reasons.append(f'cost {logged_cost:.9g} -> {new_cost:.9g} (relative '
+                           f'{cost_diff:.3g} > {cost_rtol:g})')
+        return cost_diff
+    if math.isfinite(logged_cost) != math.isfinite(new_cost):
+        reasons.append(f'cost {logged_cost:.9g} -> {new_cost:.9g}')
+        return math.inf
+    return None
 
 
 def resolve(logs, cost_rtol, traj_atol, iter_tol):

@@ -66,6 +66,16 @@ def robot_status(name, robot, health, now, restart_warn_period=DEFAULT_RESTART_W
 
     """
     health = dict(health or {})
+    level, problems = _level(health, now, restart_warn_period, waiting, log_error)
+    status = DiagnosticStatus(level=level, name=name, hardware_id=robot,
+                              message='; '.join(problems) or 'ok')
+    values = _values(health, last_error, last_summary, log_state, log_error)
+    status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
+    return status
+
+
+def _level(health, now, restart_warn_period, waiting, log_error):
+    """Return the level of a robot's status and its problems (errors first, then warnings)."""
     level, problems = DiagnosticStatus.OK, []
     if health.get('fatal'):
         level = DiagnosticStatus.ERROR
@@ -89,8 +99,11 @@ def robot_status(name, robot, health, now, restart_warn_period=DEFAULT_RESTART_W
     if warnings and level == DiagnosticStatus.OK:
         level = DiagnosticStatus.WARN
     problems.extend(warnings)
-    status = DiagnosticStatus(level=level, name=name, hardware_id=robot,
-                              message='; '.join(problems) or 'ok')
+    return level, problems
+
+
+def _values(health, last_error, last_summary, log_state, log_error):
+    """Return the key-value pairs of a robot's status (every value a string)."""
     values = {
         'worker_alive': str(bool(health.get('alive'))).lower(),
         'worker_pid': '' if health.get('pid') is None else str(health['pid']),
@@ -106,5 +119,4 @@ def robot_status(name, robot, health, now, restart_warn_period=DEFAULT_RESTART_W
         values['last_solve_id'] = last_summary.solve_id
         values['last_solve_time'] = f'{wall:.3f}' if math.isfinite(wall) else ''
         values['last_iterations'] = str(int(last_summary.iterations))
-    status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
-    return status
+    return values

@@ -60,6 +60,17 @@ def schedule(solves, rate):
     return out
 
 
+def _publishers(node, plan):
+    """Return a publisher (its logged type, the QoS of its kind) and the kind of each topic."""
+    publishers, kinds = {}, {}
+    for _, message in plan:
+        if message.topic not in publishers:
+            kinds[message.topic] = message.kind
+            publishers[message.topic] = node.create_publisher(
+                message_class(message.type_name), message.topic, qos.profile(message.kind))
+    return publishers, kinds
+
+
 def publish(solves, rate, ros_args=(), discovery_wait=DISCOVERY_WAIT):
     """
     Publish the logged messages onto ROS with their timing; returns a summary dict.
@@ -105,12 +116,7 @@ def publish(solves, rate, ros_args=(), discovery_wait=DISCOVERY_WAIT):
     try:
         node = rclpy.create_node('mctraj_replay', context=context)
         plan = schedule(solves, rate)
-        publishers, kinds = {}, {}
-        for _, message in plan:
-            if message.topic not in publishers:
-                kinds[message.topic] = message.kind
-                publishers[message.topic] = node.create_publisher(
-                    message_class(message.type_name), message.topic, qos.profile(message.kind))
+        publishers, kinds = _publishers(node, plan)
         deadline = time.monotonic() + max(0.0, float(discovery_wait))
         while (time.monotonic() < deadline
                and not all(pub.get_subscription_count() for pub in publishers.values())):

@@ -7,6 +7,7 @@ import math
 import pathlib
 import pickle
 
+from mctraj_planner.core import fidelity
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import quaternion as quat
@@ -278,6 +279,50 @@ def test_default_settings_for_an_arbitrary_urdf():
     acro = robot_settings.default_settings(mechanism.config_dir() / 'robots' / 'acrobot.urdf')
     assert acro['actuated_joints'] == ['joint2'], \
         f'an explicit effort 0 means passive: {acro["actuated_joints"]}'
+
+
+def test_gravity_torque_bound_holds_everywhere(model, rng):
+    """The gravity torque bound lies above every static gravity torque (pinocchio's RNEA)."""
+    bound = kinematics.gravity_torque_bound(model)
+    theta = random_angles(model, rng, 500)
+    static = np.abs(fidelity.rnea_torques(model, theta, np.zeros_like(theta),
+                                          np.zeros_like(theta)))
+    excess = static - bound * (1.0 + 1e-12)
+    assert np.all(excess <= 0.0), f'static torque above the bound by {excess.max():.3g} N m'
+
+
+def test_gravity_torque_bound_is_reached_stretched_out(acrobot):
+    """The acrobot stretched out horizontally takes each joint's bound (COMs on the links)."""
+    bound = kinematics.gravity_torque_bound(acrobot)
+    sweep = np.linspace(-np.pi, np.pi, 20001)
+    theta = np.stack([sweep, np.zeros_like(sweep)], axis=-1)
+    static = np.abs(fidelity.rnea_torques(acrobot, theta, np.zeros_like(theta),
+                                          np.zeros_like(theta))).max(axis=0)
+    assert np.all(static >= (1.0 - 1e-6) * bound), f'max static {static} below bound {bound}'
+
+
+def test_default_control_weight_comes_from_the_robot():
+    """A URDF's default control weight is capped at its own scales; a given weight stays."""
+    default = robot_settings.DEFAULT_COST['control']
+    light = mechanism.MechanismModel.from_urdf(DATA / 'chain5.urdf')
+    assert light.settings['cost']['control'] == default, 'a light arm keeps the default'
+    urdf_path = mechanism.config_dir() / 'robots' / 'arm.urdf'
+    heavy = mechanism.MechanismModel.from_urdf(urdf_path)
+    control = heavy.settings['cost']['control']
+    torque = kinematics.gravity_torque_bound(heavy).max()
+    reach = kinematics.reach_bound(heavy)[0]
+    assert control < 0.01 * default, f'the heavy arm kept control weight {control}'
+    assert math.isclose(control * torque ** 2, robot_settings.CONTROL_TERM_RATIO * reach ** 2,
+                        rel_tol=1e-12), 'the control term must be the cap times the ee term'
+    heavier_ee = mechanism.MechanismModel.from_urdf(urdf_path, {'cost': {'ee': 4.0}})
+    assert math.isclose(heavier_ee.settings['cost']['control'], 4.0 * control, rel_tol=1e-12)
+    given = mechanism.MechanismModel.from_urdf(urdf_path, {'cost': {'control': 0.2}})
+    assert given.settings['cost']['control'] == 0.2, 'a given control weight must stay'
+    weightless = mechanism.MechanismModel.from_urdf(urdf_path, {'gravity': [0.0, 0.0, 0.0]})
+    assert weightless.settings['cost']['control'] == default, 'no gravity, no cap'
+    assert mechanism.load_robot('arm').settings['cost']['control'] == default, \
+        "the shipped arm's settings file gives its weights"
+    assert pickle.loads(pickle.dumps(heavy)) == heavy, 'the worker must rebuild the same model'
 
 
 def expect_invalid(fragment, urdf, settings=None):

@@ -37,22 +37,6 @@ IK_SOLUTIONS = 3
 GUESS_PHASE = 'computing the initial guess'
 
 
-def reach_bound(model: 'MechanismModel') -> Tuple[float, np.ndarray]:
-    """Upper bound on the distance from the first joint to the end effector along the tree."""
-    child_joint = {int(c): j for j, c in enumerate(model.joint_child)}
-    body = model.ee_body
-    point = np.asarray(model.ee_offset)
-    total = 0.0
-    while True:
-        j = child_joint[body]
-        total += float(np.linalg.norm(point - model.joint_p2[j]))
-        parent = int(model.joint_parent[j])
-        if parent < 0:
-            return total, np.asarray(model.joint_p1[j])
-        point = model.joint_p1[j]
-        body = parent
-
-
 def check_reach(model: 'MechanismModel', goal: np.ndarray, orientation: Optional[np.ndarray],
                 theta0: np.ndarray) -> np.ndarray:
     """
@@ -68,7 +52,7 @@ def check_reach(model: 'MechanismModel', goal: np.ndarray, orientation: Optional
         The goal configuration (within the limits, closest to ``theta0``).
 
     """
-    bound, base = reach_bound(model)
+    bound, base = kinematics.reach_bound(model)
     distance = float(np.linalg.norm(goal - base))
     if distance > bound * (1.0 + 1e-9):
         raise MctrajError(ErrorCode.UNREACHABLE,

@@ -319,3 +319,56 @@ def point_jacobian(model: 'MechanismModel', point: np.ndarray, body: int, axis_w
     """
     d = quaternion.cross(axis_w, point[:, None, :] - point_w) * anc[None, :, body, None]
     return np.swapaxes(d, -1, -2)
+
+
+def reach_bound(model: 'MechanismModel') -> Tuple[float, np.ndarray]:
+    """Upper bound on the distance from the first joint to the end effector along the tree."""
+    child_joint = {int(c): j for j, c in enumerate(model.joint_child)}
+    body = model.ee_body
+    point = np.asarray(model.ee_offset)
+    total = 0.0
+    while True:
+        j = child_joint[body]
+        total += float(np.linalg.norm(point - model.joint_p2[j]))
+        parent = int(model.joint_parent[j])
+        if parent < 0:
+            return total, np.asarray(model.joint_p1[j])
+        point = model.joint_p1[j]
+        body = parent
+
+
+def gravity_torque_bound(model: 'MechanismModel') -> np.ndarray:
+    """
+    Upper bound on each joint's static gravity torque over every configuration, N m; (nj,).
+
+    ``|g| sum_b m_b d_jb`` over the bodies ``b`` that joint ``j`` moves, with
+    ``d_jb`` the length of the chain of link segments from joint ``j``'s point
+    to body ``b``'s centre of mass: a bound on the lever arm whatever the
+    angles (the chain stretched out, perpendicular to gravity).
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot (``mass``, ``joint_p1``, ``joint_p2``, ``joint_parent``,
+        ``gravity``).
+
+    Returns
+    -------
+    ndarray, shape (nj,)
+
+    """
+    anc = ancestors(model)  # (nj, nb): joint j moves body b
+    joint_of = np.empty(model.nb, dtype=int)
+    joint_of[np.asarray(model.joint_child, dtype=int)] = np.arange(model.nj)
+    # From joint j's point to body b's centre of mass (b = child of j): |p2_j|; from the point
+    # of body c's parent joint to its child joint k: |p1_k - p2_(joint of c)|.
+    to_com = np.linalg.norm(model.joint_p2, axis=-1)
+    parent = np.asarray(model.joint_parent, dtype=int)
+    segment = np.where(parent >= 0, np.linalg.norm(
+        model.joint_p1 - model.joint_p2[joint_of[np.maximum(parent, 0)]], axis=-1), 0.0)
+    # d_jb = |p2_(joint of b)| + sum of the segments of the joints k strictly between j and b:
+    # joints that move b and are moved below j (anc[j, child k] and k != j).
+    below = anc[:, np.asarray(model.joint_child, dtype=int)] & ~np.eye(model.nj, dtype=bool)
+    lever = to_com[joint_of][None, :] + np.einsum('jk,kb,k->jb', below, anc, segment)
+    return float(np.linalg.norm(model.gravity)) * np.sum(
+        np.where(anc, lever, 0.0) * model.mass[None, :], axis=-1)

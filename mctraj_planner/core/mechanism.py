@@ -215,8 +215,13 @@ class MechanismModel:
         start = robot_settings.check_planning(full, arrays['joint_names'], arrays['lower'],
                                               arrays['upper'])
         name = full.get('name') or physics.robot_name
-        return cls(name=str(name), urdf=text, settings=robot_settings.freeze(full),
-                   start_positions=_read_only(start), **arrays)
+        model = cls(name=str(name), urdf=text, settings=robot_settings.freeze(full),
+                    start_positions=_read_only(start), **arrays)
+        if 'control' in (given.get('cost') or {}):
+            return model
+        # A heavy robot's default control weight is capped by its own scales.
+        full['cost']['control'] = robot_settings.default_control_weight(model, full['cost'])
+        return dataclasses.replace(model, settings=robot_settings.freeze(full))
 
 
 @dataclasses.dataclass(frozen=True)

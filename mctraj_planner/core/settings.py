@@ -51,7 +51,10 @@ listed here raises ``MctrajError(INVALID_REQUEST)`` naming it; defaults from
     default 0.5.
 ``cost`` (mapping)
     Weights ``ee``, ``velocity_linear``, ``velocity_angular``, ``control``,
-    ``attitude`` (each >= 0); defaults 1.0, 0.1, 0.1, 0.1, 0 (docs/method.md §16-§17).
+    ``attitude`` (each >= 0); defaults 1.0, 0.1, 0.1, 0.1, 0 (docs/method.md §16-§17),
+    except that a robot whose settings give no ``control`` weight gets 0.1
+    capped by its own masses and lengths (:func:`default_control_weight`: a
+    heavy arm's torques would otherwise dominate its objective).
 ``solver`` (str)
     Name of an Ipopt option set (``config/solver/``); default ``'default'``.
 ``initial_guess`` (mapping)
@@ -72,8 +75,9 @@ import copy
 import math
 import pathlib
 import types
-from typing import Any, Mapping, Optional, Sequence, Union
+from typing import Any, Mapping, Optional, Sequence, TYPE_CHECKING, Union
 
+from mctraj_planner.core import kinematics
 from mctraj_planner.core import urdf as urdf_io
 from mctraj_planner.core.request_limits import MAX_DURATION
 from mctraj_planner.core.request_limits import MAX_KNOTS, MIN_KNOTS
@@ -81,6 +85,9 @@ from mctraj_planner.errors import clip_text, invalid
 import numpy as np
 import pinocchio
 import yaml
+
+if TYPE_CHECKING:  # for the annotations only
+    from mctraj_planner.core.mechanism import MechanismModel
 
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 DEFAULT_GOAL_TOLERANCE = 1e-4
@@ -90,6 +97,13 @@ DEFAULT_MAX_JOINT_STEP = 0.5
 # suite"). The shipped robots' settings files give every weight themselves.
 DEFAULT_COST = {'ee': 1.0, 'velocity_linear': 0.1, 'velocity_angular': 0.1,
                 'control': 0.1, 'attitude': 0.0}
+# The largest ratio of the control term to the end-effector term of the default weights at the
+# robot's own scales, a torque G and a distance L (default_control_weight). Measured on the robot
+# suite (issue 9): the shipped arm's URDF, ratio 6e4 at the plain weights (0.1 and 1), took a
+# median of 72 iterations and failed one goal; capped at 100 or 200 it solved all 20, median 17
+# and 22; 100 slowed UR10 and UR3, 200 left the other arms' subsets as they were (README "Any
+# arm out of the box"). Arms below 200 (UR3, Kinova, Z1, the SO arms, chain5, ...) keep 0.1.
+CONTROL_TERM_RATIO = 200.0
 DEFAULT_SOLVER = 'default'
 DEFAULT_INITIAL_GUESS = {'method': 'rest_to_rest', 'torque_slope': 5.0}
 
@@ -351,3 +365,39 @@ def check_planning(full: dict, joint_names: Sequence[str], lower: np.ndarray,
 def complete(defaults: Mapping, given: Mapping) -> dict:
     """Return the complete settings: ``given`` merged over a deep copy of ``defaults``."""
     return merge(copy.deepcopy(defaults), given)
+
+
+def default_control_weight(model: 'MechanismModel', weights: Mapping) -> float:
+    """
+    Return the control weight of a robot whose settings give none (docs/method.md §16-§17).
+
+    The default ``weights['control']``, capped so that at the robot's own
+    scales, its largest gravity torque ``G`` (:func:`~.kinematics.gravity_torque_bound`,
+    actuated joints) and its reach ``L`` (:func:`~.kinematics.reach_bound`), the
+    control term ``1/2 w_u G^2`` is at most :data:`CONTROL_TERM_RATIO` times
+    the end-effector term ``1/2 w_ee L^2``. On a heavy arm the plain default
+    makes the torques dominate the objective so much that the optimum holds
+    a low-torque pose and then swings to the goal at the attitude-step limit;
+    light arms (ratio below the cap) keep the default.
+
+    Parameters
+    ----------
+    model : MechanismModel
+        The robot.
+    weights : mapping
+        The robot's weights: ``ee``, and ``control``, the default to cap.
+
+    Returns
+    -------
+    float
+
+    """
+    control = float(weights['control'])
+    if model.nu == 0:
+        return control
+    torque = float(np.max(kinematics.gravity_torque_bound(model)[model.actuated]))
+    reach = kinematics.reach_bound(model)[0]
+    if not torque > 0.0:
+        return control
+    return float(min(control, CONTROL_TERM_RATIO * float(weights['ee']) * reach ** 2
+                     / torque ** 2))

@@ -448,19 +448,23 @@ class SolveLog:
             if path is not None and self._directory is not None:
                 files.fsync_directory(self._directory)
         except (OSError, McapError, ValueError) as exc:
-            where = path if path is not None else (
-                self._directory if self._directory is not None else self._describe_target())
-            if isinstance(exc, FileExistsError) and path is None:
-                exc = OSError(exc.errno, 'the path exists and is not a directory')
-            files.discard(stream if owns else None,
-                          path if owns and self._directory is not None else None)
-            return self._error(f'solve log {where}: cannot start the file: {files.describe(exc)}')
+            return self._start_failed(exc, path, stream, owns)
         self._file = current
         self._opened = True
         if path is not None:
             self._paths.append(path)
         written = [self._write_description(name) for name in self._robots]
         return all(written)
+
+    def _start_failed(self, exc, path, stream, owns):
+        """Give up a file :meth:`_open_file` could not start: close it, remove it, say why."""
+        where = path if path is not None else (
+            self._directory if self._directory is not None else self._describe_target())
+        if isinstance(exc, FileExistsError) and path is None:
+            exc = OSError(exc.errno, 'the path exists and is not a directory')
+        files.discard(stream if owns else None,
+                      path if owns and self._directory is not None else None)
+        return self._error(f'solve log {where}: cannot start the file: {files.describe(exc)}')
 
     def _close_file(self):
         current, self._file = self._file, None

@@ -12,7 +12,7 @@ parameters; every array is batched over knots (the leading axis) and bodies
 or joints. Adding a block: one class here and one line in :data:`CONSTRAINTS`.
 """
 
-from typing import List, Mapping, Optional, Tuple, TYPE_CHECKING, Union
+from typing import Any, List, MutableMapping, Optional, Tuple, TYPE_CHECKING, Union
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import joint_limits
@@ -26,8 +26,10 @@ if TYPE_CHECKING:  # for the annotations only
     from mctraj_planner.core.nlp import TrajectoryProblem
 
 #: The arrays of one point by name (``TrajectoryProblem._state``): ``x``, ``u``,
-#: ``lam``, ``xp``, ``xc`` and ``theta``.
-State = Mapping[str, np.ndarray]
+#: ``lam``, ``xp``, ``xc`` and ``theta``, plus what a block computes once per point for
+#: its value, Jacobian and Hessian (``wrench_terms``: :func:`joints.wrench_terms`;
+#: ``psi_chain``: :func:`dynamics.psi_chain` of every interval).
+State = MutableMapping[str, Any]
 #: A Jacobian piece: rows (K, a), cols (K, b) and its structural pattern,
 #: broadcastable to (K, a, b) (None: dense).
 JacobianPiece = Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]
@@ -136,8 +138,25 @@ class DelResidual(Constraint):
     def shape(self, p: 'TrajectoryProblem') -> Tuple[int, ...]:
         return (p.knots - 2, p.nb, 6)
 
+    @staticmethod
+    def _wrench_terms(p, st):
+        """Return the joint wrenches' shared terms at the interior knots, once per point."""
+        if 'wrench_terms' not in st:
+            st['wrench_terms'] = joints.wrench_terms(p.model, st['xp'][1:-1], st['xc'][1:-1],
+                                                     st['lam'])
+        return st['wrench_terms']
+
+    @staticmethod
+    def _psi_chain(st):
+        """Return every interval's relative attitude and its Jacobians, once per point."""
+        if 'psi_chain' not in st:
+            x = st['x']
+            st['psi_chain'] = dynamics.psi_chain(x[:-1][..., 3:], x[1:][..., 3:])
+        return st['psi_chain']
+
     def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
-        return dynamics.del_residual(p.model, st['x'], st['u'], st['lam'], p.h)
+        return dynamics.del_residual(p.model, st['x'], st['u'], st['lam'], p.h, act=p.act,
+                                     terms=self._wrench_terms(p, st))
 
     def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         mdl, n = p.model, p.knots
@@ -162,7 +181,8 @@ class DelResidual(Constraint):
 
     def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
         x, h = st['x'], p.h
-        d1_dx1, d1_dx2, d2_dx1, d2_dx2 = dynamics.dlt_jacobians(p.model, x[:-1], x[1:], h)
+        d1_dx1, d1_dx2, d2_dx1, d2_dx2 = dynamics.dlt_jacobians(p.model, x[:-1], x[1:], h,
+                                                                self._psi_chain(st))
         half = np.broadcast_to(0.5 * h * p.act, (p.knots - 2,) + p.act.shape).reshape(
             (-1,) + p.act.shape[1:])
         # Intervals [k-1, k] for DLT2 (all but the last), [k, k+1] for DLT1 (all but the first).
@@ -170,7 +190,7 @@ class DelResidual(Constraint):
         values = [v.reshape(-1, 6, 7) for v in values] + [half, half]
         # Joint wrenches at the interior knots 1..N-2.
         wrench = joints.joint_wrench_jacobians(p.model, st['xp'][1:-1], st['xc'][1:-1],
-                                               st['lam'])
+                                               st['lam'], self._wrench_terms(p, st))
         return values + [h * block.reshape((-1,) + block.shape[-2:]) for block in wrench]
 
     def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
@@ -190,12 +210,13 @@ class DelResidual(Constraint):
         # Multipliers at every knot, zero at the first and the last (no DEL row there).
         mu_del = np.zeros((n, p.nb, 6))
         mu_del[1:-1] = mu
-        h11, h12, h22 = dynamics.dlt_hessian(mdl, x[:-1], x[1:], h, mu_del[:-1], mu_del[1:])
+        h11, h12, h22 = dynamics.dlt_hessian(mdl, x[:-1], x[1:], h, mu_del[:-1], mu_del[1:],
+                                             self._psi_chain(st))
         values = [block.reshape(-1, 4, 4) for block in (h11, h12, h22)]
         mu_pad = np.concatenate([mu, np.zeros((n - 2, 1, 6))], axis=1)  # the world: index -1
         wrench = joints.joint_wrench_hessian(mdl, st['xp'][1:-1], st['xc'][1:-1], st['lam'],
                                              mu_pad[:, mdl.joint_parent],
-                                             mu[:, mdl.joint_child])
+                                             mu[:, mdl.joint_child], self._wrench_terms(p, st))
         return values + [h * block.reshape((-1,) + block.shape[-2:]) for block in wrench]
 
 

@@ -22,7 +22,7 @@ connects parent body ``joint_parent[j]`` (-1 = the fixed world) to child
 ``joint_child[j]``; ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)``.
 """
 
-from typing import Tuple, TYPE_CHECKING
+from typing import Optional, Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import joints
 from mctraj_planner.core import quaternion as quat
@@ -130,10 +130,29 @@ def _dlt_rot_dpsi(model, psi, h, sign):
     return (2.0 / h) * out
 
 
-def dlt_jacobians(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray,
-                  h: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def psi_chain(q1: np.ndarray,
+              q2: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    ``psi = q1* (x) q2`` (:func:`relative_attitude`) and its Jacobians.
+
+    Returns
+    -------
+    psi : ndarray, shape (..., 4)
+    dpsi_dq1, dpsi_dq2 : ndarray, shape (..., 4, 4)
+        ``R(q2) T`` and ``L(q1)^T``; shared by :func:`dlt_jacobians` and
+        :func:`dlt_hessian` at one point.
+
+    """
+    return relative_attitude(q1, q2), quat.rmat(q2) @ T, _mt(quat.lmat(q1))
+
+
+def dlt_jacobians(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray, h: float,
+                  chain: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
+                  ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """
     Jacobians of dlt1 and dlt2 in x1 and x2 (raw 7-vectors).
+
+    ``chain``: :func:`psi_chain` of the attitudes of ``x1, x2``, if already computed.
 
     Returns
     -------
@@ -141,11 +160,7 @@ def dlt_jacobians(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray,
         ``dpsi/dq1 = R(q2) T`` and ``dpsi/dq2 = L(q1)^T``.
 
     """
-    q1 = x1[..., 3:]
-    q2 = x2[..., 3:]
-    psi = relative_attitude(q1, q2)
-    dpsi_dq1 = quat.rmat(q2) @ T
-    dpsi_dq2 = _mt(quat.lmat(q1))
+    psi, dpsi_dq1, dpsi_dq2 = psi_chain(x1[..., 3:], x2[..., 3:]) if chain is None else chain
     eye = np.eye(3) * (model.mass[:, None, None] / h)
     blocks = []
     for sign in (-1.0, 1.0):
@@ -159,12 +174,15 @@ def dlt_jacobians(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray,
 
 
 def psi_chain_hessian(q1: ArrayLike, q2: ArrayLike, grad_psi: ArrayLike,
-                      hess_psi: ArrayLike) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                      hess_psi: ArrayLike,
+                      chain: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
+                      ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian in (q1, q2) of ``g(psi(q1, q2))`` from g's psi-derivatives.
 
     ``psi = q1* (x) q2`` is bilinear, so besides the Gauss-Newton terms the
     mixed block gains ``T L(grad) T`` (from ``w^T (a (x) b) = a^T L(w) T b``).
+    ``chain``: :func:`psi_chain` of ``q1, q2``, if already computed.
 
     Returns
     -------
@@ -172,8 +190,11 @@ def psi_chain_hessian(q1: ArrayLike, q2: ArrayLike, grad_psi: ArrayLike,
         ``d2g/dq1^2``, ``d2g/dq1 dq2^T``, ``d2g/dq2^2``.
 
     """
-    a1 = quat.rmat(q2) @ T
-    a2 = _mt(quat.lmat(q1))
+    if chain is None:
+        a1 = quat.rmat(q2) @ T
+        a2 = _mt(quat.lmat(q1))
+    else:
+        a1, a2 = chain[1:]
     h11 = _mt(a1) @ hess_psi @ a1
     h12 = _mt(a1) @ hess_psi @ a2 + T @ quat.lmat(grad_psi) @ T
     h22 = _mt(a2) @ hess_psi @ a2
@@ -181,7 +202,9 @@ def psi_chain_hessian(q1: ArrayLike, q2: ArrayLike, grad_psi: ArrayLike,
 
 
 def dlt_hessian(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray, h: float,
-                mu1: np.ndarray, mu2: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                mu1: np.ndarray, mu2: np.ndarray,
+                chain: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
+                ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian of ``mu1 . dlt1(x1, x2) + mu2 . dlt2(x1, x2)`` in the attitudes.
 
@@ -199,6 +222,8 @@ def dlt_hessian(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray, h: floa
         Multipliers of dlt1.
     mu2 : ndarray, shape (..., nb, 6)
         Multipliers of dlt2.
+    chain : tuple, optional
+        :func:`psi_chain` of the attitudes of ``x1, x2``, if already computed.
 
     Returns
     -------
@@ -206,7 +231,7 @@ def dlt_hessian(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray, h: floa
         Blocks (q1, q1), (q1, q2), (q2, q2); all position blocks are zero.
 
     """
-    psi = relative_attitude(x1[..., 3:], x2[..., 3:])
+    psi = relative_attitude(x1[..., 3:], x2[..., 3:]) if chain is None else chain[0]
     s = psi[..., 0]
     u = psi[..., 1:]
     j = model.inertia
@@ -224,7 +249,7 @@ def dlt_hessian(model: 'MechanismModel', x1: np.ndarray, x2: np.ndarray, h: floa
         hess[..., 1:, 1:] -= msym
     grad *= 2.0 / h
     hess *= 2.0 / h
-    return psi_chain_hessian(x1[..., 3:], x2[..., 3:], grad, hess)
+    return psi_chain_hessian(x1[..., 3:], x2[..., 3:], grad, hess, chain)
 
 
 # --------------------------------------------------------------------------
@@ -267,7 +292,8 @@ def body_wrench(model: 'MechanismModel', wp: ArrayLike, wc: ArrayLike) -> np.nda
 
 
 def del_residual(model: 'MechanismModel', x: np.ndarray, u: np.ndarray, lam: np.ndarray,
-                 h: float) -> np.ndarray:
+                 h: float, act: Optional[np.ndarray] = None,
+                 terms: Optional['joints.WrenchTerms'] = None) -> np.ndarray:
     """
     Discrete Euler-Lagrange residual, eq. (25)/(41) with docs/method.md §12-§13.
 
@@ -286,6 +312,10 @@ def del_residual(model: 'MechanismModel', x: np.ndarray, u: np.ndarray, lam: np.
         Joint forces at the interior knots.
     h : float
         Time step, s.
+    act : ndarray, shape (nb, 6, nu), optional
+        :func:`actuation_matrix` of the model, if already computed.
+    terms : tuple, optional
+        :func:`joints.wrench_terms` at the interior knots, if already computed.
 
     Returns
     -------
@@ -294,9 +324,10 @@ def del_residual(model: 'MechanismModel', x: np.ndarray, u: np.ndarray, lam: np.
     """
     d2 = dlt2(model, x[:-2], x[1:-1], h)
     d1 = dlt1(model, x[1:-1], x[2:], h)
-    bu = np.einsum('bkn,tn->tbk', actuation_matrix(model), u[:-1] + u[1:])
+    bu = np.einsum('bkn,tn->tbk', actuation_matrix(model) if act is None else act,
+                   u[:-1] + u[1:])
     xp, xc = joints.parent_child_poses(model, x[1:-1])
-    wp, wc = joints.joint_wrench(model, xp, xc, lam)
+    wp, wc = joints.joint_wrench(model, xp, xc, lam, terms)
     return d2 + d1 + 0.5 * h * bu + h * body_wrench(model, wp, wc)
 
 

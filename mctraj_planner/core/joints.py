@@ -16,7 +16,7 @@ connects parent body ``joint_parent[j]`` (-1 = the fixed world) to child
 ``joint_child[j]``; ``q_child = q_parent (x) q0 (x) axis_angle(axis, theta)``.
 """
 
-from typing import Tuple, TYPE_CHECKING
+from typing import Optional, Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import quaternion as quat
 from mctraj_planner.core.quaternion import H, T
@@ -66,9 +66,14 @@ def _joint_psi(model, qp, qc):
     return psi, quat.mul(quat.conj(model.joint_q0), psi)
 
 
-def _wrench_terms(model, xp, xc, lam):
+#: What the joint wrench, its Jacobians and its Hessian share at one point (:func:`wrench_terms`).
+WrenchTerms = Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def wrench_terms(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
+                 lam: np.ndarray) -> WrenchTerms:
     """
-    Return what :func:`joint_wrench` and its Jacobians share: ``(qp, qc, lp, ell, psi, psi_j)``.
+    Return what :func:`joint_wrench` and its derivatives share: ``(qp, qc, lp, ell, psi, psi_j)``.
 
     The attitudes of parent and child, the force ``lp = lam[:3]``, the pure
     quaternion of the torque multipliers on the joint's perpendicular axes
@@ -150,7 +155,8 @@ def joint_constraint_hessian(model: 'MechanismModel', xp: ArrayLike, xc: ArrayLi
 
 
 def joint_wrench(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
-                 lam: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+                 lam: np.ndarray,
+                 terms: Optional[WrenchTerms] = None) -> Tuple[np.ndarray, np.ndarray]:
     """
     Reaction wrenches ``G(x)^T Dc(x)^T lambda`` on parent and child (docs/method.md §12).
 
@@ -168,6 +174,8 @@ def joint_wrench(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
         Child pose of every joint.
     lam : ndarray, shape (..., nj, 5)
         Joint forces: three position rows, two rotation rows.
+    terms : tuple, optional
+        :func:`wrench_terms` of the same arguments, if already computed.
 
     Returns
     -------
@@ -175,7 +183,7 @@ def joint_wrench(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
         Force in the world frame, torque in the body frame.
 
     """
-    qp, qc, lp, ell, psi, psi_j = _wrench_terms(model, xp, xc, lam)
+    qp, qc, lp, ell, psi, psi_j = wrench_terms(model, xp, xc, lam) if terms is None else terms
     tp = (quat.cross(model.joint_p1, quat.rotate(quat.conj(qp), lp))
           - 0.5 * quat.mul(quat.mul(model.joint_q0, ell), quat.conj(psi))[..., 1:])
     tc = (-quat.cross(model.joint_p2, quat.rotate(quat.conj(qc), lp))
@@ -185,10 +193,13 @@ def joint_wrench(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
 
 
 def joint_wrench_jacobians(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
-                           lam: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                     np.ndarray, np.ndarray, np.ndarray]:
+                           lam: np.ndarray, terms: Optional[WrenchTerms] = None
+                           ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                      np.ndarray, np.ndarray]:
     """
     Jacobians of :func:`joint_wrench` in q_p, q_c (as 7-columns) and lambda.
+
+    ``terms``: :func:`wrench_terms` of the same arguments, if already computed.
 
     Returns
     -------
@@ -197,7 +208,7 @@ def joint_wrench_jacobians(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarr
     wp_dlam, wc_dlam : ndarray, shape (..., nj, 6, 5)
 
     """
-    qp, qc, lp, ell, psi, psi_j = _wrench_terms(model, xp, xc, lam)
+    qp, qc, lp, ell, psi, psi_j = wrench_terms(model, xp, xc, lam) if terms is None else terms
     lq0t = _mt(quat.lmat(model.joint_q0))
     dpsi_dqp = quat.rmat(qc) @ T
     dpsi_dqc = _mt(quat.lmat(qp))
@@ -232,9 +243,10 @@ def joint_wrench_jacobians(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarr
 
 
 def joint_wrench_hessian(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
-                         lam: np.ndarray, mu_p: np.ndarray,
-                         mu_c: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                    np.ndarray, np.ndarray]:
+                         lam: np.ndarray, mu_p: np.ndarray, mu_c: np.ndarray,
+                         terms: Optional[WrenchTerms] = None
+                         ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                    np.ndarray]:
     """
     Hessian of ``mu_p . wp + mu_c . wc`` (see :func:`joint_wrench`).
 
@@ -252,6 +264,8 @@ def joint_wrench_hessian(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray
         Multipliers of the parent's DEL rows (zero for the world).
     mu_c : ndarray, shape (..., nj, 6)
         Multipliers of the child's DEL rows.
+    terms : tuple, optional
+        :func:`wrench_terms` of ``xp, xc, lam``, if already computed.
 
     Returns
     -------
@@ -261,10 +275,7 @@ def joint_wrench_hessian(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray
         Mixed blocks (lambda, q_p) and (lambda, q_c); (lambda, lambda) is zero.
 
     """
-    qp = xp[..., 3:]
-    qc = xc[..., 3:]
-    lp = lam[..., :3]
-    ell = quat.pure(_mv(_mt(model.joint_perp), lam[..., 3:]))
+    qp, qc, lp, ell = (wrench_terms(model, xp, xc, lam) if terms is None else terms)[:4]
     # Position part: lambda^T A(q_p) w_p - lambda^T A(q_c) w_c.
     w_p = quat.cross(mu_p[..., 3:], model.joint_p1)
     w_c = quat.cross(mu_c[..., 3:], model.joint_p2)

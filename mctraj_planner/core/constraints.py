@@ -19,7 +19,6 @@ from mctraj_planner.core import joint_limits
 from mctraj_planner.core import joints
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import quaternion as quat
-from mctraj_planner.core.quaternion import T
 import numpy as np
 
 if TYPE_CHECKING:  # for the annotations only
@@ -300,8 +299,14 @@ class AttitudeStep(Constraint):
         # Intervals [k, k+1] for k = 1..N-2: the first one, from the fixed knot 0, is the start.
         return x[1:-1, :, 3:], x[2:, :, 3:]
 
+    def _chain(self, st):
+        """Return the steps' relative attitudes and their Jacobians, once per point."""
+        if 'step_chain' not in st:
+            st['step_chain'] = dynamics.psi_chain(*self._psi(st))
+        return st['step_chain']
+
     def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
-        psi = dynamics.relative_attitude(*self._psi(st))
+        psi = self._chain(st)[0]
         return p.step_t2 * psi[..., 0] ** 2 - np.sum(psi[..., 1:] ** 2, axis=-1)
 
     def _grad_psi(self, p, psi):
@@ -315,10 +320,12 @@ class AttitudeStep(Constraint):
                 (rows, p.idx_x[2:, :, 3:].reshape(-1, 4), None)]
 
     def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
-        q0, q1 = self._psi(st)
-        grad = self._grad_psi(p, dynamics.relative_attitude(q0, q1))
-        return [np.einsum('...i,...ij->...j', grad, quat.rmat(q1) @ T).reshape(-1, 1, 4),
-                np.einsum('...i,...ji->...j', grad, quat.lmat(q0)).reshape(-1, 1, 4)]
+        psi, dpsi_dq0, dpsi_dq1 = self._chain(st)
+        grad = self._grad_psi(p, psi)
+        # dpsi_dq1 is L(q0)^T: the sum over its rows is over L(q0)'s columns.
+        return [np.einsum('...i,...ij->...j', grad, dpsi_dq0).reshape(-1, 1, 4),
+                np.einsum('...i,...ji->...j', grad, np.swapaxes(dpsi_dq1, -1, -2)).reshape(
+                    -1, 1, 4)]
 
     def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         q0 = p.idx_x[1:-1, :, 3:].reshape(-1, 4)
@@ -327,10 +334,11 @@ class AttitudeStep(Constraint):
 
     def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         q0, q1 = self._psi(st)
+        chain = self._chain(st)
         mu = mu[..., None]
         blocks = dynamics.psi_chain_hessian(
-            q0, q1, mu * self._grad_psi(p, dynamics.relative_attitude(q0, q1)),
-            mu[..., None] * np.diag([2.0 * p.step_t2, -2.0, -2.0, -2.0]))
+            q0, q1, mu * self._grad_psi(p, chain[0]),
+            mu[..., None] * np.diag([2.0 * p.step_t2, -2.0, -2.0, -2.0]), chain)
         return [block.reshape(-1, 4, 4) for block in blocks]
 
     def bounds(self, p: 'TrajectoryProblem') -> Tuple[Bound, Bound]:

@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # for the annotations only
 #: The arrays of one point by name (``TrajectoryProblem._state``): ``x``, ``u``,
 #: ``lam``, ``xp``, ``xc`` and ``theta``, plus what a block computes once per point for
 #: its value, Jacobian and Hessian (``wrench_terms``: :func:`joints.wrench_terms`;
-#: ``psi_chain``: :func:`dynamics.psi_chain` of every interval).
+#: ``psi_chain``: :func:`dynamics.psi_chain` of every interval, and the like).
 State = MutableMapping[str, Any]
 #: A Jacobian piece: rows (K, a), cols (K, b) and its structural pattern,
 #: broadcastable to (K, a, b) (None: dense).
@@ -424,15 +424,28 @@ class JointAngle(Constraint):
                 p.idx_x[late][:, p.model.joint_child, 3:].reshape(-1, 4),
                 p.idx_theta[late].reshape(-1, 1))
 
+    def _shared(self, p, st):
+        """Return ``psi_j`` and :func:`dynamics.psi_chain` of the joints at 2..N-1, once."""
+        if 'angle_chain' not in st:
+            mdl, qp, qc, _ = self._args(p, st)
+            st['angle_psi_j'] = joint_limits.joint_frame_attitude(mdl, qp, qc)
+            st['angle_chain'] = dynamics.psi_chain(qp, qc)
+        return st['angle_psi_j'], st['angle_chain']
+
     def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
-        return joint_limits.angle_residual(*self._args(p, st))
+        if 'angle_residual' not in st:
+            st['angle_residual'] = joint_limits.angle_residual(
+                *self._args(p, st), psi_j=self._shared(p, st)[0])
+        return st['angle_residual']
 
     def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
         rows = self.rows.reshape(-1, 1)
         return [(rows, cols, None) for cols in self._cols(p)]
 
     def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
-        dqp, dqc, dtheta = joint_limits.angle_residual_jacobians(*self._args(p, st))
+        psi_j, chain = self._shared(p, st)
+        dqp, dqc, dtheta = joint_limits.angle_residual_jacobians(*self._args(p, st), psi_j,
+                                                                 chain)
         return [dqp.reshape(-1, 1, 4), dqc.reshape(-1, 1, 4), dtheta.reshape(-1, 1, 1)]
 
     def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
@@ -441,7 +454,8 @@ class JointAngle(Constraint):
                 (theta, theta, None, True)]
 
     def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
-        hpc, htp, htc, htt = joint_limits.angle_residual_hessian(*self._args(p, st), mu)
+        hpc, htp, htc, htt = joint_limits.angle_residual_hessian(
+            *self._args(p, st), mu, self.value(p, st), self._shared(p, st)[1])
         return [hpc.reshape(-1, 4, 4), htp.reshape(-1, 1, 4), htc.reshape(-1, 1, 4),
                 htt.reshape(-1, 1, 1)]
 

@@ -32,7 +32,7 @@ tested on the manifold (``test/test_joint_limits.py``); the step rows are
 linear. Everything is batched over knots, shapes ``(..., nj)``.
 """
 
-from typing import Any, Tuple, TYPE_CHECKING
+from typing import Any, Optional, Tuple, TYPE_CHECKING
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import quaternion as quat
@@ -68,7 +68,7 @@ def joint_frame_attitude(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike) 
 
 
 def angle_residual(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike,
-                   theta: ArrayLike) -> np.ndarray:
+                   theta: ArrayLike, psi_j: Optional[np.ndarray] = None) -> np.ndarray:
     """
     Return the angle rows ``cos(theta/2) a . vec(psi_j) - sin(theta/2) s(psi_j)``; (..., nj).
 
@@ -80,9 +80,11 @@ def angle_residual(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike,
         Parent and child attitudes.
     theta : array_like, shape (..., nj)
         Joint-angle variables.
+    psi_j : ndarray, shape (..., nj, 4), optional
+        :func:`joint_frame_attitude` of ``qp, qc``, if already computed.
 
     """
-    psi = joint_frame_attitude(model, qp, qc)
+    psi = joint_frame_attitude(model, qp, qc) if psi_j is None else psi_j
     half = 0.5 * np.asarray(theta, dtype=float)
     axial = np.sum(model.joint_axis * psi[..., 1:], axis=-1)
     return np.cos(half) * axial - np.sin(half) * psi[..., 0]
@@ -104,15 +106,25 @@ def _dres_dpsi_dtheta(model, theta):
     return np.einsum('...ij,...j->...i', quat.lmat(model.joint_q0), g)
 
 
-def _chain(w, qp, qc):
-    """Row vectors ``w^T d psi/d q_p = w^T R(q_c) T`` and ``w^T d psi/d q_c = w^T L(q_p)^T``."""
-    dqp = np.einsum('...i,...ij->...j', w, quat.rmat(qc) @ T)
-    dqc = np.einsum('...i,...ji->...j', w, quat.lmat(qp))
+def _chain(w, qp, qc, chain=None):
+    """
+    Row vectors ``w^T d psi/d q_p = w^T R(q_c) T`` and ``w^T d psi/d q_c = w^T L(q_p)^T``.
+
+    ``chain``: :func:`dynamics.psi_chain` of ``qp, qc``, if already computed.
+    """
+    if chain is None:
+        dpsi_dqp, lmat_qp = quat.rmat(qc) @ T, quat.lmat(qp)
+    else:
+        dpsi_dqp, lmat_qp = chain[1], np.swapaxes(chain[2], -1, -2)
+    dqp = np.einsum('...i,...ij->...j', w, dpsi_dqp)
+    dqc = np.einsum('...i,...ji->...j', w, lmat_qp)
     return dqp, dqc
 
 
 def angle_residual_jacobians(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike,
-                             theta: ArrayLike) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                             theta: ArrayLike, psi_j: Optional[np.ndarray] = None,
+                             chain: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
+                             ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Jacobians of :func:`angle_residual`.
 
@@ -124,6 +136,10 @@ def angle_residual_jacobians(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLi
         Parent and child attitudes.
     theta : array_like, shape (..., nj)
         Joint-angle variables.
+    psi_j : ndarray, shape (..., nj, 4), optional
+        :func:`joint_frame_attitude` of ``qp, qc``, if already computed.
+    chain : tuple, optional
+        :func:`dynamics.psi_chain` of ``qp, qc``, if already computed.
 
     Returns
     -------
@@ -133,16 +149,18 @@ def angle_residual_jacobians(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLi
         ``-1/2 (sin(theta/2) a . v + cos(theta/2) s)``.
 
     """
-    psi = joint_frame_attitude(model, qp, qc)
+    psi = joint_frame_attitude(model, qp, qc) if psi_j is None else psi_j
     half = 0.5 * np.asarray(theta, dtype=float)
     axial = np.sum(model.joint_axis * psi[..., 1:], axis=-1)
-    dres_dqp, dres_dqc = _chain(_dres_dpsi(model, theta), qp, qc)
+    dres_dqp, dres_dqc = _chain(_dres_dpsi(model, theta), qp, qc, chain)
     dres_dtheta = -0.5 * (np.sin(half) * axial + np.cos(half) * psi[..., 0])
     return dres_dqp, dres_dqc, dres_dtheta
 
 
 def angle_residual_hessian(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike,
-                           theta: ArrayLike, mu: ArrayLike
+                           theta: ArrayLike, mu: ArrayLike,
+                           residual: Optional[np.ndarray] = None,
+                           chain: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
                            ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """
     Hessian of ``mu . angle_residual`` (the row is linear in ``psi``, psi bilinear).
@@ -157,6 +175,10 @@ def angle_residual_hessian(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike
         Joint-angle variables.
     mu : array_like, shape (..., nj)
         Multipliers of the angle rows.
+    residual : ndarray, shape (..., nj), optional
+        :func:`angle_residual` at the same point, if already computed.
+    chain : tuple, optional
+        :func:`dynamics.psi_chain` of ``qp, qc``, if already computed.
 
     Returns
     -------
@@ -172,8 +194,10 @@ def angle_residual_hessian(model: 'MechanismModel', qp: ArrayLike, qc: ArrayLike
     mu = np.asarray(mu, dtype=float)
     w = mu[..., None] * _dres_dpsi(model, theta)
     hpc = T @ quat.lmat(w) @ T
-    htp, htc = _chain(mu[..., None] * _dres_dpsi_dtheta(model, theta), qp, qc)
-    htt = -0.25 * mu * angle_residual(model, qp, qc, theta)
+    htp, htc = _chain(mu[..., None] * _dres_dpsi_dtheta(model, theta), qp, qc, chain)
+    if residual is None:
+        residual = angle_residual(model, qp, qc, theta)
+    htt = -0.25 * mu * residual
     return hpc, htp, htc, htt
 
 

@@ -12,6 +12,7 @@ import dataclasses
 import threading
 import types
 
+from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import warm
 from mctraj_planner.core.solve import Planner
@@ -82,6 +83,32 @@ def test_nudged_goals_step_from_each_other():
     steps = np.linalg.norm(np.diff(np.vstack([np.zeros(3), goals]), axis=0), axis=1)
     np.testing.assert_allclose(steps, 0.02)
     np.testing.assert_array_equal(goals, warm.nudged_goals(np.zeros(3), 4, 0.02, 1))
+
+
+def test_a_warm_start_begins_at_the_previous_multipliers_unclipped():
+    # Iteration 0 of a warm start from the optimum of the same problem: the dual
+    # infeasibility is the optimum's. Clipped to Ipopt's default warm_start_mult_init_max
+    # (1e6; the arm's largest constraint multiplier is about 1.3e6) it was 2.7e5.
+    planner = Planner()
+    goal = mechanism.default_goal(planner.robot('arm'))
+    first = planner.plan(_request(goal, timeout=600.0, solve_id='cold'))
+    assert first.success, first.message
+    assert 'warm_start_mult_init_max' in ipopt_options.WARM_START
+
+    def start(options):
+        infos = []
+        again = planner.plan(_request(goal, timeout=600.0, warm_start=first, options=options),
+                             on_iteration=infos.append)
+        assert again.success, again.message
+        assert infos and infos[0].iteration == 0
+        return infos[0], again
+
+    unclipped, again = start({})
+    clipped, _ = start({'warm_start_mult_init_max': 1e6})
+    assert unclipped.inf_du < 10.0 < 1e3 < clipped.inf_du, (unclipped.inf_du, clipped.inf_du)
+    assert abs(again.stats.cost - first.stats.cost) <= 1e-4 * abs(first.stats.cost)
+    print(f'arm, warm start at its own optimum: iteration 0 dual infeasibility '
+          f'{unclipped.inf_du:.3g} ({clipped.inf_du:.3g} with multipliers clipped at 1e6)')
 
 
 class _Outcomes:

@@ -89,11 +89,17 @@ class OptionSpec:
 
 
 # Options of a solve started from a previous solution and its multipliers (docs/method.md §22;
-# a request's own options win). Ipopt's own barrier settings are kept: measured on the arm
-# (rest at the goal), a small monotone barrier (mu_init 1e-6, bound pushes 1e-6) takes 7-9
-# instead of 9-11 iterations for a 2 cm goal change, but 34 instead of 15 for 10 cm and 83
-# instead of 20 for 20 cm; adaptive with mu_init 1e-6 and pushes 1e-8: 8-9, 26 and 43.
-WARM_START = {'warm_start_init_point': 'yes'}
+# a request's own options win). warm_start_mult_init_max: Ipopt clips every starting
+# multiplier to it (default 1e6); the arm's optimum has constraint multipliers up to 1.3e6, so
+# the clipped start had a scaled dual infeasibility of 2.7e5 instead of 0.5 (print_level 5,
+# iteration 0). No clip: the previous optimum's multipliers arrive as they are.
+# Ipopt's own barrier settings and pushes are kept (measured on the arm, rest at the goal,
+# `mctraj bench --suite warm` and 5/10/20 cm jumps in three seeded directions): pushes of
+# 1e-5 instead of 1e-3 take 8-9 instead of 9-11 iterations on the 2 cm stream, but up to
+# 108 instead of 62 on a 20 cm jump; mu_init has no effect with the adaptive barrier; the
+# probing and loqo oracles take 9-14 on the stream; a small monotone barrier (mu_init 1e-6,
+# pushes 1e-6) 7-9 on 2 cm but 34 instead of 15 for 10 cm and 83 instead of 20 for 20 cm.
+WARM_START = {'warm_start_init_point': 'yes', 'warm_start_mult_init_max': 1e20}
 
 # Registered by Ipopt but left out of the documentation it prints.
 UNDOCUMENTED = {'sb': OptionSpec('sb', 'string', choices=('yes', 'no'))}

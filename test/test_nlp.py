@@ -15,6 +15,7 @@ against the objective and constraints), symmetrised, lower triangle.
 import pathlib
 
 from mctraj_planner.core import constraints
+from mctraj_planner.core import dynamics
 from mctraj_planner.core import kinematics
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
@@ -292,6 +293,29 @@ def test_callbacks_return_flat_arrays_of_the_structure_size(case):
     assert problem.jacobian(z).shape == (problem.jac.nnz,)
     assert problem.hessian(z, lagrange, 1.0).shape == (problem.hess.nnz,)
     assert isinstance(problem.objective(z), float)
+
+
+def test_callbacks_at_one_point_give_the_same_bits_in_any_order(case):
+    # The blocks keep what their value, Jacobian and Hessian share in the point's state:
+    # a callback must not depend on which one ran first (nor an array be changed in place).
+    problem, z = case['problem'], case['z']
+    lagrange = np.random.default_rng(CASE_SEED + 1).normal(size=problem.m)
+    calls = {'constraints': lambda: problem.constraints(z),
+             'jacobian': lambda: problem.jacobian(z),
+             'hessian': lambda: problem.hessian(z, lagrange, 0.7)}
+    fresh = {}
+    for name, call in calls.items():
+        problem._cache_key = None
+        fresh[name] = call().tobytes()
+    for order in (('constraints', 'jacobian', 'hessian'), ('hessian', 'jacobian', 'constraints')):
+        problem._cache_key = None
+        for name in order:
+            assert calls[name]().tobytes() == fresh[name], f'{name} after {order}'
+    # ... and the shared terms are those the dynamics functions compute by themselves.
+    st = problem._state(z)
+    del_rows = [block for block in problem.blocks if block.name == 'del'][0]
+    alone = dynamics.del_residual(problem.model, st['x'], st['u'], st['lam'], problem.h)
+    assert del_rows.value(problem, st).tobytes() == alone.tobytes()
 
 
 # --------------------------------------------------------------------------- packing, bounds

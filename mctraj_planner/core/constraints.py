@@ -59,6 +59,15 @@ _GOAL_PATTERN[:, :3] = np.eye(3, dtype=bool)
 _GOAL_PATTERN[:, 3:] = True
 
 
+def _late_joint_attitudes(p, st):
+    """Return the joints' ``psi_j`` and :func:`dynamics.psi_chain` at knots 2..N-1, once."""
+    if 'late_chain' not in st:
+        qp, qc = st['xp'][2:, :, 3:], st['xc'][2:, :, 3:]
+        st['late_psi_j'] = joint_limits.joint_frame_attitude(p.model, qp, qc)
+        st['late_chain'] = dynamics.psi_chain(qp, qc)
+    return st['late_psi_j'], st['late_chain']
+
+
 class Constraint:
     """
     A block of rows of problem (28): its value, Jacobian and Hessian side by side.
@@ -229,7 +238,8 @@ class JointConstraint(Constraint):
         return (p.knots - 2, p.nj, 5)
 
     def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
-        return joints.joint_constraint(p.model, st['xp'][2:], st['xc'][2:])
+        return joints.joint_constraint(p.model, st['xp'][2:], st['xc'][2:],
+                                       _late_joint_attitudes(p, st)[0])
 
     def _poses(self, p):
         late = np.arange(2, p.knots)
@@ -424,18 +434,10 @@ class JointAngle(Constraint):
                 p.idx_x[late][:, p.model.joint_child, 3:].reshape(-1, 4),
                 p.idx_theta[late].reshape(-1, 1))
 
-    def _shared(self, p, st):
-        """Return ``psi_j`` and :func:`dynamics.psi_chain` of the joints at 2..N-1, once."""
-        if 'angle_chain' not in st:
-            mdl, qp, qc, _ = self._args(p, st)
-            st['angle_psi_j'] = joint_limits.joint_frame_attitude(mdl, qp, qc)
-            st['angle_chain'] = dynamics.psi_chain(qp, qc)
-        return st['angle_psi_j'], st['angle_chain']
-
     def value(self, p: 'TrajectoryProblem', st: State) -> np.ndarray:
         if 'angle_residual' not in st:
             st['angle_residual'] = joint_limits.angle_residual(
-                *self._args(p, st), psi_j=self._shared(p, st)[0])
+                *self._args(p, st), psi_j=_late_joint_attitudes(p, st)[0])
         return st['angle_residual']
 
     def jacobian_structure(self, p: 'TrajectoryProblem') -> List[JacobianPiece]:
@@ -443,7 +445,7 @@ class JointAngle(Constraint):
         return [(rows, cols, None) for cols in self._cols(p)]
 
     def jacobian(self, p: 'TrajectoryProblem', st: State) -> List[PieceValues]:
-        psi_j, chain = self._shared(p, st)
+        psi_j, chain = _late_joint_attitudes(p, st)
         dqp, dqc, dtheta = joint_limits.angle_residual_jacobians(*self._args(p, st), psi_j,
                                                                  chain)
         return [dqp.reshape(-1, 1, 4), dqc.reshape(-1, 1, 4), dtheta.reshape(-1, 1, 1)]
@@ -455,7 +457,7 @@ class JointAngle(Constraint):
 
     def hessian(self, p: 'TrajectoryProblem', st: State, mu: np.ndarray) -> List[np.ndarray]:
         hpc, htp, htc, htt = joint_limits.angle_residual_hessian(
-            *self._args(p, st), mu, self.value(p, st), self._shared(p, st)[1])
+            *self._args(p, st), mu, self.value(p, st), _late_joint_attitudes(p, st)[1])
         return [hpc.reshape(-1, 4, 4), htp.reshape(-1, 1, 4), htc.reshape(-1, 1, 4),
                 htt.reshape(-1, 1, 1)]
 

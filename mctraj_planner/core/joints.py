@@ -88,17 +88,20 @@ def wrench_terms(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
     return qp, qc, lp, ell, psi, psi_j
 
 
-def joint_constraint(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray) -> np.ndarray:
+def joint_constraint(model: 'MechanismModel', xp: np.ndarray, xc: np.ndarray,
+                     psi_j: Optional[np.ndarray] = None) -> np.ndarray:
     """
     Revolute joint constraint, eq. (22) with docs/method.md §5; (..., nj, 5).
 
     Rows 0-2: ``r_p + A(q_p) p1 - r_c - A(q_c) p2`` (world frame).
     Rows 3-4: ``P vec(q0* (x) q_p* (x) q_c)`` with P the two axis normals:
-    the relative rotation must be about the joint axis.
+    the relative rotation must be about the joint axis. ``psi_j``: that
+    ``q0* (x) q_p* (x) q_c``, (..., nj, 4), if already computed.
     """
     pos = (xp[..., :3] + quat.rotate(xp[..., 3:], model.joint_p1)
            - xc[..., :3] - quat.rotate(xc[..., 3:], model.joint_p2))
-    _, psi_j = _joint_psi(model, xp[..., 3:], xc[..., 3:])
+    if psi_j is None:
+        _, psi_j = _joint_psi(model, xp[..., 3:], xc[..., 3:])
     rot = _mv(model.joint_perp, psi_j[..., 1:])
     return np.concatenate([pos, rot], axis=-1)
 

@@ -71,17 +71,31 @@ class EndEffectorCost(Cost):
     name = 'ee'
     weight = 'ee'
 
+    @staticmethod
+    def _error(p, st):
+        """Return the end-effector error of the free knots, once per point."""
+        if 'ee_error' not in st:
+            st['ee_error'] = p.ee_error(st['x'])
+        return st['ee_error']
+
+    @staticmethod
+    def _drotate(p, st):
+        """Return ``d A(q) p_ee / dq`` of the end-effector body at the free knots, once."""
+        if 'ee_drotate' not in st:
+            st['ee_drotate'] = quat.drotate_dq(st['x'][2:, p.model.ee_body, 3:],
+                                               p.model.ee_offset)
+        return st['ee_drotate']
+
     def value(self, p: 'PoseObjective', st: State, w: float) -> float:
-        e = p.ee_error(st['x'])
+        e = self._error(p, st)
         return 0.5 * w * np.sum(e * e)
 
     def gradient(self, p: 'PoseObjective', st: State, w: float, gx: np.ndarray,
                  gu: np.ndarray) -> None:
-        x, ee = st['x'], p.model.ee_body
-        e = p.ee_error(x)
+        ee = p.model.ee_body
+        e = self._error(p, st)
         gx[2:, ee, :3] += w * e
-        gx[2:, ee, 3:] += w * np.einsum(
-            'kij,ki->kj', quat.drotate_dq(x[2:, ee, 3:], p.model.ee_offset), e)
+        gx[2:, ee, 3:] += w * np.einsum('kij,ki->kj', self._drotate(p, st), e)
 
     def hessian_structure(self, p: 'TrajectoryProblem') -> List[HessianPiece]:
         ee = p.idx_x[2:, p.model.ee_body]
@@ -89,13 +103,13 @@ class EndEffectorCost(Cost):
 
     def hessian(self, p: 'TrajectoryProblem', st: State, w: float,
                 sigma: float) -> List[np.ndarray]:
-        x, mdl = st['x'], p.model
-        d = quat.drotate_dq(x[2:, mdl.ee_body, 3:], mdl.ee_offset)
+        mdl = p.model
+        d = self._drotate(p, st)
         blk = np.zeros((p.knots - 2, 7, 7))
         blk[:, :3, :3] = np.eye(3)
         blk[:, :3, 3:] = d
         blk[:, 3:, :3] = np.swapaxes(d, -1, -2)
-        e = p.ee_error(x)
+        e = self._error(p, st)
         blk[:, 3:, 3:] = np.swapaxes(d, -1, -2) @ d + quat.rotate_hess(mdl.ee_offset, e)
         return [sigma * w * blk]
 

@@ -128,6 +128,7 @@ def test_option_types_follow_ipopt():
     assert specs['max_iter'].kind == 'integer'
     assert specs['mu_strategy'].choices == ('monotone', 'adaptive')
     assert specs['output_file'].choices == (), 'any file name'
+    assert ipopt_options.check({'warm_start_target_mu': 0}) == {'warm_start_target_mu': 0.0}
     assert len(specs) > 200, f'only {len(specs)} options read from Ipopt'
 
 
@@ -143,6 +144,7 @@ def test_option_types_follow_ipopt():
     ('max_iter=2.5', 'max_iter takes an integer'),
     ('mumps_pivot_order=9', 'valid: 0 <= mumps_pivot_order <= 7'),
     ('mu_strategy=fastest', 'mu_strategy is one of: monotone, adaptive'),
+    ('warm_start_target_mu=1e-4', 'any value but 0 crashes its warm start'),
 ])
 def test_bad_options_are_refused_before_ipopt(item, needle, capfd):
     with pytest.raises(MctrajError) as info:

@@ -104,6 +104,12 @@ WARM_START = {'warm_start_init_point': 'yes', 'warm_start_mult_init_max': 1e20}
 # Registered by Ipopt but left out of the documentation it prints.
 UNDOCUMENTED = {'sb': OptionSpec('sb', 'string', choices=('yes', 'no'))}
 
+# Options whose only accepted value is their default, with the reason: Ipopt documents them as
+# unsupported, and the wheel's Ipopt 3.14.11 ends the process with a segmentation fault in a
+# warm start (warm_start_init_point yes, as every warm start here) with any other value.
+UNSUPPORTED = {'warm_start_target_mu': (0.0, 'unsupported by Ipopt: any value but 0 crashes '
+                                             'its warm start')}
+
 
 class _Probe:
     """The smallest NLP Ipopt accepts: min z^2 on [-1, 1]."""
@@ -289,7 +295,8 @@ def coerce(name: str, value: object, field: str = 'options') -> OptionValue:
     ------
     MctrajError
         ``INVALID_REQUEST`` for an unknown name, a value of the wrong type, out
-        of range or not among the listed values.
+        of range, not among the listed values, or not the default of an
+        :data:`UNSUPPORTED` option.
 
     """
     specs = ipopt_option_specs()
@@ -316,6 +323,8 @@ def coerce(name: str, value: object, field: str = 'options') -> OptionValue:
             or (spec.lower_strict and number == spec.lower)
             or (spec.upper_strict and number == spec.upper)):
         raise _rejected(name, value, f'out of range (valid: {spec.range_text()})', field)
+    if spec.name in UNSUPPORTED and number != UNSUPPORTED[spec.name][0]:
+        raise _rejected(name, value, UNSUPPORTED[spec.name][1], field)
     return number
 
 

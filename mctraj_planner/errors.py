@@ -9,10 +9,19 @@ misuse and bad input raise :class:`MctrajError`. The numeric values equal the
 copies them without a table.
 
 :func:`invalid` is the one factory of ``INVALID_REQUEST`` errors, and
-:func:`clip_text` shortens user text echoed in a message.
+:func:`clip_text` shortens user text echoed in a message. The process exit
+codes (``EXIT_*``) of every command and of the node are here too, so that the
+CLI (``cli/output.EXIT_CODES`` maps error codes onto them) and the node's
+``main`` share one definition.
 """
 
 import enum
+
+# Exit codes of the mctraj commands and of the node process.
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2  # bad arguments, request or parameters
+EXIT_ENVIRONMENT = 3  # no node, no file, busy
 
 
 class ErrorCode(enum.IntEnum):

@@ -7,6 +7,8 @@ What every ``mctraj`` verb prints and returns: exit codes, JSON, the summary dic
 ``null``); text for humans goes to stderr. Exit codes: 0 ok; 1 the solve ran
 but failed (or a ``replay --resolve`` difference); 2 usage or input error
 (argparse's own code); 3 environment (no graph, no service, no answer, I/O).
+The codes are defined in :mod:`mctraj_planner.errors` (the node's process
+exits with them too); :data:`EXIT_CODES` maps error codes onto them.
 """
 
 import json
@@ -15,17 +17,16 @@ import sys
 from typing import Any, Optional, TYPE_CHECKING, Union
 
 from mctraj_planner.errors import ErrorCode
+from mctraj_planner.errors import EXIT_ENVIRONMENT
+from mctraj_planner.errors import EXIT_FAILED
+from mctraj_planner.errors import EXIT_OK
+from mctraj_planner.errors import EXIT_USAGE
 from mctraj_planner.errors import MctrajError
 
 if TYPE_CHECKING:  # for the annotations only (neither loads unless a verb needs it)
     from mctraj_msgs.msg import SolveSummary
     from mctraj_planner.core.types import PlanResult
     from trajectory_msgs.msg import JointTrajectory
-
-EXIT_OK = 0
-EXIT_FAILED = 1
-EXIT_USAGE = 2
-EXIT_ENVIRONMENT = 3
 
 # Error code of an outcome -> exit code.
 EXIT_CODES = {

@@ -17,6 +17,7 @@ import sys
 import threading
 import time
 
+from mctraj_planner.errors import EXIT_USAGE
 from mctraj_planner.ros.parameters import ParameterError
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -29,7 +30,6 @@ SIGNAL_POLL = 0.1
 SHUTDOWN_WAIT = 10.0
 # Executor turns after the last open request was answered (action results go out in turns).
 FLUSH_SPINS = 20
-EXIT_PARAMETERS = 2
 
 
 def answer_open_requests(node, executor, timeout=SHUTDOWN_WAIT):
@@ -84,7 +84,7 @@ def run(node_factory, name, args=None):
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as exc:  # rclpy's RCLError: unparsable --ros-args
         print(f'{name}: cannot start: bad ROS arguments: {exc}', file=sys.stderr)
-        return EXIT_PARAMETERS
+        return EXIT_USAGE
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
@@ -98,7 +98,7 @@ def run(node_factory, name, args=None):
         answer_open_requests(node, executor)
     except ParameterError as exc:
         rclpy.logging.get_logger(name).fatal(f'cannot start: {exc}')
-        return EXIT_PARAMETERS
+        return EXIT_USAGE
     except ExternalShutdownException:
         pass
     finally:

@@ -18,6 +18,9 @@ SHELL := /bin/bash
 PYTHON ?= python3
 # DDS settings for tests: discovery stays on this machine, on its own domain.
 TEST_DOMAIN_ID ?= 73
+# Test processes (pytest-xdist; `auto` is one per core). Worker k uses domain
+# TEST_DOMAIN_ID + k (test/conftest.py); a test file's tests stay on one worker.
+TEST_JOBS ?= auto
 PYTEST_ARGS ?=
 
 ROOT := $(CURDIR)
@@ -141,7 +144,7 @@ run: setup
 # pytest exits 5 when it collected no test: that counts as a failure here.
 test: setup
 	@rc=0; ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=$(TEST_DOMAIN_ID) \
-		$(VPY) -m pytest $(PYTEST_ARGS) || rc=$$?; \
+		$(VPY) -m pytest -n $(TEST_JOBS) --dist loadfile $(PYTEST_ARGS) || rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo 'error: pytest collected no tests' >&2; exit 1; fi; \
 	exit $$rc
 

@@ -18,6 +18,27 @@ import pytest
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_DOMAIN_ID', '73')
 
+
+def _worker_domain_id(base, worker):
+    """
+    Return the ROS domain of one pytest-xdist worker: ``base`` plus the worker's index.
+
+    ``make test`` runs the suite in parallel processes (``gw0``, ``gw1``, ...); each
+    must have its own domain, or one worker's nodes would answer another's clients
+    (the tests reuse node and service names).
+    """
+    if not worker.startswith('gw'):
+        return base
+    domain = base + int(worker[2:])
+    if domain > 101:
+        raise pytest.UsageError(f'ROS_DOMAIN_ID {base} leaves no room for xdist worker '
+                                f'{worker}: use a test domain of at most {101 - int(worker[2:])}')
+    return domain
+
+
+os.environ['ROS_DOMAIN_ID'] = str(_worker_domain_id(
+    int(os.environ['ROS_DOMAIN_ID']), os.environ.get('PYTEST_XDIST_WORKER', '')))
+
 RNG_SEED = 12345
 
 

@@ -36,8 +36,10 @@ def _worker_domain_id(base, worker):
     return domain
 
 
+# The domain pytest was started with (make test: TEST_DOMAIN_ID), before the worker's offset.
+BASE_DOMAIN_ID = int(os.environ['ROS_DOMAIN_ID'])
 os.environ['ROS_DOMAIN_ID'] = str(_worker_domain_id(
-    int(os.environ['ROS_DOMAIN_ID']), os.environ.get('PYTEST_XDIST_WORKER', '')))
+    BASE_DOMAIN_ID, os.environ.get('PYTEST_XDIST_WORKER', '')))
 
 RNG_SEED = 12345
 

@@ -14,9 +14,11 @@ sb: 'yes'
 # Our own variable scaling (torques and joint forces as impulses h u, h lambda; see
 # nlp.TrajectoryProblem.variable_scaling) instead of Ipopt's gradient-based row scaling.
 nlp_scaling_method: user-scaling
-# MUMPS: approximate minimum degree ordering and its scaling option 8 (measured here: the arm
-# reach 1.10-1.35 s instead of 1.53-1.90 s, same iterations and optimum).
-mumps_pivot_order: 0
+# MUMPS: approximate minimum fill ordering (AMF) and its scaling option 8. Scaling 8: the arm
+# reach 1.10-1.35 s instead of 1.53-1.90 s, same iterations and optimum. AMF instead of AMD:
+# 24 % less CPU on the robot suite's first 3 goals of each robot (same iterations on 40 of 42),
+# the paper acrobot 99 iterations instead of 98, the arm 16 instead of 19 (README "Linear solver").
+mumps_pivot_order: 2
 mumps_scaling: 8
 # The linear solver: MUMPS, for every robot and size (a set without linear_solver means it too).
 # linear_solver: pardiso (here, in a robot's set or as a request option) takes MKL PARDISO

@@ -18,9 +18,10 @@ SHELL := /bin/bash
 PYTHON ?= python3
 # DDS settings for tests: discovery stays on this machine, on its own domain.
 TEST_DOMAIN_ID ?= 73
-# Test processes (pytest-xdist; `auto` is one per core). Worker k uses domain
-# TEST_DOMAIN_ID + k (test/conftest.py); a test file's tests stay on one worker.
-TEST_JOBS ?= auto
+# Test processes (pytest-xdist): one per core, at most 4 (a container may show the host's
+# cores; each worker runs ROS nodes and solves). Worker k uses domain TEST_DOMAIN_ID + k
+# (test/conftest.py); a test file's tests stay on one worker.
+TEST_JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
 PYTEST_ARGS ?=
 
 ROOT := $(CURDIR)

@@ -23,6 +23,7 @@ from mctraj_planner.core import linsolve
 from mctraj_planner.core import mechanism
 from mctraj_planner.core import nlp
 from mctraj_planner.core import request
+from mctraj_planner.core import suite
 from mctraj_planner.core.request_limits import MAX_TIMEOUT
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
@@ -134,6 +135,19 @@ def test_shipped_option_sets_solve_on_mumps():
     for path in sorted((mechanism.config_dir() / 'solver').glob('*.yaml')):
         options = request.load_solver_options(path.stem)
         assert linsolve.kkt_solver_options(options)['linear_solver'] == 'mumps', path
+
+
+def test_mumps_orders_with_amf_but_for_the_acrobot():
+    # README "Linear solver": AMF (2) for every robot, the acrobot's set keeps AMD (0).
+    assert request.load_solver_options('default')['mumps_pivot_order'] == 2
+    acrobot = mechanism.load_robot('acrobot')
+    assert request.load_solver_options(acrobot.settings['solver'])['mumps_pivot_order'] == 0
+    user_arm = suite.load_arm('so101')  # a URDF with default settings
+    assert request.load_solver_options(user_arm.settings['solver'])['mumps_pivot_order'] == 2
+    # ... and it is what Ipopt runs with.
+    result = Planner().plan(_request('arm', knots=11))
+    assert int(result.stats.options['mumps_pivot_order']) == 2
+    assert result.stats.solver_status == 0
 
 
 def test_no_library_means_mumps(monkeypatch):

@@ -3,6 +3,9 @@
 """The test environment: each pytest-xdist worker of ``make test`` on its own ROS domain."""
 
 import os
+from pathlib import Path
+import re
+import subprocess
 
 from conftest import _worker_domain_id, BASE_DOMAIN_ID
 import pytest
@@ -27,3 +30,22 @@ def test_this_process_is_on_its_workers_domain():
     worker = os.environ.get('PYTEST_XDIST_WORKER', '')
     assert os.environ['ROS_DOMAIN_ID'] == str(_worker_domain_id(BASE_DOMAIN_ID, worker))
     assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+
+
+def test_make_test_runs_one_worker_per_core_at_most_four():
+    # README Quick start: `make test` takes nproc test processes, at most 4; TEST_JOBS overrides.
+    root = Path(__file__).resolve().parents[1]
+    env = {key: value for key, value in os.environ.items()
+           if key not in ('MAKEFLAGS', 'MFLAGS', 'MAKELEVEL', 'MAKEOVERRIDES', 'OMP_NUM_THREADS')}
+    cores = int(subprocess.run(['nproc'], env=env, capture_output=True, text=True,
+                               check=True).stdout)
+
+    def workers(*args, omp=None):
+        run_env = env if omp is None else {**env, 'OMP_NUM_THREADS': omp}  # nproc reads it
+        out = subprocess.run(['make', '-n', 'test', *args], cwd=root, env=run_env,
+                             capture_output=True, text=True, timeout=120, check=True).stdout
+        return re.search(r'-m pytest -n (\S+) --dist loadfile', out).group(1)
+
+    assert workers() == str(min(cores, 4))
+    assert workers(omp='8') == '4'     # a machine (or container) that shows 8 cores
+    assert workers('TEST_JOBS=1') == '1'

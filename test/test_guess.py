@@ -13,6 +13,7 @@ measures the solves).
 """
 
 import pathlib
+import types
 
 from mctraj_planner.core import dynamics
 from mctraj_planner.core import fidelity
@@ -23,7 +24,7 @@ from mctraj_planner.core import mechanism
 from mctraj_planner.core import simulate
 from mctraj_planner.core import suite
 from mctraj_planner.core.request_limits import AUTO_EFFORT_ROOM, AUTO_LIMIT_FRACTION
-from mctraj_planner.core.request_limits import AUTO_MIN_DURATION
+from mctraj_planner.core.request_limits import AUTO_MIN_DURATION, AUTO_WARM_HORIZON_BAND
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import PlanRequest
 from mctraj_planner.errors import ErrorCode, MctrajError
@@ -207,6 +208,58 @@ def test_horizon_of_no_motion_and_given_values(arms):
     near = horizon.choose_horizon(model, start, start + 1.0)
     slow = horizon.choose_horizon(model, start, start + 1.0, scaling=0.25)
     assert far[0] > near[0] and slow[0] > near[0], (far, near, slow)
+
+
+def test_a_warm_start_keeps_its_plans_automatic_horizon_within_the_band(arms):
+    model = arms['ur5']
+    planner = Planner([model])
+    goal = suite.random_goals(model, 1, seed=13)[0]
+    own = planner._prepare(PlanRequest(robot='ur5', goal_position=goal))
+    duration = own.h * (own.knots - 1)
+
+    def warm(previous_duration, previous_knots, **fields):
+        previous = types.SimpleNamespace(times=np.linspace(0.0, previous_duration,
+                                                           previous_knots))
+        return planner._prepare(PlanRequest(robot='ur5', goal_position=goal,
+                                            warm_start=previous, **fields))
+
+    # Within the band: the previous plan's shape, so Ipopt starts from its optimum.
+    for factor in (1.0 + 0.9 * AUTO_WARM_HORIZON_BAND, 1.0 - 0.9 * AUTO_WARM_HORIZON_BAND):
+        kept = warm(duration / factor, own.knots + 3)
+        assert kept.knots == own.knots + 3
+        assert kept.h == pytest.approx(duration / factor / (own.knots + 2), rel=1e-12)
+    # Beyond it, a named guess, or a horizon the request or settings give: its own.
+    for prep in (warm(duration * (1.0 + 1.5 * AUTO_WARM_HORIZON_BAND), own.knots + 3),
+                 warm(duration * (1.0 - 1.5 * AUTO_WARM_HORIZON_BAND), own.knots + 3),
+                 warm(duration, own.knots + 3, initial_guess='rest_to_rest')):
+        assert (prep.knots, prep.h) == (own.knots, own.h)
+    given = warm(duration, own.knots + 3, knots=own.knots)
+    assert given.knots == own.knots
+    duration_given = warm(duration * 1.02, own.knots + 3, duration=2.0)
+    assert duration_given.knots != own.knots + 3
+    assert duration_given.h * (duration_given.knots - 1) == pytest.approx(2.0)
+
+
+def test_a_nudged_goal_of_an_automatic_horizon_starts_from_the_previous_multipliers():
+    # Its own automatic horizon differs from the first goal's (48 and 47 knots here), so
+    # without keeping the first plan's the warm start had the joint path but no multipliers.
+    model = suite.load_arm('chain5')
+    planner = Planner([model])
+    goal = suite.random_goals(model, 1, seed=3)[0]
+    first = planner.plan(PlanRequest(robot='chain5', goal_position=goal, timeout=600.0))
+    assert first.success, first.message
+    nudged = goal + np.array([0.012, 0.0, -0.016])
+    request = PlanRequest(robot='chain5', goal_position=nudged, timeout=600.0,
+                          warm_start=first)
+    prep = planner._prepare(request)
+    assert prep.knots == first.times.size
+    problem, _ = planner.problem(model, prep.knots, prep.h, False, 'maximal')
+    assert guess.problem_key(problem) == first.solution['shape']
+    again = planner.plan(request)
+    assert again.success, again.message
+    assert again.stats.iterations < first.stats.iterations
+    print(f'chain5, 2 cm nudge: {again.stats.iterations} iterations warm, '
+          f'{first.stats.iterations} cold')
 
 
 def test_the_effort_rule_leaves_room_where_gravity_takes_most_of_a_limit():

@@ -25,9 +25,11 @@ rest-to-rest quintic profile) and the URDF's limits:
   within ``[AUTO_MIN_KNOTS, AUTO_MAX_KNOTS]`` (longer intervals stretch the
   duration so that the moving time still fits in N - 3 of them).
 
-The constants are in :mod:`mctraj_planner.core.types`, so the CLI, the
+The constants are in :mod:`mctraj_planner.core.request_limits`, so the CLI, the
 service and the topic goal (all of which send 0 for "the default") get the
-same horizon.
+same horizon. A warm-started request keeps its previous plan's horizon when its own is
+within :data:`~mctraj_planner.core.request_limits.AUTO_WARM_HORIZON_BAND` of it
+(:func:`warm_start_horizon`), so that it starts from that plan's optimum and multipliers.
 """
 
 import math
@@ -37,6 +39,7 @@ from mctraj_planner.core import fidelity
 from mctraj_planner.core.request_limits import AUTO_EFFORT_ROOM, AUTO_KNOT_INTERVAL
 from mctraj_planner.core.request_limits import AUTO_LIMIT_FRACTION, AUTO_MAX_KNOTS
 from mctraj_planner.core.request_limits import AUTO_MIN_DURATION, AUTO_MIN_KNOTS
+from mctraj_planner.core.request_limits import AUTO_WARM_HORIZON_BAND
 from mctraj_planner.core.request_limits import MAX_DURATION
 import numpy as np
 
@@ -162,6 +165,40 @@ def choose_horizon(model: 'MechanismModel', theta_start: np.ndarray, theta_goal:
     # The quintic moves over N - 3 of the N - 1 intervals (the start and the rest interval).
     duration = max(duration, moving * (knots - 1) / max(knots - 3, 1))
     return float(min(duration, MAX_DURATION)), knots
+
+
+def warm_start_horizon(previous_times: np.ndarray, duration: float,
+                       knots: int) -> Tuple[float, int]:
+    """
+    Return the horizon of a warm-started request whose horizon is automatic.
+
+    The previous plan's duration and knots if this request's own automatic
+    ``duration`` is within :data:`~mctraj_planner.core.request_limits.AUTO_WARM_HORIZON_BAND`
+    of that plan's (so that Ipopt starts from its optimum and multipliers:
+    docs/method.md §22), else ``(duration, knots)``.
+
+    Parameters
+    ----------
+    previous_times : ndarray, shape (N,)
+        The knot times of the warm start's plan.
+    duration : float
+        This request's automatic duration, s.
+    knots : int
+        This request's automatic knot count.
+
+    Returns
+    -------
+    duration : float
+    knots : int
+
+    """
+    times = np.asarray(previous_times, dtype=float)
+    if times.size >= 2:
+        previous = float(times[-1] - times[0])
+        if 0.0 < previous <= MAX_DURATION and (
+                abs(duration - previous) <= AUTO_WARM_HORIZON_BAND * previous):
+            return previous, int(times.size)
+    return float(duration), int(knots)
 
 
 def _knots(duration):

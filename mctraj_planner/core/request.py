@@ -108,9 +108,12 @@ def prepare(model: mechanism.MechanismModel, request: PlanRequest) -> Prepared:
                       'binds no second-order dynamics derivatives): use hessian lbfgs',
                       field='hessian')
     theta_goal = guesses.check_reach(model, goal, orientation, theta0)
+    automatic = not (duration or knots)
     if not (duration and knots):
         duration, knots = horizon.choose_horizon(model, theta0, theta_goal, scaling, duration,
                                                  knots)
+    if automatic and guess == 'warm':
+        duration, knots = horizon.warm_start_horizon(request.warm_start.times, duration, knots)
     h = duration / (knots - 1)
     x_start = kinematics.forward_kinematics(model, np.stack([theta0, theta0 + h * dtheta0]))
     options = load_solver_options(settings['solver'])

@@ -37,6 +37,12 @@ AUTO_MIN_DURATION = 1.0
 AUTO_KNOT_INTERVAL = 0.04
 AUTO_MIN_KNOTS = 21
 AUTO_MAX_KNOTS = 101
+# A warm start keeps its previous plan's automatic horizon (knots and duration) when the new
+# goal's own is within this relative band of it: only the same shape starts from the previous
+# optimum and its multipliers (docs/method.md §22); a 2 cm goal change moves the UR5's
+# automatic duration by 2-5 % and its knots by 1-3. Velocities then peak within
+# 1.1 x AUTO_LIMIT_FRACTION of their limits (the limits themselves are constraints).
+AUTO_WARM_HORIZON_BAND = 0.1
 # Wall-time limit of a solve (0 in a request: DEFAULT_TIMEOUT), s. 30 s is 15x the slowest
 # shipped solve, and below `mctraj call --wait` (60 s) minus the node's watchdog margin, so
 # that a client hears about a timeout instead of giving up first.

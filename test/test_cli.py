@@ -74,6 +74,12 @@ def test_bench_refuses_an_unknown_problem(capsys):
     assert "unknown problem 'r2d2'" in capsys.readouterr().err
 
 
+def test_bench_refuses_an_unknown_suite_arm(capsys):
+    for suite_name in ('robots', 'warm'):
+        assert cli.main(['bench', '--suite', suite_name, '--arm', 'r2d2']) == 2
+        assert "unknown arm 'r2d2'" in capsys.readouterr().err
+
+
 def test_exit_codes_of_every_error_code():
     expected = {'OK': 0, 'INVALID_REQUEST': 2, 'UNKNOWN_ROBOT': 2, 'UNREACHABLE': 2,
                 'SOLVER_FAILED': 1, 'TIMEOUT': 1, 'BUSY': 3, 'CANCELLED': 1, 'INTERNAL': 1}

@@ -14,10 +14,12 @@ import types
 
 from mctraj_planner.core import ipopt_options
 from mctraj_planner.core import mechanism
+from mctraj_planner.core import suite
 from mctraj_planner.core import warm
 from mctraj_planner.core.solve import Planner
 from mctraj_planner.core.types import JointStart, PlanRequest
 import numpy as np
+import pytest
 
 
 def _request(goal, **fields):
@@ -83,6 +85,18 @@ def test_nudged_goals_step_from_each_other():
     steps = np.linalg.norm(np.diff(np.vstack([np.zeros(3), goals]), axis=0), axis=1)
     np.testing.assert_allclose(steps, 0.02)
     np.testing.assert_array_equal(goals, warm.nudged_goals(np.zeros(3), 4, 0.02, 1))
+
+
+def test_a_suite_arm_streams_from_its_first_suite_goal():
+    # mctraj bench --suite warm --arm ur3: a URDF with default settings has no goal of its own.
+    model = suite.load_arm('ur3')
+    rows = warm.stream_figures(Planner([model]), 'ur3', count=1, timeout=600.0, cold=False)
+    np.testing.assert_allclose(rows[0]['goal'], suite.suite_goals(model, 1)[0].position)
+    assert rows[1]['distance'] == pytest.approx(warm.STREAM_STEP)
+    assert rows[0]['cold']['status'] == 'OK' and rows[1]['warm']['status'] == 'OK'
+    assert rows[1]['warm']['iterations'] < rows[0]['cold']['iterations']
+    print(f"ur3, 2 cm nudge: {rows[1]['warm']['iterations']} iterations warm, "
+          f"{rows[0]['cold']['iterations']} for its first suite goal cold")
 
 
 def test_a_warm_start_begins_at_the_previous_multipliers_unclipped():

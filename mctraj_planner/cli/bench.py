@@ -73,7 +73,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--knots', type=int, nargs='+', default=None,
                         help='scaling: knot counts (default 51 101 201 401)')
     parser.add_argument('--arm', action='append', metavar='NAME',
-                        help='--suite robots: arm to plan (repeatable; default all)')
+                        help='--suite robots: arm to plan (repeatable; default all); '
+                        '--suite warm: suite arm whose stream to plan instead of the shipped '
+                        'arm (repeatable)')
     parser.add_argument('--goals', type=int, default=None,
                         help='--suite robots: goals per robot (default 20); --suite warm: '
                         'nudged goals (default 4)')
@@ -101,14 +103,35 @@ def _line(name, entry):
             f'{100 * entry["cpu_ipopt_other_fraction"]:.0f}%')
 
 
+def _known_arms(names) -> bool:
+    """Whether every ``--arm`` is a suite robot; says which is not."""
+    from mctraj_planner.core import suite
+
+    unknown = [name for name in names or () if name not in suite.ARMS]
+    if unknown:
+        output.say(f'mctraj bench: error: unknown arm {unknown[0]!r} (choose from '
+                   f'{", ".join(suite.ARMS)})')
+    return not unknown
+
+
 def _warm(args: argparse.Namespace) -> int:
     """Run ``mctraj bench --suite warm`` (issue 14 item 5)."""
     from mctraj_planner.core import warm
     from mctraj_planner.core.solve import Planner
 
+    from mctraj_planner.core import suite
+
+    if not _known_arms(args.arm):
+        return output.EXIT_USAGE
     seed = warm.STREAM_SEED if args.seed is None else args.seed
-    rows = warm.stream_figures(Planner(), count=args.goals or warm.STREAM_GOALS, seed=seed,
-                               timeout=args.timeout or 300.0)
+    planner = Planner()
+    streams = {}
+    for robot in args.arm or ['arm']:
+        if robot not in planner.robot_names:
+            planner.add_robot(suite.load_arm(robot))
+        streams[robot] = warm.stream_figures(planner, robot, count=args.goals or
+                                             warm.STREAM_GOALS, seed=seed,
+                                             timeout=args.timeout or 300.0)
 
     def text(fig):
         if fig is None:
@@ -116,16 +139,18 @@ def _warm(args: argparse.Namespace) -> int:
         return (f'{fig["status"]} {fig["iterations"]} it {fig["wall_time_s"]:.2f} s cost '
                 f'{fig["cost"]:.6g}')
 
-    for i, row in enumerate(rows):
-        output.say(f'arm goal {i} ({row["distance"] * 100:.1f} cm from the previous): warm '
-                   f'{text(row["warm"])}; cold {text(row["cold"])}')
-    nudged = [row['warm']['iterations'] for row in rows if row['warm'] is not None]
-    if nudged:
-        output.say(f'warm starts: median {statistics.median(nudged):g} it, worst {max(nudged)}'
-                   f' it over {len(nudged)} nudged goals')
+    for robot, rows in streams.items():
+        for i, row in enumerate(rows):
+            output.say(f'{robot} goal {i} ({row["distance"] * 100:.1f} cm from the previous): '
+                       f'warm {text(row["warm"])}; cold {text(row["cold"])}')
+        nudged = [row['warm']['iterations'] for row in rows if row['warm'] is not None]
+        if nudged:
+            output.say(f'{robot} warm starts: median {statistics.median(nudged):g} it, worst '
+                       f'{max(nudged)} it over {len(nudged)} nudged goals')
     if args.json:
-        output.print_json({'seed': seed, 'step_m': warm.STREAM_STEP, 'goals': rows})
-    ok = all(fig['status'] == 'OK' for row in rows for fig in (row['warm'], row['cold']) if fig)
+        output.print_json({'seed': seed, 'step_m': warm.STREAM_STEP, 'robots': streams})
+    ok = all(fig['status'] == 'OK' for rows in streams.values() for row in rows
+             for fig in (row['warm'], row['cold']) if fig)
     return output.EXIT_OK if ok else output.EXIT_FAILED
 
 
@@ -154,10 +179,7 @@ def _robots(args: argparse.Namespace) -> int:
     from mctraj_planner.core.solve import Planner
 
     planner = Planner()
-    unknown = [name for name in args.arm or () if name not in suite.ARMS]
-    if unknown:
-        output.say(f'mctraj bench: error: unknown arm {unknown[0]!r} (choose from '
-                   f'{", ".join(suite.ARMS)})')
+    if not _known_arms(args.arm):
         return output.EXIT_USAGE
     seed = suite.SUITE_SEED if args.seed is None else args.seed
     locked = {}

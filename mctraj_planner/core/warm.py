@@ -158,9 +158,11 @@ def stream_figures(planner: 'Planner', robot: str = 'arm', count: int = STREAM_G
     planner : Planner
         Knows ``robot``.
     robot : str
-        Robot to plan for, with its default settings, start and goal.
+        Robot to plan for, with its default settings, start and goal (a
+        robot whose settings give no goal, as a robot-suite URDF: the
+        position of its first suite goal, :func:`~mctraj_planner.core.suite.suite_goals`).
     count, step, seed
-        The stream (:func:`nudged_goals`) after the robot's default goal.
+        The stream (:func:`nudged_goals`) after that first goal.
     timeout : float
         Per-solve time limit, s (0: the default).
     cold : bool
@@ -181,7 +183,11 @@ def stream_figures(planner: 'Planner', robot: str = 'arm', count: int = STREAM_G
         return {'status': result.code.name, 'iterations': result.stats.iterations,
                 'wall_time_s': result.stats.wall_time, 'cost': result.stats.cost}
 
-    first = np.asarray(mechanism.default_goal(model), dtype=float)
+    first = mechanism.default_goal(model)
+    if first is None:
+        from mctraj_planner.core import suite  # pinocchio's sampling: only for such robots
+        first = suite.suite_goals(model, 1)[0].position
+    first = np.asarray(first, dtype=float)
     goals = np.vstack([first, nudged_goals(first, count, step, seed)])
     rows = []
     for i, goal in enumerate(goals):

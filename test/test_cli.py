@@ -80,6 +80,21 @@ def test_bench_refuses_an_unknown_suite_arm(capsys):
         assert "unknown arm 'r2d2'" in capsys.readouterr().err
 
 
+def test_bench_warm_streams_the_shipped_arm_or_suite_arms(monkeypatch):
+    seen = {}
+
+    def stream(planner, robot, **kwargs):
+        seen[robot] = planner.robot(robot).settings['duration']
+        return []
+
+    monkeypatch.setattr('mctraj_planner.core.warm.stream_figures', stream)
+    assert cli.main(['bench', '--suite', 'warm']) == 0
+    assert list(seen) == ['arm'] and seen['arm'] > 0.0, 'the shipped arm, its own horizon'
+    seen.clear()
+    assert cli.main(['bench', '--suite', 'warm', '--arm', 'ur3', '--arm', 'arm']) == 0
+    assert seen == {'ur3': 0.0, 'arm': seen['arm']} and seen['arm'] > 0.0
+
+
 def test_exit_codes_of_every_error_code():
     expected = {'OK': 0, 'INVALID_REQUEST': 2, 'UNKNOWN_ROBOT': 2, 'UNREACHABLE': 2,
                 'SOLVER_FAILED': 1, 'TIMEOUT': 1, 'BUSY': 3, 'CANCELLED': 1, 'INTERNAL': 1}

@@ -87,6 +87,14 @@ def test_nudged_goals_step_from_each_other():
     np.testing.assert_array_equal(goals, warm.nudged_goals(np.zeros(3), 4, 0.02, 1))
 
 
+def test_a_near_goal_pushes_the_warm_start_less_into_the_interior():
+    near = ipopt_options.warm_start_options(0.9 * ipopt_options.WARM_START_NEAR_RADIUS)
+    assert near == {**ipopt_options.WARM_START, **ipopt_options.WARM_START_NEAR}
+    assert near['warm_start_bound_push'] == near['warm_start_slack_bound_push'] == 1e-5
+    for far in (1.1 * ipopt_options.WARM_START_NEAR_RADIUS, np.inf):
+        assert ipopt_options.warm_start_options(far) == ipopt_options.WARM_START
+
+
 def test_a_suite_arm_streams_from_its_first_suite_goal():
     # mctraj bench --suite warm --arm ur3: a URDF with default settings has no goal of its own.
     model = suite.load_arm('ur3')
@@ -166,6 +174,8 @@ def test_worker_warm_starts_a_nudged_goal_from_its_previous_solve():
     assert first.success and second.success, (first.message, second.message)
     assert second.stats.iterations < first.stats.iterations, (
         second.stats.iterations, first.stats.iterations)
+    # A 2 cm change: the near pushes (a request's own options would win).
+    assert float(second.stats.options['warm_start_bound_push']) == 1e-5
     # Exactly the core's warm start from the first solve.
     again = Planner().plan(dataclasses.replace(_request(nudged, timeout=600.0),
                                                warm_start=first))

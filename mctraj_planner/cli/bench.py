@@ -75,7 +75,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--arm', action='append', metavar='NAME',
                         help='--suite robots: arm to plan (repeatable; default all); '
                         '--suite warm: suite arm whose stream to plan instead of the shipped '
-                        'arm (repeatable)')
+                        'arm (repeatable; arm: the shipped arm with its own settings)')
     parser.add_argument('--goals', type=int, default=None,
                         help='--suite robots: goals per robot (default 20); --suite warm: '
                         'nudged goals (default 4)')
@@ -119,7 +119,7 @@ def _warm(args: argparse.Namespace) -> int:
     from mctraj_planner.core import warm
     from mctraj_planner.core.solve import Planner
 
-    from mctraj_planner.core import suite
+    from mctraj_planner.core import mechanism, suite
 
     if not _known_arms(args.arm):
         return output.EXIT_USAGE
@@ -127,7 +127,7 @@ def _warm(args: argparse.Namespace) -> int:
     planner = Planner()
     streams = {}
     for robot in args.arm or ['arm']:
-        if robot not in planner.robot_names:
+        if robot not in mechanism.available_robots():  # a shipped robot keeps its settings
             planner.add_robot(suite.load_arm(robot))
         streams[robot] = warm.stream_figures(planner, robot, count=args.goals or
                                              warm.STREAM_GOALS, seed=seed,

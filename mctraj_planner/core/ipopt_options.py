@@ -94,9 +94,8 @@ class OptionSpec:
 # the clipped start had a scaled dual infeasibility of 2.7e5 instead of 0.5 (print_level 5,
 # iteration 0). No clip: the previous optimum's multipliers arrive as they are.
 # Ipopt's own barrier settings and pushes are kept (measured on the arm, rest at the goal,
-# `mctraj bench --suite warm` and 5/10/20 cm jumps in three seeded directions): pushes of
-# 1e-5 instead of 1e-3 take 8-9 instead of 9-11 iterations on the 2 cm stream, but up to
-# 108 instead of 62 on a 20 cm jump; mu_init has no effect with the adaptive barrier; the
+# `mctraj bench --suite warm` and 5/10/20 cm jumps in three seeded directions), but for near
+# goals (WARM_START_NEAR below); mu_init has no effect with the adaptive barrier; the
 # probing and loqo oracles take 9-14 on the stream; a small monotone barrier (mu_init 1e-6,
 # pushes 1e-6) 7-9 on 2 cm but 34 instead of 15 for 10 cm and 83 instead of 20 for 20 cm.
 # Kept for goals within 5 cm of the previous plan's end only (measured 2026-12-16), it took
@@ -104,6 +103,40 @@ class OptionSpec:
 # 29, 36, 26, 40 instead of 14, 15, 14, 17 and Panda to 16, 16, 16, 18 instead of 12, 12, 13,
 # 12 (2 cm streams from their suite goal 1, the same costs), so it is not used.
 WARM_START = {'warm_start_init_point': 'yes', 'warm_start_mult_init_max': 1e20}
+# Added to WARM_START for a position goal within WARM_START_NEAR_RADIUS (m) of where the
+# previous plan's end effector ends: the primal point and the slacks are pushed 1e-5 into the
+# interior instead of Ipopt's 1e-3 (the multipliers' push and the fractions stay). Measured on
+# the arm (2026-12-16; from the default goal's cold solve, 8 seeded directions, two seeds):
+# 2 cm changes 7-10 iterations against 8-10, 5 cm 8-10 against 9-12, the 2 cm stream of
+# `mctraj bench --suite warm` 9, 10, 9, 8 against 11, 10, 9, 9 (the same costs); but 10 cm
+# changes up to 114 against 21 and 20 cm changes fail more often, hence the radius. The suite
+# arms' 2 cm streams (`--arm`): UR5 8, 6, 4, 25 against 8, 8, 8, 25, Kinova 11, 9, 9, 8
+# against 9, 12, 8, 11, UR10 4, 7, 7, 10 against 6, 6, 10, 10, Panda 5, 19, 9, 9 against
+# 8, 15, 8, 9, the same costs.
+WARM_START_NEAR = {'warm_start_bound_push': 1e-5, 'warm_start_slack_bound_push': 1e-5}
+WARM_START_NEAR_RADIUS = 0.05
+
+
+def warm_start_options(goal_change: float) -> dict:
+    """
+    Return the Ipopt options of a warm start whose goal moved by ``goal_change``.
+
+    :data:`WARM_START`, with :data:`WARM_START_NEAR` within
+    :data:`WARM_START_NEAR_RADIUS`.
+
+    Parameters
+    ----------
+    goal_change : float
+        Distance (m) from the previous plan's end-effector end point to the
+        new goal position; ``inf`` when it does not apply (an orientation goal).
+
+    Returns
+    -------
+    dict
+
+    """
+    near = WARM_START_NEAR if goal_change <= WARM_START_NEAR_RADIUS else {}
+    return {**WARM_START, **near}
 
 # Registered by Ipopt but left out of the documentation it prints.
 UNDOCUMENTED = {'sb': OptionSpec('sb', 'string', choices=('yes', 'no'))}

@@ -244,7 +244,10 @@ class Planner:
         options = dict(prep.options)
         if warm is not None:
             # From a previous optimum and its multipliers (docs/method.md §22).
-            options.update({name: value for name, value in ipopt_options.WARM_START.items()
+            goal_change = np.inf if prep.orientation is not None else float(
+                np.linalg.norm(prep.goal - request.warm_start.ee_positions[-1]))
+            options.update({name: value for name, value in
+                            ipopt_options.warm_start_options(goal_change).items()
                             if name not in request.options})
         options['hessian_approximation'] = ('exact' if request.hessian == 'exact'
                                             else 'limited-memory')

@@ -116,10 +116,8 @@ def _known_arms(names) -> bool:
 
 def _warm(args: argparse.Namespace) -> int:
     """Run ``mctraj bench --suite warm`` (issue 14 item 5)."""
-    from mctraj_planner.core import warm
+    from mctraj_planner.core import mechanism, suite, warm
     from mctraj_planner.core.solve import Planner
-
-    from mctraj_planner.core import mechanism, suite
 
     if not _known_arms(args.arm):
         return output.EXIT_USAGE

@@ -185,7 +185,7 @@ def stream_figures(planner: 'Planner', robot: str = 'arm', count: int = STREAM_G
 
     first = mechanism.default_goal(model)
     if first is None:
-        from mctraj_planner.core import suite  # pinocchio's sampling: only for such robots
+        from mctraj_planner.core import suite  # the planner and benchmarks: only when needed
         first = suite.suite_goals(model, 1)[0].position
     first = np.asarray(first, dtype=float)
     goals = np.vstack([first, nudged_goals(first, count, step, seed)])

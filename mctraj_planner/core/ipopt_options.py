@@ -138,6 +138,7 @@ def warm_start_options(goal_change: float) -> dict:
     near = WARM_START_NEAR if goal_change <= WARM_START_NEAR_RADIUS else {}
     return {**WARM_START, **near}
 
+
 # Registered by Ipopt but left out of the documentation it prints.
 UNDOCUMENTED = {'sb': OptionSpec('sb', 'string', choices=('yes', 'no'))}
 

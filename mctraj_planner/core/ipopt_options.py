@@ -98,8 +98,8 @@ class OptionSpec:
 # goals (WARM_START_NEAR below); mu_init has no effect with the adaptive barrier; the
 # probing and loqo oracles take 9-14 on the stream; a small monotone barrier (mu_init 1e-6,
 # pushes 1e-6) 7-9 on 2 cm but 34 instead of 15 for 10 cm and 83 instead of 20 for 20 cm.
-# Kept for goals within 5 cm of the previous plan's end only (measured 2026-12-16), it took
-# the arm's 2 cm stream to 7, 9, 6, 5 instead of 11, 10, 9, 9, but the suite's UR5 to
+# Tried for goals within 5 cm of the previous plan's end only (measured 2026-12-16), that
+# barrier took the arm's 2 cm stream to 7, 9, 6, 5 instead of 11, 10, 9, 9, but the suite's UR5 to
 # 29, 36, 26, 40 instead of 14, 15, 14, 17 and Panda to 16, 16, 16, 18 instead of 12, 12, 13,
 # 12 (2 cm streams from their suite goal 1, the same costs), so it is not used.
 WARM_START = {'warm_start_init_point': 'yes', 'warm_start_mult_init_max': 1e20}

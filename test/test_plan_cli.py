@@ -47,7 +47,8 @@ REQUIRED_KEYS = ('robot', 'status', 'success', 'iterations', 'wall_time_s', 'cos
 BENCH_KEYS = ('median_wall_time_s', 'factorizations_per_iteration',
               'inertia_corrections_per_iteration', 'time_cyipopt_copies_s',
               'cpu_total_s', 'cpu_callbacks_fraction', 'cpu_copies_fraction',
-              'cpu_linear_solver_fraction', 'cpu_ipopt_other_fraction')
+              'cpu_linear_solver_fraction', 'cpu_ipopt_other_fraction',
+              'cpu_per_factorization_ms', 'cpu_backsolves_s')
 
 
 def goal_args(model, angles):
@@ -248,6 +249,12 @@ def test_bench_json(capsys):
     assert f'{entry["inertia_corrections_per_iteration"]:.2f} inertia corrections/it' in err, err
     assert 0.0 < entry['cpu_callbacks_fraction'] < 1.0, entry
     assert 0.0 < entry['cpu_linear_solver_fraction'] < 1.0, entry
+    # The linear solver's CPU is its factorizations, its back solves and one analysis.
+    assert 0.0 < entry['cpu_backsolves_s'] < entry['cpu_linear_solver_s'], entry
+    assert entry['cpu_factorizations_s'] == pytest.approx(
+        entry['factorizations'] * entry['cpu_per_factorization_ms'] / 1e3), entry
+    assert entry['cpu_factorizations_s'] > entry['cpu_backsolves_s'], entry
+    assert f'factorizations {entry["cpu_per_factorization_ms"]:.1f} ms each' in err, err
     print(f'bench arm: {entry["iterations"]} iterations, median wall '
           f'{entry["median_wall_time_s"]:.3f} s, {entry["factorizations_per_iteration"]:.2f} '
           f'factorizations/iteration, cyipopt copies {entry["time_cyipopt_copies_s"]:.3f} s, '
@@ -269,6 +276,19 @@ def test_bench_cpu_total_is_the_solves_cpu_time():
     for name, seconds in parts.items():
         assert split[f'{name}_s'] == pytest.approx(seconds, abs=1e-12), (name, split)
         assert split[f'{name}_fraction'] == pytest.approx(seconds / 4.0, abs=1e-12), (name, split)
+
+
+def test_bench_factorization_time_is_the_linear_solver_less_its_back_solves():
+    """MUMPS's factorizations have no Ipopt timer: the linear solves less back solves and analysis."""
+    from mctraj_planner.core import bench
+
+    timers = {'StdAugSystemSolverMultiSolve': 2.0, 'LinearSystemBackSolve': 0.3,
+              'LinearSystemSymbolicFactorization': 0.1}
+    split = bench.factorization_split(timers, 32)
+    assert split['cpu_factorizations_s'] == pytest.approx(1.6, abs=1e-12), split
+    assert split['cpu_per_factorization_ms'] == pytest.approx(50.0, abs=1e-9), split
+    assert split['cpu_backsolves_s'] == 0.3 and split['cpu_symbolic_s'] == 0.1, split
+    assert math.isnan(bench.factorization_split(timers, 0)['cpu_per_factorization_ms'])
 
 
 def test_plan_minimal_coordinates(capsys, acrobot_goal):

@@ -99,7 +99,9 @@ def _line(name, entry):
             f'{entry["cpu_total_s"]:.3f} s: callbacks '
             f'{100 * entry["cpu_callbacks_fraction"]:.0f}%, copies '
             f'{100 * entry["cpu_copies_fraction"]:.0f}%, linear solver '
-            f'{100 * entry["cpu_linear_solver_fraction"]:.0f}%, rest of Ipopt '
+            f'{100 * entry["cpu_linear_solver_fraction"]:.0f}% (factorizations '
+            f'{entry["cpu_per_factorization_ms"]:.1f} ms each, back solves '
+            f'{entry["cpu_backsolves_s"]:.3f} s), rest of Ipopt '
             f'{100 * entry["cpu_ipopt_other_fraction"]:.0f}%')
 
 

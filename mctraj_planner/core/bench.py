@@ -77,7 +77,8 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
         Ipopt adds ``delta_w I``; Ipopt tries ``delta_w = 0`` first in every
         iteration, so each such iteration costs at least two) and
         ``singular_corrections`` (a singular matrix); then the CPU split of
-        :func:`cpu_split`.
+        :func:`cpu_split` and the linear solver's CPU split of
+        :func:`factorization_split`.
 
     """
     with tempfile.TemporaryDirectory() as tmp:
@@ -113,7 +114,42 @@ def instrumented_split(planner: Planner, request: PlanRequest) -> Tuple[PlanResu
         'time_linear_solver_s': linear,
         'time_ipopt_other_s': timers.get('OverallAlgorithm', float('nan')) - evals - linear,
         **cpu_split(cpu, result.stats),
+        **factorization_split(cpu, factorizations),
     }
+
+
+def factorization_split(cpu: dict, factorizations: int) -> dict:
+    """
+    Split the linear solver's CPU time into factorizations and back solves.
+
+    Ipopt times its linear solves as a whole (``StdAugSystemSolverMultiSolve``)
+    and the back solves within them (``LinearSystemBackSolve``); MUMPS's
+    factorizations have no timer of their own (``LinearSystemFactorization``
+    stays 0), so they are the whole less the back solves and the one symbolic
+    analysis (``LinearSystemSymbolicFactorization``).
+
+    Parameters
+    ----------
+    cpu : dict
+        Ipopt's timers (user plus system CPU seconds) by name.
+    factorizations : int
+        Trial factorizations of the solve (rejected ones included).
+
+    Returns
+    -------
+    dict
+        ``cpu_factorizations_s``, ``cpu_per_factorization_ms`` (NaN without a
+        factorization), ``cpu_backsolves_s`` and ``cpu_symbolic_s``.
+
+    """
+    linear = cpu.get('StdAugSystemSolverMultiSolve', float('nan'))
+    backsolves = cpu.get('LinearSystemBackSolve', float('nan'))
+    symbolic = cpu.get('LinearSystemSymbolicFactorization', 0.0)
+    factoring = linear - backsolves - symbolic
+    return {'cpu_factorizations_s': factoring,
+            'cpu_per_factorization_ms': (1e3 * factoring / factorizations if factorizations
+                                         else float('nan')),
+            'cpu_backsolves_s': backsolves, 'cpu_symbolic_s': symbolic}
 
 
 def cpu_split(cpu: dict, stats: SolveStats) -> dict:

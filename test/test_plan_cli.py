@@ -279,7 +279,7 @@ def test_bench_cpu_total_is_the_solves_cpu_time():
 
 
 def test_bench_factorization_time_is_the_linear_solver_less_its_back_solves():
-    """MUMPS's factorizations have no Ipopt timer: the linear solves less back solves and analysis."""
+    """Factorizations: the linear solves less their back solves and the one analysis."""
     from mctraj_planner.core import bench
 
     timers = {'StdAugSystemSolverMultiSolve': 2.0, 'LinearSystemBackSolve': 0.3,

@@ -17,6 +17,12 @@ import pytest
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_DOMAIN_ID', '73')
+# Discovery between the participants of one test process over the transport, not Fast DDS's
+# intra-process delivery, which can deadlock when an endpoint is destroyed (the file says
+# where and why). Subprocesses inherit it.
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
+                      os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data',
+                                   'fastdds_test_profile.xml'))
 
 
 def _worker_domain_id(base, worker):

@@ -151,5 +151,6 @@ class NodeHarness:
         self.executor.shutdown()
         self.thread.join(10.0)
         if self.client is not None:
+            self.client_executor.shutdown()
             self.client.destroy_node()
         self.node.destroy_node()

@@ -83,6 +83,9 @@ class Client:
                                timeout), f'the solve never reached iteration {HOLD_AT}'
 
     def close(self):
+        # The executor first: its wait keeps the action client in use, and a destroy it
+        # defers would run whenever the executor is collected, maybe after the context.
+        self.executor.shutdown()
         self.action.destroy()
         self.node.destroy_node()
 
@@ -481,6 +484,7 @@ def test_robot_from_a_robot_description_topic(ros_context, tmp_path):
         assert 'unknown joint(s) joint5' in refused.result().message
     finally:
         release(gate)
+        executor.shutdown()
         node.destroy_node()
         publisher_node.destroy_node()
 
@@ -560,6 +564,7 @@ def test_diagnostics_show_a_worker_restart_as_warn_then_ok(ros_context):
         assert values(back)['worker_alive'] == 'true' and values(back)['restarts'] == '1'
         assert values(back)['worker_pid'] == str(worker.pid)
     finally:
+        executor.shutdown()
         node.destroy_node()
         listener.destroy_node()
 

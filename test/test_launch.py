@@ -172,5 +172,6 @@ def test_the_launch_command_line_starts_the_node_in_a_namespace(
         except subprocess.TimeoutExpired:
             process.kill()
             output, _ = process.communicate()
+        executor.shutdown()
         client_node.destroy_node()
     assert process.returncode == 0, output

@@ -881,6 +881,7 @@ def test_node_in_a_separate_process(ros_context, tmp_path, spin_until):
         except subprocess.TimeoutExpired:
             process.kill()
             output, _ = process.communicate()
+        executor.shutdown()
         client_node.destroy_node()
     assert process.returncode == 0, output
     assert list((tmp_path / 'logs').glob('*.mcap'))

@@ -123,5 +123,6 @@ def test_sim_time_stamps_and_controller_output(ros_context, spin_until, tmp_path
     finally:
         node_executor.shutdown()
         thread.join(10.0)
+        executor.shutdown()
         client.destroy_node()
         node.destroy_node()

@@ -76,8 +76,8 @@ def _run(context, node, results):
     thread = threading.Thread(target=executor.spin, name='planner', daemon=True)
     thread.start()
     client_node = rclpy.create_node(f'mctraj_demo_{os.getpid()}', context=context)
+    client_executor = SingleThreadedExecutor(context=context)
     try:
-        client_executor = SingleThreadedExecutor(context=context)
         client_executor.add_node(client_node)
         service = f'{node.get_fully_qualified_name()}/plan'
         client = client_node.create_client(PlanTrajectory, service)
@@ -97,6 +97,8 @@ def _run(context, node, results):
     finally:
         executor.shutdown()
         thread.join(10.0)
+        # Before the node: the client executor's wait keeps the service client in use.
+        client_executor.shutdown()
         client_node.destroy_node()
 
 

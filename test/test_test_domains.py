@@ -6,6 +6,8 @@ import os
 from pathlib import Path
 import re
 import subprocess
+import sys
+import xml.etree.ElementTree as ET
 
 from conftest import _worker_domain_id, BASE_DOMAIN_ID
 import pytest
@@ -49,3 +51,33 @@ def test_make_test_runs_one_worker_per_core_at_most_four():
     assert workers() == str(min(cores, 4))
     assert workers(omp='8') == '4'     # a machine (or container) that shows 8 cores
     assert workers('TEST_JOBS=1') == '1'
+
+
+PROFILE = Path(__file__).resolve().parent / 'data' / 'fastdds_test_profile.xml'
+
+
+def _create_a_node(profile):
+    """Create and destroy a node in a fresh interpreter with this Fast DDS profile file."""
+    code = ('import rclpy\nrclpy.init()\nnode = rclpy.create_node("profile_check")\n'
+            'node.destroy_node()\nrclpy.shutdown()\nprint("created")\n')
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=120, env={**os.environ,
+                                            'FASTRTPS_DEFAULT_PROFILES_FILE': str(profile)})
+    return done.stdout + done.stderr
+
+
+def test_the_suite_runs_with_discovery_over_the_transport(tmp_path):
+    # README "Using the venv directly": conftest points Fast DDS at the test profile, whose
+    # library setting keeps discovery off the intra-process path (the profile says why).
+    assert os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(PROFILE)
+    root = ET.parse(PROFILE).getroot()
+    ns = {'dds': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    assert root.findtext('dds:library_settings/dds:intraprocess_delivery',
+                         namespaces=ns) == 'USER_DATA_ONLY'
+    # Fast DDS reads the file and accepts it; a value it rejects is reported.
+    output = _create_a_node(PROFILE)
+    assert 'created' in output and 'XMLPARSER' not in output, output
+    bad = tmp_path / 'bad.xml'
+    bad.write_text(PROFILE.read_text().replace('USER_DATA_ONLY', 'SOMETIMES'))
+    output = _create_a_node(bad)
+    assert 'XMLPARSER' in output and 'intraprocess_delivery' in output, output

@@ -69,7 +69,7 @@ def _create_a_node(profile):
 def test_the_suite_runs_with_discovery_over_the_transport(tmp_path):
     # README "Using the venv directly": conftest points Fast DDS at the test profile, whose
     # library setting keeps discovery off the intra-process path (the profile says why).
-    assert os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(PROFILE)
+    assert Path(os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']).resolve() == PROFILE
     root = ET.parse(PROFILE).getroot()
     ns = {'dds': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
     assert root.findtext('dds:library_settings/dds:intraprocess_delivery',
